@@ -1,0 +1,89 @@
+"""The command line: `step2vrml SCRIPT AVATAR` compiles; subcommands inspect, validate, check, gallery, sign.
+
+`main(argv) -> int` never raises for bad input: a `StepError` is printed in
+compiler style and gives exit status 2; argparse's own usage errors also exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .diagnostics import StepError, format_diagnostic
+
+# subcommand -> (module under step2vrml.commands, one-line help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "compile": ("compile", "compile a STEP script onto an avatar (the default command)"),
+    "inspect": ("inspect", "show an avatar's humanoid: joints, segments, sites, viewpoints"),
+    "validate": ("validate", "check files for H-Anim conformance"),
+    "check": ("check", "parse and check a STEP script without compiling it"),
+    "gallery": ("gallery", "build the static web gallery"),
+    "sign": ("sign", "turn Greek text (or subtitles) into a signed animation"),
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse's usage errors: one line, exit 2
+        self.print_usage(sys.stderr)
+        sys.stderr.write(f"step2vrml: error: {message}\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="step2vrml",
+        description="Compile STEP scripts into H-Anim VRML97/X3D animations.",
+        epilog="Run `step2vrml SCRIPT AVATAR` to compile; `step2vrml COMMAND -h` for each command.",
+    )
+    subs = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, (module, help_text) in SUBCOMMANDS.items():
+        try:
+            mod = importlib.import_module(f".commands.{module}", __package__)
+        except ModuleNotFoundError as exc:  # a command not built yet is absent, not broken
+            if exc.name and exc.name.endswith(f"commands.{module}"):
+                continue
+            raise
+        sub = subs.add_parser(name, help=help_text, description=help_text)
+        mod.add_arguments(sub)
+        sub.set_defaults(run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # `step2vrml walk.step avatar.wrl` is `step2vrml compile walk.step avatar.wrl`
+    if argv and argv[0] not in SUBCOMMANDS and argv[0] not in ("-h", "--help", "--version"):
+        argv = ["compile", *argv]
+    parser = build_parser()
+    parser.add_argument("--version", action="version", version=_version())
+    try:
+        args = parser.parse_args(argv)
+        if not getattr(args, "run", None):
+            parser.print_help(sys.stderr)
+            return 2
+        return int(args.run(args) or 0)
+    except StepError as err:
+        for diag in err.diagnostics:
+            print(format_diagnostic(diag), file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("step2vrml: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+def print_diagnostics(diagnostics) -> None:
+    """Print warnings/notes that do not stop the command (errors go through StepError)."""
+    for diag in diagnostics:
+        print(format_diagnostic(diag), file=sys.stderr)
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return f"step2vrml {version('step2vrml')}"
+    except PackageNotFoundError:
+        return "step2vrml (not installed)"

@@ -1,0 +1,21 @@
+"""Where the data folders are: a checkout's top level, or inside an installed wheel.
+
+The design card keeps `hanim_models/`, `templates/` and `gallery/` at the top
+of the repository; a wheel carries them as `step2vrml/_data/<folder>` (see
+pyproject.toml). Code asks `data_dir("hanim_models")` and never guesses paths.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+STDLIB_DIR = PACKAGE_DIR / "stdlib"
+
+
+def data_dir(name: str) -> Path:
+    """The folder `name` (hanim_models, templates, gallery) wherever this install keeps it."""
+    for candidate in (PACKAGE_DIR / "_data" / name, PACKAGE_DIR.parent / name):
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError(f"step2vrml data folder {name!r} is missing from this installation")
