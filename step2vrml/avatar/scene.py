@@ -166,9 +166,9 @@ class Route:
 
 @dataclass
 class Import:
-    """X3D `IMPORT inline.exported AS local` / `EXPORT local AS name` (kept, not interpreted)."""
+    """X3D `IMPORT inline.exported AS local`, `EXPORT local AS name`, `UNIT category name factor` (kept, not interpreted)."""
 
-    keyword: Literal["IMPORT", "EXPORT"]
+    keyword: Literal["IMPORT", "EXPORT", "UNIT"]
     text: str
     span: Span | None = field(default=None, compare=False, repr=False)
 

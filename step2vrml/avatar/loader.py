@@ -1,0 +1,101 @@
+"""An avatar file path or a shipped avatar's short name in, its scene tree and humanoids out.
+
+By extension: .wrl / .wrz / .wrl.gz (VRML97, gzip too) and .x3dv / .x3dvz
+(ClassicVRML) go to the VRML reader, .x3d / .x3dz to the X3D XML reader; any
+other extension is sniffed from the content (`<` starts XML, `#VRML` / `#X3D`
+a VRML-style file). A short name with no extension and no directory (`default`,
+`loa1`, ...) names a shipped avatar: the file `hanim_models/<name>.wrl` (or
+.x3d, .x3dv, .wrz when there is no .wrl) found through
+`step2vrml.resources.data_dir("hanim_models")`. A missing file, or a file with
+no Humanoid / HAnimHumanoid in it, is a StepError.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..diagnostics import Span, did_you_mean, fail
+from .humanoid import find_humanoids
+from .model import Humanoid
+from .scene import Scene
+
+VRML_SUFFIXES = (".wrl", ".wrz", ".wrl.gz", ".x3dv", ".x3dvz", ".x3dv.gz")
+XML_SUFFIXES = (".x3d", ".x3dz", ".x3d.gz")
+# Shipped avatar files, in order of preference when one name has several.
+SHIPPED_SUFFIXES = (".wrl", ".x3d", ".x3dv", ".wrz")
+
+
+def shipped_avatars() -> dict[str, Path]:
+    """Short name -> file of each avatar in hanim_models/ (empty when the folder is missing)."""
+    from ..resources import data_dir  # noqa: PLC0415 - keeps this module importable without data
+
+    try:
+        folder = data_dir("hanim_models")
+    except FileNotFoundError:
+        return {}
+    found: dict[str, Path] = {}
+    for suffix in SHIPPED_SUFFIXES:
+        for path in sorted(folder.glob(f"*{suffix}")):
+            found.setdefault(path.name[: -len(suffix)], path)
+    return dict(sorted(found.items()))
+
+
+def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
+    """Read an avatar (a file, or a shipped avatar's short name) and find its humanoids."""
+    path = resolve_avatar(path_or_name)
+    scene = load_scene(path)
+    humanoids = find_humanoids(scene)
+    if not humanoids:
+        raise fail(f"'{path}' has no H-Anim humanoid (no Humanoid or HAnimHumanoid node)",
+                   Span(str(path), 1, 1),
+                   hint="an avatar must be an H-Anim 1.1 (VRML97) or HAnim 2.0 (X3D) humanoid")
+    return scene, humanoids
+
+
+def resolve_avatar(path_or_name: str) -> Path:
+    """The file an avatar argument means; a StepError with suggestions when there is none."""
+    path = Path(path_or_name)
+    if path.is_file():
+        return path
+    shipped = shipped_avatars()
+    is_short_name = not path.suffix and len(path.parts) == 1
+    if is_short_name and path_or_name in shipped:
+        return shipped[path_or_name]
+    if path.exists():
+        raise fail(f"avatar '{path_or_name}' is not a file")
+    names = ", ".join(shipped) or "none"
+    if is_short_name:
+        raise fail(f"no avatar named '{path_or_name}'{did_you_mean(path_or_name, shipped)}",
+                   hint=f"shipped avatars: {names}; or give a .wrl/.x3d/.x3dv file")
+    siblings = _avatar_files(path.parent)
+    hint = did_you_mean(path.name, siblings) or did_you_mean(path.stem, shipped)
+    raise fail(f"cannot read avatar '{path_or_name}': no such file{hint}", hint=f"shipped avatars: {names}")
+
+
+def _avatar_files(folder: Path) -> list[str]:
+    try:
+        return sorted(p.name for p in folder.iterdir()
+                      if p.name.lower().endswith(VRML_SUFFIXES + XML_SUFFIXES))
+    except OSError:
+        return []
+
+
+def load_scene(path: Path) -> Scene:
+    """Parse an avatar file with the reader its extension (or, failing that, its content) calls for."""
+    from .vrml_reader import load_vrml, parse_vrml, read_text  # noqa: PLC0415 - lazy: heavy grammar
+    from .x3d_reader import load_x3d, parse_x3d, read_x3d_bytes  # noqa: PLC0415
+
+    name = path.name.lower()
+    if name.endswith(VRML_SUFFIXES):
+        return load_vrml(path)
+    if name.endswith(XML_SUFFIXES):
+        return load_x3d(path)
+    data = read_x3d_bytes(path)
+    start = data.lstrip(b"\xef\xbb\xbf \t\r\n")[:5]
+    if start.startswith(b"<"):
+        return parse_x3d(data, str(path))
+    if start.startswith((b"#VRML", b"#X3D")):
+        return parse_vrml(read_text(path), str(path))
+    raise fail(f"cannot tell what '{path}' is: neither X3D XML nor VRML text",
+               Span(str(path), 1, 1), hint="avatar files end in .wrl, .x3d or .x3dv")
+
