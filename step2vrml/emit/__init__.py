@@ -1,1 +1,42 @@
-"""emit stage."""
+"""Emit stage: an avatar scene, its humanoid and evaluated clips in; the text of one output file out.
+
+`emit(fmt, scene, humanoid, animations, options, warnings)` dispatches on the
+format name (`wrl`, `x3d`, `x3dv`, `html`, `json`); `format_for_path` picks
+the format from an output file's extension. Each format is one module with
+`emit(...)` and its `SUFFIX`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+from ..diagnostics import Diagnostic, did_you_mean, fail
+from .common import EmitOptions
+
+FORMATS: dict[str, str] = {"wrl": "vrml97", "x3d": "x3d", "x3dv": "x3dv", "html": "x3dom",
+                           "json": "json"}
+EXTENSIONS: dict[str, str] = {".wrl": "wrl", ".x3d": "x3d", ".x3dv": "x3dv", ".html": "html",
+                              ".htm": "html", ".json": "json"}
+
+
+def emitter(fmt: str):
+    """The module that writes `fmt`."""
+    module = FORMATS.get(fmt)
+    if module is None:
+        raise fail(f"unknown output format '{fmt}'{did_you_mean(fmt, FORMATS)}",
+                   hint="formats: " + ", ".join(FORMATS))
+    return importlib.import_module(f".{module}", __name__)
+
+
+def emit(fmt: str, scene, humanoid, animations, options: EmitOptions = EmitOptions(),
+         warnings: list[Diagnostic] | None = None) -> str:
+    """The output file's text in format `fmt`; conversion losses go to `warnings`."""
+    return emitter(fmt).emit(scene, humanoid, animations, options, warnings)
+
+
+def format_for_path(path: str | Path | None, default: str = "wrl") -> str:
+    """The format an output path's extension names (`.wrl` -> wrl), else `default`."""
+    if path is None or str(path) == "-":
+        return default
+    return EXTENSIONS.get(Path(path).suffix.lower(), default)

@@ -1,0 +1,45 @@
+"""step2vrml: a STEP script and an H-Anim avatar in, a standalone VRML97/X3D animation (or X3DOM page, or JSON) out.
+
+    >>> import step2vrml
+    >>> text = step2vrml.compile_script("walk.step", "default", format="x3d")
+
+`compile_script` is the whole pipeline: parse (step/parser.py), load the
+avatar (avatar/loader.py), evaluate to keyframe tracks (evaluate.py), emit
+(emit/). Imports happen inside it, so `import step2vrml` stays cheap.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["compile_script"]
+
+_EMIT_OPTIONS = {"loop", "start", "strip_animation", "title", "x3dom", "width", "height", "caption_size"}
+
+
+def compile_script(script_path_or_text, avatar, *, format: str = "wrl", **options) -> str:
+    """Compile a script (a path, or STEP text) onto `avatar` (a path, a shipped name, or
+    `(scene, humanoids)` from `load_avatar`); `options` are evaluate()'s (entry, seed, tempo,
+    objects, library, strict, name; the stdlib is the default library) and EmitOptions' fields."""
+    from .commands.compile import load_standalone_avatar, read_script
+    from .emit import EmitOptions, emit
+    from .evaluate import evaluate
+    from .step.library import stdlib_programs
+    from .step.parser import parse
+
+    emit_options = EmitOptions(**{k: options.pop(k) for k in list(options) if k in _EMIT_OPTIONS})
+    is_path = isinstance(script_path_or_text, Path) or _names_file(script_path_or_text)
+    text, filename = read_script(str(script_path_or_text)) if is_path else (script_path_or_text, "<script>")
+    scene, humanoids = avatar if isinstance(avatar, tuple) else load_standalone_avatar(str(avatar))
+    options.setdefault("library", stdlib_programs())
+    animation = evaluate(parse(text, filename), humanoids[0], **options)
+    return emit(format, scene, humanoids[0], [animation], emit_options)
+
+
+def _names_file(text: str) -> bool:
+    if "\n" in text or len(text) > 1024:  # STEP text, never a path (and too long for stat)
+        return False
+    try:
+        return Path(text).is_file()
+    except OSError:
+        return False

@@ -1,0 +1,258 @@
+"""`step2vrml SCRIPT AVATAR [-o OUT] [--format ...]`: command-line arguments in, one compiled file (or stdout) and exit status out.
+
+The format follows `--format`, else `-o`'s extension (.wrl .x3d .x3dv .html
+.json), else VRML97. Everything is read, evaluated and emitted before a byte
+is written: the output goes to stdout only after success, or atomically to
+`-o` (`output.write_output`), so a failure leaves nothing behind. The avatar
+is read once per run, however many clips there are.
+
+Clips: the SCRIPT (one clip named after the file, or one per `--entry`),
+plus each `--clip NAME=SCRIPT`; every clip gets its own TimeSensor. `--start`
+and `--loop` apply to the first clip; the others are written idle, for a
+page script to start by setting their startTime (the gallery does).
+
+Warnings (joints the avatar lacks, what a conversion left out) print to
+stderr in compiler style and do not change the exit status; `--strict` turns
+the evaluator's into errors. Errors exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..diagnostics import SOURCES, Diagnostic, fail, warning
+from ..emit import EXTENSIONS, FORMATS, format_for_path
+from ..emit.common import EmitOptions, id_part
+
+FORMAT_NAMES = tuple(FORMATS)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("script", nargs="?", metavar="SCRIPT",
+                        help="STEP script to compile ('-' reads standard input)")
+    parser.add_argument("avatar_arg", nargs="?", metavar="AVATAR",
+                        help="avatar: a .wrl/.x3d/.x3dv file or a shipped avatar's short name")
+    parser.add_argument("-a", "--avatar", dest="avatar_opt", metavar="NAME",
+                        help="the avatar, instead of the positional AVATAR")
+    parser.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    parser.add_argument("--format", choices=FORMAT_NAMES,
+                        help="output format (default: from -o's extension, else wrl)")
+    parser.add_argument("--loop", action=argparse.BooleanOptionalAction, default=True,
+                        help="loop the animation (default: --loop)")
+    parser.add_argument("--start", choices=("load", "click"), default="load",
+                        help="start on load, or when the avatar is clicked (default: load)")
+    parser.add_argument("--tempo", type=float, metavar="N", help="tempo in beats per minute (default 60: a beat is one second; 120 plays twice as fast)")
+    parser.add_argument("--seed", type=int, default=0, metavar="N",
+                        help="seed for choice() (default: 0)")
+    parser.add_argument("--entry", action="append", default=[], metavar="NAME",
+                        help="compile this script (or action) instead of the top-level actions; "
+                             "repeat for one clip per entry")
+    parser.add_argument("--clip", action="append", default=[], metavar="NAME=SCRIPT",
+                        help="add a named clip compiled from another script (repeatable)")
+    parser.add_argument("--strip-animation", action="store_true",
+                        help="remove the avatar's own TimeSensors, interpolators, Scripts and ROUTEs")
+    parser.add_argument("--object", action="append", default=[], metavar="NAME=X,Y,Z",
+                        help="a world object's position in metres (repeatable)")
+    parser.add_argument("--no-stdlib", action="store_true", help="do not load the standard library")
+    parser.add_argument("-I", dest="include", action="append", default=[], metavar="DIR",
+                        help="also load the .step files of DIR (or one file); repeatable")
+    parser.add_argument("--strict", action="store_true",
+                        help="make warnings about the script (unknown joints...) errors")
+    parser.add_argument("--x3dom", metavar="URL|DIR",
+                        help="html: link X3DOM from URL, or copy x3dom.js/x3dom.css from DIR "
+                             "beside the page (default: expect them beside the page)")
+    parser.add_argument("--title", help="html: the page title (default: the clip names)")
+
+
+@dataclass
+class ClipSource:
+    """One clip to compile: its name, the script it comes from, and the entry action (or None)."""
+
+    name: str
+    script: str  # a path, or "-" for standard input
+    entry: str | None = None
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..cli import print_diagnostics
+
+    avatar, scripts = _positionals(args)
+    fmt = args.format or format_for_path(args.output)
+    _check_destination(args, fmt)
+    clips = _clip_sources(scripts, args)
+    scene, humanoids = load_standalone_avatar(avatar)
+    humanoid = humanoids[0]
+    notes: list[Diagnostic] = []
+    if len(humanoids) > 1:
+        notes.append(warning(f"the avatar has {len(humanoids)} humanoids; animating the first, "
+                             f"'{humanoid.name}'"))
+    animations = _evaluate(clips, humanoid, args)
+    for animation in animations:
+        notes.extend(animation.warnings)
+    options = EmitOptions(loop=args.loop, start=args.start, strip_animation=args.strip_animation,
+                          title=args.title, x3dom=args.x3dom)
+    from ..emit import emit
+
+    text = emit(fmt, scene, humanoid, animations, options, notes)
+    print_diagnostics(notes)
+    from ..output import write_output
+
+    if fmt == "html":
+        _copy_x3dom(args)
+    write_output(text, args.output)
+    return 0
+
+
+def _positionals(args: argparse.Namespace) -> tuple[str, list[str]]:
+    """(avatar, scripts) from `SCRIPT AVATAR`, `-a NAME SCRIPT` or `--clip ... AVATAR`."""
+    given = [p for p in (args.script, args.avatar_arg) if p is not None]
+    if args.avatar_opt is not None:
+        if len(given) > 1:
+            raise fail(f"the avatar is given twice: '-a {args.avatar_opt}' and '{given[1]}'",
+                       hint="use either `SCRIPT AVATAR` or `-a AVATAR SCRIPT`")
+        return args.avatar_opt, given
+    if len(given) == 2:
+        return given[1], [given[0]]
+    if len(given) == 1 and args.clip:
+        return given[0], []
+    if not given:
+        raise fail("no script and no avatar given", hint="usage: step2vrml SCRIPT AVATAR [-o OUT]")
+    raise fail(f"no avatar given for '{given[0]}'",
+               hint="usage: step2vrml SCRIPT AVATAR, or -a AVATAR (e.g. -a default)")
+
+
+def _clip_sources(scripts: list[str], args: argparse.Namespace) -> list[ClipSource]:
+    clips: list[ClipSource] = []
+    for script in scripts:
+        stem = "clip" if script == "-" else Path(script).name.split(".")[0]
+        if args.entry:
+            clips += [ClipSource(_clip_name(_entry_name(e)), script, e) for e in args.entry]
+        else:
+            clips.append(ClipSource(_clip_name(stem), script))
+    for spec in args.clip:
+        name, sep, script = spec.partition("=")
+        if not sep or not name.strip() or not script.strip():
+            raise fail(f"--clip '{spec}': expected NAME=SCRIPT, e.g. --clip wave=wave.step")
+        clips.append(ClipSource(_clip_name(name.strip()), script.strip()))
+    if not clips:
+        raise fail("no script to compile", hint="give SCRIPT, or --clip NAME=SCRIPT")
+    seen: set[str] = set()
+    for clip in clips:
+        if clip.name in seen:
+            raise fail(f"two clips are named '{clip.name}'", hint="name each --clip differently")
+        seen.add(clip.name)
+    return clips
+
+
+def _entry_name(entry: str) -> str:
+    return entry.split("(", 1)[0].strip() or "entry"
+
+
+def _clip_name(text: str) -> str:
+    name = id_part(text)
+    return f"c{name}" if name[0].isdigit() else name
+
+
+def load_standalone_avatar(avatar: str):
+    """The avatar's scene with its Inline'd files pulled in, and its humanoids (found after inlining)."""
+    from ..avatar.humanoid import find_humanoids
+    from ..avatar.inline import resolve_inlines
+    from ..avatar.loader import load_avatar
+
+    scene, humanoids = load_avatar(avatar)
+    if any(n.type == "Inline" for n in scene.nodes()):
+        scene = resolve_inlines(scene, Path(scene.filename).parent)
+        humanoids = find_humanoids(scene) or humanoids
+    return scene, humanoids
+
+
+def read_script(script: str) -> tuple[str, str]:
+    """(text, file name) of a script path, or of standard input for '-'."""
+    if script == "-":
+        return sys.stdin.read(), "<stdin>"
+    path = Path(script)
+    try:
+        return path.read_text(encoding="utf-8"), str(path)
+    except FileNotFoundError:
+        raise fail(f"cannot read script '{script}': no such file") from None
+    except IsADirectoryError:
+        raise fail(f"cannot read script '{script}': it is a folder") from None
+    except UnicodeDecodeError as exc:
+        raise fail(f"cannot read script '{script}': not UTF-8 text (byte 0x{exc.object[exc.start]:02x} "
+                   f"at offset {exc.start})") from None
+    except OSError as exc:
+        raise fail(f"cannot read script '{script}': {exc.strerror or exc}") from None
+
+
+def _evaluate(clips: list[ClipSource], humanoid, args: argparse.Namespace):
+    from ..evaluate import evaluate
+    from ..step.library import load_programs, stdlib_programs
+    from ..step.parser import parse
+
+    library = ([] if args.no_stdlib else stdlib_programs()) + load_programs(args.include)
+    objects = dict(_object(spec) for spec in args.object)
+    programs: dict[str, object] = {}
+    animations = []
+    for clip in clips:
+        if clip.script not in programs:
+            text, filename = read_script(clip.script)
+            SOURCES.add(filename, text)
+            programs[clip.script] = parse(text, filename)
+        animations.append(evaluate(programs[clip.script], humanoid, entry=clip.entry, seed=args.seed,
+                                   tempo=args.tempo, objects=objects, library=library,
+                                   strict=args.strict, name=clip.name))
+    return animations
+
+
+def _object(spec: str) -> tuple[str, tuple[float, float, float]]:
+    name, sep, coords = spec.partition("=")
+    parts = coords.split(",")
+    try:
+        if not sep or not name.strip() or len(parts) != 3:
+            raise ValueError
+        return name.strip(), tuple(float(p) for p in parts)
+    except ValueError:
+        raise fail(f"--object '{spec}': expected NAME=X,Y,Z in metres, e.g. --object ball=0.3,1.2,0.4") \
+            from None
+
+
+def _check_destination(args: argparse.Namespace, fmt: str) -> None:
+    """Fail before any work when the output cannot be written where asked."""
+    if args.output and args.output != "-":
+        folder = Path(args.output).parent
+        if not folder.is_dir():
+            raise fail(f"cannot write '{args.output}': the folder '{folder}' does not exist")
+        suffix = Path(args.output).suffix.lower()
+        if args.format and suffix in EXTENSIONS and EXTENSIONS[suffix] != args.format:
+            raise fail(f"--format {args.format} does not match the output's extension '{suffix}'",
+                       hint=f"write to a .{args.format} file, or leave --format out")
+    if fmt == "html" and args.x3dom and not _is_url(args.x3dom):
+        folder = Path(args.x3dom)
+        missing = [n for n in ("x3dom.js", "x3dom.css") if not (folder / n).is_file()]
+        if missing:
+            raise fail(f"--x3dom '{args.x3dom}': no {' or '.join(missing)} in that folder",
+                       hint="give the folder of the x3dom npm package (node_modules/x3dom) or a URL")
+        if not args.output or args.output == "-":
+            raise fail("--x3dom DIR copies the player beside the page: give the page's path with -o")
+
+
+def _is_url(text: str) -> bool:
+    from ..emit.x3dom import is_url
+
+    return is_url(text)
+
+
+def _copy_x3dom(args: argparse.Namespace) -> None:
+    """Copy x3dom.js and x3dom.css from --x3dom DIR beside the page (atomically, like the page)."""
+    if not args.x3dom or _is_url(args.x3dom):
+        return
+    from ..output import write_output
+
+    target = Path(args.output).parent
+    for name in ("x3dom.js", "x3dom.css"):
+        source = Path(args.x3dom) / name
+        if source.resolve() != (target / name).resolve():
+            write_output(source.read_bytes(), target / name)

@@ -1,0 +1,189 @@
+"""Animations and the DEF names they drive in; the TimeSensors, interpolators, caption displays and ROUTEs that play them out.
+
+The nodes are encoding-neutral scene-tree nodes (`avatar/scene.py`); the
+writers spell them in VRML97, ClassicVRML or XML. Per clip:
+
+- `step2vrml_<clip>_Timer` TimeSensor (cycleInterval = duration). It is
+  written idle (`startTime 0 stopTime 1`: the stop time lies in the past, and
+  a later startTime makes the stop time ignored), so it starts at phase 0
+  when an event sets its startTime, not at whatever phase 1970 gives it;
+- one `step2vrml_<clip>_<joint>_Rot` OrientationInterpolator per track ->
+  the joint's `set_rotation`; `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
+  node (travel and turns in the scene), `..._Root_Pos` -> HumanoidRoot
+  (motion within the body's frame);
+- per caption a Transform (`..._Caption<i>`) holding a Billboard with Text,
+  hidden by scale 0 outside its time window: a PositionInterpolator with step
+  keys drives its scale from the clip's Timer, so no Script is needed.
+
+One starter per file sets the first clip's startTime: on load, a TimeSensor
+that becomes active as the world loads (VRML97: its `cycleTime`; X3D: its
+`isActive` through a TimeTrigger, because X3DOM stamps cycleTime with the
+cycle's nominal start instead of the load time); on click, a TouchSensor the
+caller puts beside the humanoid (`touchTime`). Further clips stay idle until a
+page script sets their startTime (the gallery does).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ..avatar.scene import Node, NodeList, Route
+from ..motion.tracks import Animation, Caption, PositionTrack, RotationTrack
+from .common import (
+    TIME_DECIMALS, EmitOptions, Names, id_part, key_items, number, numbers, position_items,
+    rotation_items, vals,
+)
+
+Starter = Literal["cycleTime", "TimeTrigger"]
+LOADER_CYCLE = 10**12  # seconds: the load-time starter never begins a second cycle
+CAPTION_COLOR = (1, 0.8, 0.2)  # amber: readable on the black and the white default backgrounds
+
+
+@dataclass
+class Targets:
+    """The DEF names the animation drives, and where captions go (world coordinates, metres)."""
+
+    joints: dict[str, str]  # joint `name` (track key) -> DEF name of its Joint / HAnimJoint node
+    humanoid: str  # DEF name of the node whose translation/rotation move the whole body
+    root: str | None  # DEF name of the HumanoidRoot joint; None when the humanoid has none
+    caption_position: tuple[float, float, float] = (0.0, 2.0, 0.0)  # above-left of the head
+    caption_size: float = 0.09  # text height, metres
+
+
+@dataclass
+class Parts:
+    """What `build_parts` makes: nodes to add at the top level, their ROUTEs, the touch sensor."""
+
+    nodes: list[Node] = field(default_factory=list)
+    routes: list[Route] = field(default_factory=list)
+    touch: Node | None = None  # start-on-click TouchSensor; goes in a Group beside the humanoid
+    timers: list[str] = field(default_factory=list)  # Timer DEF name per clip, in clip order
+
+
+def node(type_: str, def_name: str | None = None, **fields) -> Node:
+    return Node(type_, dict(fields), def_name=def_name)
+
+
+def build_parts(animations: list[Animation], targets: Targets, names: Names,
+                options: EmitOptions, starter: Starter) -> Parts:
+    """Nodes and ROUTEs for every clip, plus the starter of the first clip."""
+    parts = Parts()
+    for animation in animations:
+        group, routes, timer = _clip(animation, targets, names, options)
+        parts.nodes.append(group)
+        parts.routes.extend(routes)
+        parts.timers.append(timer)
+    if parts.timers:
+        _starter(parts, names, options, starter)
+    return parts
+
+
+def _clip(animation: Animation, targets: Targets, names: Names,
+          options: EmitOptions) -> tuple[Node, list[Route], str]:
+    prefix = f"step2vrml_{id_part(animation.name)}"
+    timer = names.fresh(f"{prefix}_Timer")
+    duration = animation.duration
+    children: list[Node] = [node(
+        "TimeSensor", timer,
+        cycleInterval=vals([number(duration, TIME_DECIMALS)]),
+        loop=vals([bool(options.loop)]),
+        startTime=vals([0]), stopTime=vals([1]),
+    )]
+    routes: list[Route] = []
+
+    def drive(interp: Node, target: str, target_field: str) -> None:
+        children.append(interp)
+        routes.append(Route(timer, "fraction_changed", interp.def_name, "set_fraction"))
+        routes.append(Route(interp.def_name, "value_changed", target, target_field))
+
+    for joint, track in animation.tracks.items():
+        target = targets.joints.get(joint)
+        if target is not None:
+            drive(_orientation(names.fresh(f"{prefix}_{id_part(joint)}_Rot"), track, duration),
+                  target, "set_rotation")
+    if animation.translation is not None:
+        drive(_position(names.fresh(f"{prefix}_Body_Pos"), animation.translation, duration),
+              targets.humanoid, "set_translation")
+    if animation.body_rotation is not None:
+        drive(_orientation(names.fresh(f"{prefix}_Body_Rot"), animation.body_rotation, duration),
+              targets.humanoid, "set_rotation")
+    if animation.root_translation is not None and targets.root is not None:
+        drive(_position(names.fresh(f"{prefix}_Root_Pos"), animation.root_translation, duration),
+              targets.root, "set_translation")
+    for i, caption in enumerate(animation.captions, 1):
+        display, show = _caption(names.fresh(f"{prefix}_Caption{i}"), caption, duration, targets)
+        children.append(display)
+        drive(show, display.def_name, "set_scale")
+    group = node("Group", names.fresh(f"{prefix}_Clip"), children=NodeList(children))
+    return group, routes, timer
+
+
+def _orientation(def_name: str, track: RotationTrack, duration: float) -> Node:
+    return node("OrientationInterpolator", def_name,
+                key=vals(key_items(track.times, duration), True),
+                keyValue=vals(rotation_items(track.rotations), True))
+
+
+def _position(def_name: str, track: PositionTrack, duration: float) -> Node:
+    return node("PositionInterpolator", def_name,
+                key=vals(key_items(track.times, duration), True),
+                keyValue=vals(position_items(track.positions), True))
+
+
+def _caption(def_name: str, caption: Caption, duration: float,
+             targets: Targets) -> tuple[Node, Node]:
+    """The hidden caption Transform and the step interpolator that shows it in its window."""
+    size = number(targets.caption_size, 4)
+    text = node("Text", None,
+                string=vals(caption.text.splitlines() or [""], True),
+                fontStyle=node("FontStyle", None, size=vals([size]),
+                               justify=vals(["MIDDLE", "MIDDLE"], True)))
+    look = node("Appearance", None, material=node(
+        "Material", None, diffuseColor=vals([0, 0, 0]), emissiveColor=vals(CAPTION_COLOR)))
+    shape = node("Shape", None, appearance=look, geometry=text)
+    display = node("Transform", def_name,
+                   translation=vals(numbers(targets.caption_position, 4)),
+                   scale=vals([0, 0, 0]),
+                   children=NodeList([node("Billboard", None, children=NodeList([shape]))]))
+    keys, shown = _window(caption.start / duration, caption.end / duration)
+    values = [v for s in shown for v in ((1, 1, 1) if s else (0, 0, 0))]
+    show = node("PositionInterpolator", f"{def_name}_Show",
+                key=vals(numbers(keys, 5), True), keyValue=vals(values, True))
+    return display, show
+
+
+def _window(start: float, end: float) -> tuple[list[float], list[bool]]:
+    """Step keys (fractions) and visibility that show a caption from `start` to `end`."""
+    start, end = float(np.clip(start, 0, 1)), float(np.clip(end, 0, 1))
+    keys, shown = [0.0], [start <= 0]
+    if start > 0:
+        keys += [start, start]
+        shown += [False, True]
+    if end < 1:
+        keys += [end, end]
+        shown += [True, False]
+    keys.append(1.0)
+    shown.append(end >= 1)
+    return keys, shown
+
+
+def _starter(parts: Parts, names: Names, options: EmitOptions, starter: Starter) -> None:
+    first = parts.timers[0]
+    if options.start == "click":
+        touch = names.fresh("step2vrml_Touch")
+        parts.touch = node("TouchSensor", touch)
+        parts.routes.insert(0, Route(touch, "touchTime", first, "set_startTime"))
+        return
+    loader = names.fresh("step2vrml_Loader")
+    parts.nodes.append(node("TimeSensor", loader, cycleInterval=vals([LOADER_CYCLE]),
+                            loop=vals([True])))
+    if starter == "cycleTime":
+        parts.routes.insert(0, Route(loader, "cycleTime", first, "set_startTime"))
+        return
+    trigger = names.fresh("step2vrml_Start")
+    parts.nodes.append(node("TimeTrigger", trigger))
+    parts.routes[:0] = [Route(loader, "isActive", trigger, "set_boolean"),
+                        Route(trigger, "triggerTime", first, "set_startTime")]

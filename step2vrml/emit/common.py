@@ -1,0 +1,145 @@
+"""Shared emitter pieces: options in; compact numbers, VRML axis-angle keys and collision-free DEF names out.
+
+Precision of everything the emitters write (one rule for every encoding, so
+files are small and byte-identical for identical inputs):
+
+- rotations (axis components and angle) to 4 decimals: an angle error of at
+  most 5e-5 rad, ~0.003 degrees (a step of 1e-4 rad is ~0.006 degrees);
+- translations to 4 decimals (0.1 mm);
+- interpolator keys (fractions of the clip) to 5 decimals (10 us per second
+  of clip); times in seconds (JSON) to 5 decimals as well;
+- trailing zeros dropped, integral values written without a point, `-0` as `0`.
+
+Quaternions (w, x, y, z) become SFRotation (x, y, z, angle) only here: the
+w >= 0 representative, so the angle is in [0, pi]; the identity is `0 0 1 0`.
+Taking w >= 0 may flip a key's sign, which is harmless: both players
+interpolate OrientationInterpolator keys along the shortest arc, and the
+evaluator already keeps neighbouring keys within a half turn of each other.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Iterable, Literal
+
+import numpy as np
+
+from ..avatar.scene import Scene, Values
+
+ROTATION_DECIMALS = 4
+POSITION_DECIMALS = 4
+KEY_DECIMALS = 5
+TIME_DECIMALS = 5
+SCALAR_DECIMALS = 4  # cycleInterval and other seconds/size scalars
+
+Start = Literal["load", "click"]
+
+
+@dataclass(frozen=True)
+class EmitOptions:
+    """How the compiled file plays; the same for every encoding."""
+
+    loop: bool = True  # TimeSensor.loop of the started clip (the others loop alike)
+    start: Start = "load"  # "load": plays when the file loads; "click": a touch on the body starts it
+    strip_animation: bool = False  # drop the avatar's own TimeSensors, interpolators, Scripts, ROUTEs
+    title: str | None = None  # page / WorldInfo title; None: from the clip names
+    x3dom: str | None = None  # X3DOM page: None or a folder -> x3dom.js/.css beside the page; a URL -> linked there
+    width: int = 640  # X3DOM page: canvas size in CSS pixels
+    height: int = 480
+    caption_size: float | None = None  # caption text height in metres; None: 5 % of the avatar's height
+
+
+def number(value: float, decimals: int) -> int | float:
+    """`value` rounded to `decimals`, as an int when integral (so it is written without '.0')."""
+    r = round(float(value), decimals)
+    if r == int(r) and abs(r) < 1e15:
+        return int(r)  # also turns -0.0 into 0
+    return r
+
+
+def numbers(values: Iterable[float], decimals: int) -> list[int | float]:
+    return [number(v, decimals) for v in values]
+
+
+def axis_angles(quaternions: np.ndarray) -> np.ndarray:
+    """(n, 4) unit quaternions w x y z -> (n, 4) axis-angle x y z angle, angle in [0, pi]."""
+    q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
+    q = np.where(q[:, :1] < 0, -q, q)
+    vec = q[:, 1:]
+    sin_half = np.linalg.norm(vec, axis=1)
+    angle = 2.0 * np.arctan2(sin_half, np.clip(q[:, 0], -1.0, 1.0))
+    out = np.zeros((len(q), 4))
+    out[:, 2] = 1.0  # identity -> 0 0 1 0
+    moving = sin_half > 1e-12
+    out[moving, :3] = vec[moving] / sin_half[moving, None]
+    out[moving, 3] = angle[moving]
+    # A rotation that rounds to angle 0 is written as the canonical identity.
+    still = np.round(out[:, 3], ROTATION_DECIMALS) == 0
+    out[still] = (0.0, 0.0, 1.0, 0.0)
+    return out
+
+
+def rotation_items(quaternions: np.ndarray) -> list[int | float]:
+    """Flat SFRotation numbers for an MFRotation keyValue."""
+    return numbers(axis_angles(quaternions).ravel(), ROTATION_DECIMALS)
+
+
+def position_items(positions: np.ndarray) -> list[int | float]:
+    return numbers(np.asarray(positions, dtype=float).ravel(), POSITION_DECIMALS)
+
+
+def key_items(times: np.ndarray, duration: float) -> list[int | float]:
+    """Interpolator keys: times as fractions of the clip, clipped to [0, 1]."""
+    fractions = np.clip(np.asarray(times, dtype=float) / duration, 0.0, 1.0)
+    return numbers(fractions, KEY_DECIMALS)
+
+
+def vals(items: Iterable, bracketed: bool = False) -> Values:
+    return Values(list(items), bracketed=bracketed)
+
+
+_ID_BAD = re.compile(r"[^A-Za-z0-9_]")
+
+
+def id_part(text: str) -> str:
+    """`text` made safe inside a DEF name in every encoding (VRML identifier and XML ID)."""
+    cleaned = _ID_BAD.sub("_", text) or "x"
+    return cleaned
+
+
+class Names:
+    """DEF names in use in a scene; `fresh` hands out new ones that collide with none."""
+
+    def __init__(self, taken: Iterable[str] = ()) -> None:
+        self.taken: set[str] = set(taken)
+
+    @classmethod
+    def of(cls, scene: Scene) -> "Names":
+        """Every DEF name of the scene graph and of PROTO bodies (kept apart to be safe)."""
+        names = cls(n.def_name for n in scene.nodes() if n.def_name)
+        for proto in scene.protos().values():
+            for st in getattr(proto, "body", ()):
+                for node in getattr(st, "walk", lambda: ())():
+                    if node.def_name:
+                        names.taken.add(node.def_name)
+        return names
+
+    def fresh(self, base: str) -> str:
+        """`base`, or `base_2`, `base_3`... whichever is free first; reserved from now on."""
+        base = id_part(base)
+        if base[0].isdigit():
+            base = "_" + base
+        name, n = base, 1
+        while name in self.taken:
+            n += 1
+            name = f"{base}_{n}"
+        self.taken.add(name)
+        return name
+
+
+def clip_list(animations) -> list:
+    """One Animation or a sequence of them, as a list."""
+    if isinstance(animations, (list, tuple)):
+        return list(animations)
+    return [animations]
