@@ -1,0 +1,298 @@
+"""Greek text (or timed subtitle cues) and a humanoid in, a signed GSL utterance out: the plan of signs and fingerspelled words, the STEP program, the Animation and a per-cue report.
+
+- Normalisation (`normalize_words`): NFD, combining accents (tonos,
+  dialytika) stripped, lower case, final sigma to sigma, punctuation removed;
+  the lexicon's keys are normalised the same way.
+- Lookup (`plan_words`): at each word the longest lexicon key (in words)
+  wins, so multi-word entries come first; a word with no entry is
+  fingerspelled (`fingerspell/3`, stdlib/gsl/alphabet.step).
+- Co-articulation is the scripts' own: each sign starts with `place_moving`
+  from wherever the hand is, its time growing with the distance, so there
+  is no return to rest between signs; `sign_rest` only at the end (the
+  avatar starts at rest).
+- `--speed` is the evaluator's tempo (60 x speed beats per minute): every
+  duration of the signs is in beats.
+- Subtitles (`fit_cues`): each cue's items are measured at speed 1 (one
+  evaluation with a caption before each item gives its duration); a cue
+  whose signing exceeds its window is compressed (a faster tempo for that
+  cue, by at most MAX_COMPRESSION), and when that is not enough the
+  lowest-priority items are dropped (function words first, then by the
+  lexicon's priority, later items before earlier ones on ties) until it fits.
+  The final program waits for each cue's start and sets each cue's tempo.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+import unicodedata
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+from .avatar.model import Humanoid
+from .diagnostics import SOURCES, fail
+from .motion.tracks import Animation
+from .resources import STDLIB_DIR
+from .srt import Cue
+
+GSL_DIR = STDLIB_DIR / "gsl"
+MAX_COMPRESSION = 1.6  # signing may be played at most this much faster to fit a cue
+HAND = "right"  # the dominant hand
+_PUNCT = re.compile(r"[^\w\s]|_", re.UNICODE)
+
+
+# ---------------------------------------------------------------- normalisation
+
+
+def normalize(text: str) -> str:
+    """Accents stripped, lower case, final sigma as sigma, punctuation removed, spaces collapsed."""
+    decomposed = unicodedata.normalize("NFD", text)
+    stripped = "".join(c for c in decomposed if not unicodedata.combining(c))
+    lowered = unicodedata.normalize("NFC", stripped).lower().replace("ς", "σ")
+    return " ".join(_PUNCT.sub(" ", lowered).split())
+
+
+def normalize_words(text: str) -> list[str]:
+    return normalize(text).split()
+
+
+# ---------------------------------------------------------------- the lexicon
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One sign of lexicon.toml / lexicon.step."""
+
+    gloss: str  # the id: sign(H, gloss) in lexicon.step
+    greek: str
+    english: str
+    keys: tuple[tuple[str, ...], ...]  # normalised word sequences that mean this sign
+    sources: tuple[str, ...]  # gsl-reference.md ids, e.g. ("S10",)
+    certainty: str  # verified | partial | unverified
+    priority: int  # 1 (dropped first) .. 5
+    function_word: bool
+    description: str
+
+
+@dataclass
+class Lexicon:
+    entries: dict[str, Entry]  # by gloss
+    index: dict[tuple[str, ...], str]  # normalised key -> gloss
+    function_words: frozenset[str]  # normalised
+    longest: int  # the most words in a key
+
+    @classmethod
+    def load(cls, path: Path | None = None) -> "Lexicon":
+        path = path or GSL_DIR / "lexicon.toml"
+        text = path.read_text(encoding="utf-8")
+        SOURCES.add(str(path), text)
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise fail(f"cannot read the lexicon {path}: {exc}") from None
+        entries: dict[str, Entry] = {}
+        index: dict[tuple[str, ...], str] = {}
+        for gloss, d in data.get("signs", {}).items():
+            keys = tuple(tuple(normalize_words(k)) for k in d.get("keys", []))
+            entries[gloss] = Entry(gloss, d["greek"], d["english"], keys, tuple(d.get("sources", [])),
+                                   d["certainty"], int(d.get("priority", 3)),
+                                   bool(d.get("function_word", False)), d.get("description", ""))
+            for key in keys:
+                index.setdefault(key, gloss)
+        words = frozenset(normalize(w) for w in data.get("function_words", {}).get("words", []))
+        return cls(entries, index, words, max((len(k) for k in index), default=1))
+
+
+# ---------------------------------------------------------------- planning
+
+
+@dataclass
+class Item:
+    """One unit of the utterance: a lexicon sign, or a fingerspelled word."""
+
+    kind: str  # "sign" or "spell"
+    value: str  # the gloss, or the normalised word to spell
+    words: tuple[str, ...]  # the text's words it stands for
+    priority: int  # 0 = a function word (dropped first)
+    certainty: str  # the sign's, or "fingerspelled"
+    duration: float = 0.0  # seconds at speed 1, filled by measuring
+
+    def action(self, h: str = "h") -> str:
+        if self.kind == "sign":
+            return f"sign({h}, {self.value})"
+        return f"fingerspell({h}, {HAND}, '{self.value}')"
+
+    def label(self, lexicon: Lexicon) -> str:
+        if self.kind == "sign":
+            entry = lexicon.entries[self.value]
+            return f"{normalize(entry.greek).upper()} ({self.certainty})"
+        return "-".join(self.value) + " (fingerspelled)"
+
+
+def plan_words(words: Sequence[str], lexicon: Lexicon) -> list[Item]:
+    """Longest lexicon key first at each word; unknown words fingerspelled."""
+    items: list[Item] = []
+    i = 0
+    while i < len(words):
+        for n in range(min(lexicon.longest, len(words) - i), 0, -1):
+            gloss = lexicon.index.get(tuple(words[i:i + n]))
+            if gloss is not None:
+                e = lexicon.entries[gloss]
+                priority = 0 if e.function_word else e.priority
+                items.append(Item("sign", gloss, tuple(words[i:i + n]), priority, e.certainty))
+                i += n
+                break
+        else:
+            word = words[i]
+            spellable = "".join(c for c in word if "α" <= c <= "ω")
+            if spellable:
+                priority = 0 if word in lexicon.function_words else 1
+                items.append(Item("spell", spellable, (word,), priority, "fingerspelled"))
+            i += 1
+    return items
+
+
+def plan_text(text: str, lexicon: Lexicon) -> list[Item]:
+    return plan_words(normalize_words(text), lexicon)
+
+
+# ---------------------------------------------------------------- programs and evaluation
+
+
+def program_text(actions: Sequence[str], comment: str = "") -> str:
+    """A STEP program: the actions in one sequence, then back to rest."""
+    body = ",\n    ".join([*actions, "sign_rest(h)"])
+    head = f"% {comment}\n" if comment else ""
+    return f"{head}seq([\n    {body}\n]).\n"
+
+
+def gsl_library() -> list:
+    """The GSL scripts (stdlib/gsl/*.step) before the standard library."""
+    from .step.library import load_programs, stdlib_programs
+
+    return load_programs([GSL_DIR]) + stdlib_programs()
+
+
+def run_program(text: str, humanoid: Humanoid, *, speed: float = 1.0, name: str = "sign") -> Animation:
+    from .evaluate import evaluate
+    from .step.parser import parse
+
+    if not speed > 0:
+        raise fail(f"--speed must be a positive number, not {speed:g}")
+    SOURCES.add("<sign>", text)
+    return evaluate(parse(text, "<sign>"), humanoid, tempo=60.0 * speed, library=gsl_library(), name=name)
+
+
+def _quote(text: str) -> str:
+    return "'" + text.replace("\\", "\\\\").replace("'", "\\'") + "'"
+
+
+def measure(items: Sequence[Item], humanoid: Humanoid) -> None:
+    """Each item's duration in seconds at speed 1, in context (one evaluation, a caption per item)."""
+    if not items:
+        return
+    actions = []
+    for i, item in enumerate(items):
+        actions += [f"speak({_quote(f'#{i}')})", item.action()]
+    anim = run_program(program_text(actions + ["speak('#end')"]), humanoid, name="measure")
+    starts = {c.text: c.start for c in anim.captions}
+    for i, item in enumerate(items):
+        item.duration = starts[f"#{i + 1}" if i + 1 < len(items) else "#end"] - starts[f"#{i}"]
+
+
+# ---------------------------------------------------------------- subtitles
+
+
+@dataclass
+class CueReport:
+    """What fitting did to one cue."""
+
+    cue: Cue
+    items: list[Item]  # kept, in order
+    dropped: list[Item] = field(default_factory=list)
+    needed: float = 0.0  # seconds the cue's signing takes at the requested speed
+    compression: float = 1.0  # extra speed factor applied to this cue (1 = none)
+
+    def line(self, lexicon: Lexicon) -> str:
+        head = f"cue {self.cue.index} ({self.cue.start:.2f}-{self.cue.end:.2f} s, {self.cue.window:.2f} s)"
+        what = f"signing takes {self.needed:.2f} s"
+        if self.compression > 1.0 + 1e-9:
+            what += f"; compressed x{self.compression:.2f}"
+        if self.dropped:
+            what += "; dropped " + ", ".join(" ".join(d.words) for d in self.dropped)
+        if self.compression <= 1.0 + 1e-9 and not self.dropped:
+            what += "; fits"
+        return f"{head}: {what}"
+
+
+def _drop_order(items: Sequence[Item]) -> list[int]:
+    """Indices in the order they are dropped: lowest priority first, later first on ties."""
+    return sorted(range(len(items)), key=lambda i: (items[i].priority, -i))
+
+
+def fit_cue(cue: Cue, items: list[Item], speed: float, max_compression: float = MAX_COMPRESSION) -> CueReport:
+    """Compress up to max_compression, then drop lowest-priority items until the cue's signing fits."""
+    report = CueReport(cue, list(items))
+    report.needed = sum(i.duration for i in items) / speed
+    kept = list(items)
+    for index in _drop_order(items):
+        total = sum(i.duration for i in kept) / speed
+        if total <= cue.window * max_compression or len(kept) <= 1:
+            break
+        kept.remove(items[index])
+        report.dropped.append(items[index])
+    total = sum(i.duration for i in kept) / speed
+    report.items = kept
+    report.compression = max(1.0, total / cue.window) if cue.window > 0 else 1.0
+    report.compression = min(report.compression, max_compression)
+    return report
+
+
+@dataclass
+class SignResult:
+    """The utterance: what was signed, as STEP text and as an Animation."""
+
+    items: list[Item]  # everything planned (with durations when subtitles were fitted)
+    program: str  # the STEP program evaluated
+    animation: Animation
+    cues: list[CueReport] = field(default_factory=list)
+
+
+def sign_text(text: str, humanoid: Humanoid, *, speed: float = 1.0, lexicon: Lexicon | None = None) -> SignResult:
+    """Sign a Greek text on the humanoid: lexicon signs, fingerspelling for unknown words."""
+    lexicon = lexicon or Lexicon.load()
+    items = plan_text(text, lexicon)
+    if not items:
+        raise fail(f"nothing to sign in {text!r}: no Greek word in it")
+    actions = []
+    for item in items:
+        actions += [f"speak({_quote(item.label(lexicon))})", item.action()]
+    program = program_text(actions, f"step2vrml sign: {' '.join(normalize_words(text))}")
+    return SignResult(items, program, run_program(program, humanoid, speed=speed))
+
+
+def sign_cues(cues: Sequence[Cue], humanoid: Humanoid, *, speed: float = 1.0,
+              lexicon: Lexicon | None = None, max_compression: float = MAX_COMPRESSION) -> SignResult:
+    """Sign subtitle cues, each in its time window (compressed, then pruned, as fit_cue says)."""
+    lexicon = lexicon or Lexicon.load()
+    planned = [plan_text(c.text, lexicon) for c in cues]
+    everything = [item for items in planned for item in items]
+    if not everything:
+        raise fail("nothing to sign: the subtitles have no Greek word")
+    measure(everything, humanoid)
+    reports = [fit_cue(c, items, speed, max_compression) for c, items in zip(cues, planned)]
+    actions: list[str] = []
+    clock = 0.0  # estimated seconds
+    for report in reports:
+        gap = report.cue.start - clock
+        if gap > 1e-3:
+            actions.append(f"wait(time({gap:.3f}, second))")
+            clock = report.cue.start
+        actions.append(f"set_tempo({60.0 * report.compression:.4f})")
+        for item in report.items:
+            actions += [f"speak({_quote(item.label(lexicon))})", item.action()]
+        clock += sum(i.duration for i in report.items) / (speed * report.compression)
+    actions.append("set_tempo(60)")
+    program = program_text(actions, f"step2vrml sign --srt: {len(cues)} cues")
+    return SignResult(everything, program, run_program(program, humanoid, speed=speed), reports)

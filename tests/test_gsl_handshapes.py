@@ -1,0 +1,170 @@
+"""The GSL handshape library and manual alphabet: finger angles by forward kinematics, palm orientation, every avatar."""
+
+from __future__ import annotations
+
+import functools
+import math
+import re
+
+import numpy as np
+import pytest
+
+from conftest import CORPUS
+from step2vrml.avatar.loader import load_avatar
+from step2vrml.motion import quat
+from step2vrml.motion.kinematics import world_positions
+from step2vrml.sign import GSL_DIR, run_program
+
+FINGERS = ("index", "middle", "ring", "pinky")
+HAND_AVATARS = ["default", "second", str(CORPUS / "hier2x3d" / "Humanoid4.x3d")]
+HANDSHAPES = re.findall(r"^hs\((\w+),", (GSL_DIR / "handshapes.step").read_text(encoding="utf-8"), re.M)
+LETTERS = re.findall(r"^letter_form\((\w+), '(.)', (\w+), (\w+)\)", (GSL_DIR / "alphabet.step").read_text(encoding="utf-8"), re.M)
+
+
+@functools.lru_cache(maxsize=None)
+def humanoid(name: str):
+    return load_avatar(name)[1][0]
+
+
+def pose_at(anim, t: float) -> dict:
+    """Each track's last key at or before t (the tests sample holds, where that is the held value)."""
+    pose = {}
+    for name, track in anim.tracks.items():
+        i = int(np.searchsorted(track.times, t + 1e-6, side="right")) - 1
+        pose[name] = track.rotations[max(0, i)]
+    return pose
+
+
+def points(h, pose) -> dict:
+    return world_positions(h, pose, np.zeros(3), quat.identity(), np.zeros(3))
+
+
+def bend(h, pts, a: str, b: str, c: str) -> float:
+    """Degrees the chain a->b->c bends at b, beyond its bend at rest."""
+    def angle(p):
+        u, v = p[b] - p[a], p[c] - p[b]
+        return math.degrees(math.acos(np.clip(np.dot(u, v) / np.linalg.norm(u) / np.linalg.norm(v), -1, 1)))
+    rest = {j.name: j.center for j in h.joints.values()}
+    names = {n: h.joint(n).name for n in (a, b, c)}
+    pts = {n: pts[names[n]] for n in names}
+    return angle(pts) - angle({n: rest[names[n]] for n in names})
+
+
+@functools.lru_cache(maxsize=None)
+def handshape_poses(avatar: str) -> dict:
+    """name -> joint name -> world position, each handshape held on the right hand."""
+    h = humanoid(avatar)
+    actions = [f"seq([speak('{n}'), handshape(h, right, {n}, 0.3), wait(0.3)])" for n in HANDSHAPES]
+    anim = run_program("seq([\n" + ",\n".join(actions) + "]).\n", h)
+    starts = {c.text: c.start for c in anim.captions}
+    return {n: points(h, pose_at(anim, starts[n] + 0.45)) for n in HANDSHAPES}
+
+
+def finger_bends(avatar: str, shape: str, side: str = "r") -> dict[str, tuple[float, float, float]]:
+    h, pts = humanoid(avatar), handshape_poses(avatar)[shape]
+    out = {}
+    for f in FINGERS:
+        j = [f"{side}_{f}{k}" for k in range(4)]
+        tip_chain = (j[1], j[2], j[3])
+        out[f] = (bend(h, pts, j[0], j[1], j[2]), bend(h, pts, *tip_chain),
+                  bend(h, pts, j[1], j[2], j[3]))
+    thumb = [f"{side}_thumb{k}" for k in (1, 2, 3)]
+    out["thumb"] = (bend(h, pts, f"{side}_wrist", thumb[0], thumb[1]), bend(h, pts, *thumb), 0.0)
+    return out
+
+
+@pytest.mark.parametrize("avatar", HAND_AVATARS[:2])
+def test_fist_bends_every_proximal_joint_past_60_degrees(avatar):
+    for finger, (mcp, pip, _) in finger_bends(avatar, "fist").items():
+        if finger != "thumb":
+            assert mcp > 60, (finger, mcp)
+            assert pip > 60, (finger, pip)
+
+
+@pytest.mark.parametrize("avatar", HAND_AVATARS[:2])
+def test_flat_hand_keeps_the_fingers_under_10_degrees(avatar):
+    for finger, (mcp, pip, _) in finger_bends(avatar, "flat").items():
+        if finger != "thumb":
+            assert abs(mcp) < 10 and abs(pip) < 10, (finger, mcp, pip)
+
+
+@pytest.mark.parametrize("avatar", HAND_AVATARS[:2])
+def test_index_differs_from_the_fist_only_in_the_index(avatar):
+    fist, index = finger_bends(avatar, "fist"), finger_bends(avatar, "index")
+    for finger in ("middle", "ring", "pinky", "thumb"):
+        assert np.allclose(fist[finger], index[finger], atol=1.0), finger
+    assert fist["index"][0] - index["index"][0] > 60
+    assert abs(index["index"][0]) < 10
+
+
+@pytest.mark.parametrize("shape, finger, state", [
+    ("v", "index", "extended"), ("v", "ring", "curled"), ("y", "pinky", "extended"), ("y", "index", "curled"),
+    ("horns", "pinky", "extended"), ("horns", "middle", "curled"), ("w", "ring", "extended"),
+    ("w", "pinky", "curled"), ("k", "index", "extended"), ("bent", "middle", "knuckle"),
+])
+def test_base_handshapes_extend_and_curl_the_right_fingers(shape, finger, state):
+    mcp, pip, _ = finger_bends("default", shape)[finger]
+    if state == "extended":
+        assert abs(mcp) < 15 and abs(pip) < 15
+    elif state == "curled":
+        assert mcp > 60 and pip > 60
+    else:  # draped: bent at the knuckle only
+        assert mcp > 60 and abs(pip) < 20
+
+
+def test_the_library_has_the_base_handshapes_of_the_references():
+    required = {"flat", "fist", "index", "v", "c", "o", "claw", "bent", "pinch", "thumb_up", "spread", "y",
+                "horns", "l", "hooked_v", "h", "w", "f", "k"}
+    assert required <= set(HANDSHAPES)
+
+
+def test_there_are_24_letters_each_citing_its_sources():
+    assert len(LETTERS) == 24
+    assert "".join(g for _, g, _, _ in LETTERS) == "ΑΒΓΔΕΖΗΘΙΚΛΜΝΞΟΠΡΣΤΥΦΧΨΩ"
+    text = (GSL_DIR / "alphabet.step").read_text(encoding="utf-8")
+    for name, glyph, _, _ in LETTERS:
+        comment = re.search(rf"^% {glyph} {name}: .*Sources: (.*)\. Confidence: (.*)\.$", text, re.M)
+        assert comment and re.search(r"S\d", comment.group(1)), name
+
+
+@functools.lru_cache(maxsize=None)
+def letter_run(avatar: str):
+    h = humanoid(avatar)
+    actions = [f"seq([speak('{n}'), letter(h, right, {n}, 0.3), wait(0.3)])" for n, *_ in LETTERS]
+    return h, run_program("seq([\n" + ",\n".join(actions) + ", sign_rest(h)]).\n", h)
+
+
+@pytest.mark.parametrize("avatar", HAND_AVATARS)
+def test_every_letter_takes_its_palm_orientation(avatar):
+    h, anim = letter_run(avatar)
+    assert not [w for w in anim.warnings if "joint" in w.message]
+    starts = {c.text: c.start for c in anim.captions}
+    wrist, middle = h.joint("r_wrist").name, h.joint("r_middle1").name
+    for name, _, _, palm in LETTERS:
+        pts = points(h, pose_at(anim, starts[name] + 0.45))
+        knuckles = pts[middle] - pts[wrist]
+        knuckles /= np.linalg.norm(knuckles)
+        expected = {"up": (0, 1, 0), "down": (0, -1, 0), "side": (1, 0, 0), "forward": (0, 0, 1)}[palm.split("_")[0]]
+        assert np.dot(knuckles, expected) > 0.8, (name, palm, knuckles)
+
+
+def test_letters_on_the_loa1_avatar_warn_naming_the_missing_finger_joints():
+    h = humanoid("loa1")
+    anim = run_program("letter(h, right, kappa, 0.3).\n", h)
+    missing = {m.group(1) for w in anim.warnings if (m := re.search(r"has no joint '(\w+)'", w.message))}
+    assert {"r_index1", "r_middle2", "r_thumb1", "r_pinky3"} <= missing
+    assert "r_shoulder" in anim.tracks
+
+
+def test_fingerspelling_holds_each_letter_longer_than_its_transition():
+    h = humanoid("default")
+    anim = run_program("fingerspell(h, right, 'Νίκος').\n", h)
+    text = (GSL_DIR / "alphabet.step").read_text(encoding="utf-8")
+    hold = float(re.search(r"^fingerspell_hold\(([\d.]+)\)", text, re.M).group(1))
+    step = float(re.search(r"^fingerspell_transition\(([\d.]+)\)", text, re.M).group(1))
+    assert hold > step
+    # Ν, Ι, Κ, Ο, Σ (accent and final sigma normalised): the first letter comes from rest
+    # (a distance-timed transition of 0.25-0.8 beats), the other four a transition and a hold each
+    assert 4 * (step + hold) + hold + 0.25 <= anim.duration + 1e-3 <= 4 * (step + hold) + hold + 0.8 + 2e-3
+    track = anim.tracks[h.joint("r_index1").name]
+    assert len(track.times) >= 5

@@ -1,0 +1,143 @@
+"""Text to sign: normalisation, lookup (multi-word first), fingerspelling, co-articulation, --speed, SRT fitting and the `sign` command."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from step2vrml.avatar.loader import load_avatar
+from step2vrml.cli import main
+from step2vrml.diagnostics import StepError
+from step2vrml.motion import quat
+from step2vrml.sign import Item, Lexicon, fit_cue, normalize, plan_text, sign_text
+from step2vrml.srt import Cue, parse_srt, read_srt
+
+SRT = ROOT / "tests" / "cases" / "srt"
+
+
+@functools.lru_cache(maxsize=None)
+def lexicon():
+    return Lexicon.load()
+
+
+@functools.lru_cache(maxsize=None)
+def humanoid():
+    return load_avatar("default")[1][0]
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("Καλημέρα!", "καλημερα"),
+    ("ΚΟΙΝΩΝΊΑ, εγώ.", "κοινωνια εγω"),
+    ("Νίκος", "νικοσ"),
+    ("προϊόν; «ναι»", "προιον ναι"),
+    ("  ΑΎΡΙΟ   θα  ", "αυριο θα"),
+])
+def test_greek_normalisation(text, expected):
+    assert normalize(text) == expected
+
+
+def test_a_known_phrase_gives_the_expected_signs_and_letters():
+    items = plan_text("Καλή μέρα! Εγώ, η κοινωνία και ο Νίκος δεν...", lexicon())
+    assert [(i.kind, i.value) for i in items] == [
+        ("sign", "kalimera"),  # the two-word entry before the single words
+        ("sign", "ego"), ("spell", "η"), ("sign", "koinonia"), ("spell", "και"),
+        ("spell", "ο"), ("spell", "νικοσ"), ("sign", "den")]
+    assert [i.priority for i in items if i.kind == "spell"] == [0, 0, 0, 1]  # function words lowest
+
+
+def test_signing_shows_certainty_and_spells_letter_by_letter():
+    result = sign_text("κοινωνία Νίκος", humanoid())
+    texts = [c.text for c in result.animation.captions]
+    assert texts == ["ΚΟΙΝΩΝΙΑ (partial)", "ν-ι-κ-ο-σ (fingerspelled)"]
+    assert "fingerspell(h, right, 'νικοσ')" in result.program
+
+
+@functools.lru_cache(maxsize=None)
+def three_signs(speed: float = 1.0):
+    return sign_text("εγώ κοινωνία εσύ", humanoid(), speed=speed)
+
+
+def test_no_return_to_rest_between_consecutive_signs():
+    from step2vrml.motion.kinematics import world_positions
+
+    h = humanoid()
+    anim = three_signs().animation
+    wrist = h.joint("r_wrist")
+    first, last = anim.captions[0].start + 0.8, anim.duration - 0.6  # the last 0.6 s: back to rest
+    times = sorted({float(t) for tr in anim.tracks.values() for t in tr.times if first < t < last})
+    assert len(times) > 10
+    away = []
+    for t in times:
+        pose = {}
+        for name, tr in anim.tracks.items():
+            i = int(np.searchsorted(tr.times, t + 1e-9, side="right")) - 1
+            pose[name] = tr.rotations[max(0, i)]
+        pts = world_positions(h, pose, np.zeros(3), quat.identity(), np.zeros(3))
+        away.append(np.linalg.norm(pts[wrist.name] - wrist.center))
+    assert min(away) > 0.2  # the wrist never comes back near its rest place between signs
+    track = anim.tracks[h.joint("r_shoulder").name]
+    assert quat.to_axis_angle(track.rotations[0])[1] < 1e-6  # rest at the start
+    assert quat.to_axis_angle(track.rotations[-1])[1] < 1e-6  # and at the end
+
+
+def test_speed_retimes_the_whole_utterance():
+    slow, fast = three_signs(1.0).animation.duration, three_signs(2.0).animation.duration
+    assert fast == pytest.approx(slow / 2, rel=0.02)
+
+
+def _item(value, duration, priority):
+    return Item("spell", value, (value,), priority, "fingerspelled", duration)
+
+
+def test_fitting_compresses_before_it_drops():
+    cue = Cue(1, 0.0, 2.0, "", None)
+    mild = fit_cue(cue, [_item("α", 1.2, 3), _item("β", 1.2, 1)], speed=1.0, max_compression=1.5)
+    assert mild.compression == pytest.approx(1.2) and not mild.dropped
+    items = [_item("α", 1.5, 3), _item("το", 1.0, 0), _item("β", 1.5, 1), _item("γ", 1.0, 1)]
+    hard = fit_cue(cue, items, speed=1.0, max_compression=1.5)
+    assert [d.value for d in hard.dropped] == ["το", "γ"]  # function word first, then lowest priority, latest
+    assert [i.value for i in hard.items] == ["α", "β"] and hard.compression == pytest.approx(1.5)
+
+
+def test_srt_parsing_and_its_errors():
+    cues = read_srt(SRT / "too_short.srt")
+    assert [(c.start, c.end, c.text) for c in cues] == [(0.5, 4.5, "Καλημέρα!"), (5.0, 6.5, "Η κοινωνία και εγώ.")]
+    with pytest.raises(StepError) as err:
+        read_srt(SRT / "bad_timing.srt")
+    assert err.value.diagnostics[0].span.line == 6
+    with pytest.raises(StepError, match="before it starts"):
+        read_srt(SRT / "backwards.srt")
+    with pytest.raises(StepError, match="no cues"):
+        parse_srt("\n\n")
+
+
+def test_the_sign_command_writes_a_compiled_file(tmp_path, capsys):
+    out, script = tmp_path / "phrase.x3d", tmp_path / "phrase.step"
+    assert main(["sign", "Εγώ, κοινωνία!", "-a", "default", "-o", str(out), "--script", str(script)]) == 0
+    assert "<HAnimHumanoid" in out.read_text(encoding="utf-8") and "sign(h, koinonia)" in script.read_text()
+    err = capsys.readouterr().err
+    assert "κοινωνια -> ΚΟΙΝΩΝΙΑ (partial)" in err and "not verified" in err
+
+
+def test_the_sign_command_reports_compression_and_dropping(tmp_path, capsys):
+    out = tmp_path / "cues.wrl"
+    assert main(["sign", "--srt", str(SRT / "too_short.srt"), "-a", "default", "-o", str(out)]) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("step2vrml sign: cue")]
+    assert len(lines) == 2
+    assert "fits" in lines[0]
+    assert "compressed x" in lines[1] and "dropped" in lines[1] and "και" in lines[1]
+    assert out.read_text(encoding="utf-8").startswith("#VRML V2.0")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["sign", "-a", "default"], "either a TEXT"),
+    (["sign", "εγώ", "--speed", "0"], "--speed"),
+    (["sign", "123 !!", "-a", "default"], "nothing to sign"),
+    (["sign", "--srt", str(SRT / "bad_timing.srt")], "bad_timing.srt:6:1: error"),
+])
+def test_bad_sign_arguments_exit_2_with_a_diagnostic(argv, message, capsys):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
