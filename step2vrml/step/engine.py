@@ -1,0 +1,464 @@
+"""The STEP rule engine: clauses and a goal in, solutions (bindings, one per answer, by backtracking) out.
+
+A small Prolog. Goals run depth-first, clauses in order, with cut. The
+machine is iterative: a continuation (linked frames of goals still to run)
+and a stack of choice points replace Python recursion, so a recursion a
+million levels deep ends in our `max_depth` StepError, never RecursionError.
+Cut removes the choice points made since its clause was called; inside the
+condition of `->`, inside `\\+`, call/N and findall/3 it is local.
+Clauses are compiled to Python once (clauses.py) and indexed on their first
+argument, which keeps deterministic recursions free of choice points.
+Builtins live in builtins.py, lists.py and vectors.py; terms and the
+substitution in terms.py; `is` in arith.py.
+
+Documented choices: no occurs check (`X = f(X)` succeeds and makes a cyclic
+term; resolving it is a StepError, unifying two of them terminates); `1 = 1.0`
+fails (`=:=` compares values); user clauses for a library predicate
+(member/2...) replace the built-in one, while control constructs and the core
+builtins (`=`, `is`, comparisons, type tests) cannot be redefined.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from typing import Callable, Iterable, Iterator, Mapping
+
+from . import lists, vectors  # noqa: F401  (they register their builtins)
+from ..diagnostics import Span, StepError, did_you_mean, fail
+from .arith import eval_arith
+from .builtins import BUILTINS, PROTECTED
+from .clauses import Clause, Compiled, Predicate, build, clause_of
+from .syntax import Atom, Struct, Term, Var, make_list
+from .terms import Bindings, describe, plain_name, to_python
+
+__all__ = ["Limits", "Clause", "Bindings", "Builtin", "Engine", "eval_arith", "to_python", "clause_of"]
+
+Builtin = Callable[["Engine", tuple[Term, ...], "Bindings", Span | None], Iterator[None]]
+
+# Nested solves (a registered builtin calling engine.solve) recurse in Python;
+# past this many the answer is a StepError rather than a blown stack.
+MAX_NESTING = 1_000
+_RECURSION_LIMIT = 8_000  # a few Python frames per nested solve, plus the caller's own
+
+_FAIL = object()  # "no continuation": backtrack
+_CP_GOAL, _CP_CLAUSES, _CP_GEN, _CP_FINDALL = range(4)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Resource bounds; the engine enforces depth and steps, the evaluator the rest."""
+
+    max_depth: int = 2_000  # nested goal/script depth (each clause body is one level)
+    max_steps: int = 2_000_000  # inference steps (calls and retries) per top-level solve
+    max_iterations: int = 10_000  # repeat/until iterations (evaluator)
+    max_duration_s: float = 3_600.0  # animation length in seconds (evaluator)
+    max_keys: int = 1_000_000  # total keyframes (evaluator)
+
+
+class _CutTo:
+    """A continuation entry (not a term): cut the choice-point stack back to `height`."""
+
+    __slots__ = ("height",)
+
+    def __init__(self, height: int):
+        self.height = height
+
+
+class _Collect:
+    """A continuation entry for findall/3: record a copy of the template, then fail for the next."""
+
+    __slots__ = ("results", "template")
+
+    def __init__(self, results: list, template: Term):
+        self.results = results
+        self.template = template
+
+
+# ---------------------------------------------------------------- the engine
+
+
+class Engine:
+    """Runs goals against user clauses and builtins (see the module docstring for the semantics)."""
+
+    def __init__(
+        self,
+        clauses: Iterable[Clause] = (),
+        *,
+        limits: Limits = Limits(),
+        builtins: Mapping[tuple[str, int], Builtin] | None = None,
+    ) -> None:
+        self.limits = limits
+        self.steps = 0
+        self._preds: dict[tuple[str, int], Predicate] = {}
+        self._builtins: dict[tuple[str, int], Callable] = dict(BUILTINS)
+        self._fresh = 0
+        self._nesting = 0  # solves running right now (suspended ones do not count)
+        self._commit = 0  # > 0 while closing solves whose bindings must survive (cut, first())
+        self._step_limit = limits.max_steps
+        self._control = {
+            (",", 2): self._conj, (";", 2): self._disj, ("->", 2): self._if_then,
+            ("!", 0): self._cut_goal, ("\\+", 1): self._naf, ("not", 1): self._naf,
+            ("true", 0): lambda g, a, d, cb, nxt, cps, b: nxt,
+            ("fail", 0): lambda g, a, d, cb, nxt, cps, b: _FAIL,
+            ("false", 0): lambda g, a, d, cb, nxt, cps, b: _FAIL,
+            ("findall", 3): self._findall, ("forall", 2): self._forall,
+            ("once", 1): self._once, ("ignore", 1): self._ignore,
+        }  # fmt: skip
+        for n in range(1, 9):
+            self._control[("call", n)] = self._call
+        for key, fn in (builtins or {}).items():
+            self.register(key[0], key[1], fn)
+        _ensure_recursion_limit()  # compiling a long list literal recurses along it
+        for clause in clauses:
+            self.add_clause(clause)
+
+    # ------------------------------------------------------------ the program
+
+    def add_clause(self, clause: Clause) -> None:
+        head = clause.head
+        if type(head) is Atom:
+            key = (head.name, 0)
+        elif type(head) is Struct:
+            key = (head.functor, len(head.args))
+        else:
+            what = "a variable" if type(head) is Var else f"'{describe(head)}'"
+            raise fail(f"a clause head must be an atom or a compound term, not {what}", clause.span)
+        if key in self._control or key in PROTECTED:
+            raise fail(f"'{key[0]}/{key[1]}' is built in and cannot be redefined", clause.span)
+        self._preds.setdefault(key, Predicate()).add(clause)
+
+    def register(self, name: str, arity: int, fn: Builtin) -> None:
+        """Add or replace a builtin. `fn(engine, args, bindings, span)` returns an iterator
+        yielding once per solution, or (deterministic) simply True/False. User clauses for
+        the same name/arity take precedence over it."""
+        self._builtins[(name, arity)] = fn
+
+    def has_predicate(self, name: str, arity: int) -> bool:
+        key = (name, arity)
+        return key in self._preds or key in self._builtins or key in self._control
+
+    def predicates(self) -> set[tuple[str, int]]:
+        """Every callable name/arity: user predicates, builtins and control constructs."""
+        return set(self._preds) | set(self._builtins) | set(self._control)
+
+    def clauses_for(self, name: str, arity: int) -> list[Clause]:
+        pred = self._preds.get((name, arity))
+        return list(pred.clauses) if pred else []
+
+    def rename(self, clause: Clause) -> Clause:
+        compiled = Compiled(clause)
+        env = [None] * len(compiled.names)
+        suffix = self._suffix()
+        head = build(compiled.head, env, compiled.names, suffix)
+        body = build(compiled.whole_body, env, compiled.names, suffix)
+        return Clause(head, body, clause.span)
+
+    def fresh_var(self, name: str = "_G") -> Var:
+        return Var(plain_name(name) + self._suffix())
+
+    def _suffix(self) -> str:
+        self._fresh += 1
+        return f"#{self._fresh}"
+
+    def reset_steps(self) -> None:
+        self.steps = 0
+
+    def tick(self, span: Span | None) -> None:
+        """Count one inference step for a builtin that loops internally (the step limit applies)."""
+        self.steps += 1
+        if self.steps > self._step_limit:
+            raise fail(f"more than {self.limits.max_steps} inference steps: an endless loop?", span)
+
+    @property
+    def committing(self) -> bool:
+        """True while a builtin's iterator is being closed by a cut: it must keep its bindings."""
+        return self._commit > 0
+
+    # ------------------------------------------------------------ solving
+
+    def solve(self, goal: Term, bindings: Bindings, depth: int = 0) -> Iterator[None]:
+        """Yield once per solution; closing or exhausting the iterator restores the bindings."""
+        return self._run(goal, bindings, depth)
+
+    def first(self, goal: Term, bindings: Bindings, depth: int = 0) -> bool:
+        """Solve once and keep the first solution's bindings; False (bindings as before) when none."""
+        run = self._run(goal, bindings, depth)
+        try:
+            next(run)
+        except StopIteration:
+            return False
+        self._close_committed([run])
+        return True
+
+    def _close_committed(self, runs: list) -> None:
+        self._commit += 1
+        try:
+            for run in reversed(runs):
+                run.close()
+        finally:
+            self._commit -= 1
+
+    def _run(self, goal: Term, b: Bindings, depth: int) -> Iterator[None]:
+        if self._nesting == 0:
+            self._step_limit = self.steps + self.limits.max_steps
+            _ensure_recursion_limit()
+        elif self._nesting >= MAX_NESTING:
+            raise fail(f"solves nested deeper than {MAX_NESTING} levels in '{describe(goal)}'", goal.span)
+        limit = self._step_limit
+        self._nesting += 1
+        base = len(b.trail)
+        cps: list = []
+        cont = (goal, depth, 0, None)
+        try:
+            while True:
+                if cont is None:
+                    self._nesting -= 1
+                    try:
+                        yield
+                    finally:
+                        self._nesting += 1
+                    cont = _FAIL
+                else:
+                    cont = self._step(cont, cps, b, limit)
+                if cont is _FAIL:
+                    cont = self._backtrack(cps, b, limit)
+                    if cont is _FAIL:
+                        return
+        finally:
+            self._nesting -= 1
+            gens = [cp[3] for cp in cps if cp[0] == _CP_GEN]
+            if gens:
+                self._close_committed(gens)
+            if not self._commit:
+                b.undo(base)
+
+    def _step(self, frame: tuple, cps: list, b: Bindings, limit: int):
+        goal, depth, cb, nxt = frame
+        kind = type(goal)
+        if kind is Struct:
+            key = (goal.functor, len(goal.args))
+            args = goal.args
+        elif kind is Atom:
+            key = (goal.name, 0)
+            args = ()
+        elif kind is _CutTo:
+            self._cut(cps, goal.height)
+            return nxt
+        elif kind is _Collect:
+            goal.results.append(b.copy(goal.template, self))
+            return _FAIL
+        else:
+            return self._meta_call(goal, depth, nxt, cps, b, goal)
+        control = self._control.get(key)
+        if control is not None:
+            return control(goal, args, depth, cb, nxt, cps, b)
+        self.steps += 1
+        if self.steps > limit:
+            raise self._steps_error(goal)
+        pred = self._preds.get(key)
+        if pred is not None:
+            if depth >= self.limits.max_depth:
+                raise self._depth_error(goal)
+            cands = pred.candidates(b.deref(args[0]) if args else None)
+            return self._try_clauses(cands, 0, len(cands), goal, args, depth, nxt, cps, b)
+        fn = self._builtins.get(key)
+        if fn is None:
+            raise self._unknown(goal, key)
+        mark = len(b.trail)
+        result = fn(self, args, b, goal.span)
+        if result is True:
+            return nxt
+        if result is False or result is None:
+            b.undo(mark)
+            return _FAIL
+        return self._start_gen(result, mark, nxt, goal, cps, b)
+
+    def _try_clauses(self, cands: list, i: int, n: int, goal, args, depth, nxt, cps: list, b: Bindings):
+        """Resolve against candidates i..n-1 (n fixed when the call began); leave a choice point if more remain."""
+        mark = len(b.trail)
+        height = len(cps)
+        while i < n:
+            c = cands[i]
+            i += 1
+            self._fresh += 1
+            body = c.run(args, b, f"#{self._fresh}")
+            if body is not None:
+                if i < n:
+                    cps.append((_CP_CLAUSES, mark, goal, depth, nxt, cands, i, n))
+                cont = nxt
+                d = depth + 1
+                for g in body:
+                    cont = (g, d, height, cont)
+                return cont
+            b.undo(mark)
+        return _FAIL
+
+    def _start_gen(self, it, mark: int, nxt, goal, cps: list, b: Bindings):
+        try:
+            next(it)
+        except StopIteration:
+            b.undo(mark)
+            return _FAIL
+        cps.append([_CP_GEN, mark, len(b.trail), it, nxt, goal])
+        return nxt
+
+    def _backtrack(self, cps: list, b: Bindings, limit: int):
+        while cps:
+            cp = cps[-1]
+            kind = cp[0]
+            if kind == _CP_GOAL:
+                cps.pop()
+                b.undo(cp[1])
+                return cp[2]
+            if kind == _CP_CLAUSES:
+                cps.pop()
+                b.undo(cp[1])
+                _, _, goal, depth, nxt, cands, i, n = cp
+                self._count_retry(goal, limit)
+                args = goal.args if type(goal) is Struct else ()
+                cont = self._try_clauses(cands, i, n, goal, args, depth, nxt, cps, b)
+                if cont is not _FAIL:
+                    return cont
+            elif kind == _CP_GEN:
+                # the builtin undoes its own bindings on resumption; we undo only what came after it
+                b.undo(cp[2])
+                self._count_retry(cp[5], limit)
+                try:
+                    next(cp[3])
+                except StopIteration:
+                    cps.pop()
+                    b.undo(cp[1])
+                    continue
+                cp[2] = len(b.trail)
+                return cp[4]
+            else:  # _CP_FINDALL: the goal has no more solutions; deliver the list
+                cps.pop()
+                b.undo(cp[1])
+                mark = len(b.trail)
+                if b.unify(make_list(cp[2]), cp[3]):
+                    return cp[4]
+                b.undo(mark)
+        return _FAIL
+
+    def _count_retry(self, goal: Term, limit: int) -> None:
+        self.steps += 1
+        if self.steps > limit:
+            raise self._steps_error(goal)
+
+    def _cut(self, cps: list, height: int) -> None:
+        if len(cps) > height:
+            dropped = cps[height:]
+            del cps[height:]
+            gens = [cp[3] for cp in dropped if cp[0] == _CP_GEN]
+            if gens:
+                self._close_committed(gens)
+
+    # ------------------------------------------------------------ control constructs
+    # Each takes (goal, args, depth, cut barrier, next frame, choice points, bindings)
+    # and returns the continuation to run, or _FAIL.
+
+    def _conj(self, goal, args, depth, cb, nxt, cps, b):
+        return (args[0], depth, cb, (args[1], depth, cb, nxt))
+
+    def _disj(self, goal, args, depth, cb, nxt, cps, b):
+        left = b.deref(args[0])
+        if type(left) is Struct and left.functor == "->" and len(left.args) == 2:
+            return self._ite(left.args[0], left.args[1], args[1], depth, cb, nxt, cps, b)
+        cps.append((_CP_GOAL, len(b.trail), (args[1], depth, cb, nxt)))
+        return (left, depth, cb, nxt)
+
+    def _if_then(self, goal, args, depth, cb, nxt, cps, b):
+        return self._ite(args[0], args[1], None, depth, cb, nxt, cps, b)
+
+    def _ite(self, cond, then, otherwise, depth, cb, nxt, cps, b):
+        """(C -> T ; E): C runs with a local cut; its success cuts E and C's own choice points."""
+        height = len(cps)
+        if otherwise is not None:
+            cps.append((_CP_GOAL, len(b.trail), (otherwise, depth, cb, nxt)))
+        return (cond, depth, len(cps), (_CutTo(height), depth, cb, (then, depth, cb, nxt)))
+
+    def _naf(self, goal, args, depth, cb, nxt, cps, b):
+        return self._ite(args[0], Atom("fail"), Atom("true"), depth, cb, nxt, cps, b)
+
+    def _once(self, goal, args, depth, cb, nxt, cps, b):
+        return self._ite(args[0], Atom("true"), None, depth, cb, nxt, cps, b)
+
+    def _ignore(self, goal, args, depth, cb, nxt, cps, b):
+        return self._ite(args[0], Atom("true"), Atom("true"), depth, cb, nxt, cps, b)
+
+    def _forall(self, goal, args, depth, cb, nxt, cps, b):
+        # forall(C, A) is \+ (C, \+ A)
+        inner = Struct(",", (args[0], Struct("\\+", (args[1],), goal.span)), goal.span)
+        return self._ite(inner, Atom("fail"), Atom("true"), depth, cb, nxt, cps, b)
+
+    def _cut_goal(self, goal, args, depth, cb, nxt, cps, b):
+        self._cut(cps, cb)
+        return nxt
+
+    def _call(self, goal, args, depth, cb, nxt, cps, b):
+        target = b.deref(args[0])
+        if len(args) > 1:
+            target = self._add_args(target, args[1:], goal)
+        return self._meta_call(target, depth, nxt, cps, b, goal)
+
+    def _add_args(self, target: Term, extra: tuple[Term, ...], goal: Term) -> Term:
+        if type(target) is Atom:
+            return Struct(target.name, tuple(extra), goal.span)
+        if type(target) is Struct:
+            return Struct(target.functor, target.args + tuple(extra), target.span or goal.span)
+        return self._not_callable(target, goal)
+
+    def _meta_call(self, target: Term, depth, nxt, cps, b: Bindings, goal: Term | None = None):
+        """Run a goal given as data: cut inside it is local (opaque), as for call/1."""
+        target = b.deref(target)
+        if type(target) in (Atom, Struct):
+            return (target, depth, len(cps), nxt)
+        return self._not_callable(target, goal or target)
+
+    def _not_callable(self, target: Term, goal: Term):
+        span = goal.span or target.span
+        if type(target) is Var:
+            raise fail(f"the goal '{plain_name(target.name)}' is not bound when '{describe(goal)}' is called", span)
+        raise fail(f"'{describe(target)}' is not callable (a goal must be an atom or a compound term)", span)
+
+    def _findall(self, goal, args, depth, cb, nxt, cps, b):
+        results: list[Term] = []
+        cps.append((_CP_FINDALL, len(b.trail), results, args[2], nxt))
+        body = b.deref(args[1])
+        if type(body) not in (Atom, Struct):
+            return self._not_callable(body, goal)
+        return (body, depth + 1, len(cps), (_Collect(results, args[0]), depth, 0, None))
+
+    # ------------------------------------------------------------ errors
+
+    def _depth_error(self, goal: Term) -> StepError:
+        return fail(
+            f"recursion deeper than {self.limits.max_depth} levels calling '{_indicator(goal)}'",
+            goal.span,
+            hint="a recursive rule that never reaches its base case? (the limit is Limits.max_depth)",
+        )
+
+    def _steps_error(self, goal: Term) -> StepError:
+        return fail(
+            f"more than {self.limits.max_steps} inference steps, at '{_indicator(goal)}': an endless loop?",
+            goal.span,
+            hint="the limit is Limits.max_steps",
+        )
+
+    def _unknown(self, goal: Term, key: tuple[str, int]) -> StepError:
+        name = f"{key[0]}/{key[1]}"
+        known = sorted(f"{n}/{a}" for n, a in self.predicates() if not n.startswith("$"))
+        return fail(f"unknown predicate '{name}'{did_you_mean(name, known)}", goal.span)
+
+
+def _ensure_recursion_limit() -> None:
+    if sys.getrecursionlimit() < _RECURSION_LIMIT:
+        sys.setrecursionlimit(_RECURSION_LIMIT)
+
+
+def _indicator(goal: Term) -> str:
+    if type(goal) is Struct:
+        return goal.indicator
+    return f"{goal}/0"
+
