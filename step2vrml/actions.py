@@ -1,0 +1,442 @@
+"""The primitive actions: a primitive's arguments and the start time in, segments scheduled on the timeline and the end time out.
+
+Semantics (decided for the whole team, see also evaluate.py):
+- `turn(H, J, Dir, T)`: a named direction turns J by the shortest arc taking
+  its rest segment direction (the avatar's geometry) to the direction, read
+  in the parent's rest frame (`motion.kinematics.local_rotation_for_direction`),
+  so ancestors' rotations compose on top. A joint whose segment direction
+  the avatar does not define (a root, a leaf with no `_tip` site) takes the
+  direction from its parent toward it (or +Y for a root) as its rest
+  direction, with a warning. `rotation(X, Y, Z, Angle)` is the local rotation
+  itself (axis-angle, radians, right-handed, in the joint's rest frame).
+  Targets are clamped to the avatar's joint limits when it gives both
+  llimit and ulimit (X-Y-Z angles in the limitOrientation frame), with a warning.
+- `move(H, Part, Dir, T)` translates HumanoidRoot (also written `root`,
+  `body`) inside the body frame; any other joint is not translated (warning;
+  H-Anim joints keep their translation at zero) but the action takes its time.
+- `move(H, Dir, T)` and `move_body(H, Dir, T)` move the whole body (the
+  Humanoid node): `increment(X,Y,Z)` relative, `position(X,Y,Z)` absolute,
+  both in world coordinates; a named direction moves BODY_STEP_M (0.7 m)
+  along it, read in the body's current facing (`front` is the humanoid's own
+  front after a `turn_body`). For HumanoidRoot a named direction moves
+  MOVE_STEP_M (0.1 m) in the humanoid frame.
+- `turn_body(H, Dir, T)`: a named direction yaws the body (about +Y) so its
+  front faces the direction projected on the ground plane (absolute, not
+  relative to the current facing); `rotation(...)` is the body's rotation itself.
+- `wait(T)` lets T pass; `set_tempo(BPM)` changes the tempo for the actions
+  evaluated after it and takes no time.
+- `pose_reset(H[, T])`: every body joint (not a finger, not below skullbase)
+  that is not at rest at that moment returns to rest over T (default
+  `fast`); `finger_pose_reset`/`finger_reset` do the same for the finger
+  joints; both take their time even when nothing moves.
+- `speak(Text)` / `say(Text)` record a caption at the current time and take
+  no time.
+- Durations: a speed word (`fast` = 1 beat ...), a number of beats,
+  `time(N, beat)`, `time(N, second)`, `time(N, millisecond)`; beats follow
+  the tempo (set_tempo, and `--tempo N` on top: every beat scaled by 60/N).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+
+from .diagnostics import Span, did_you_mean, fail
+from .motion import quat
+from .motion.directions import BODY_STEP_M, DIRECTION_NAMES, MOVE_STEP_M, direction
+from .motion.kinematics import local_rotation_for_direction, rest_direction
+from .motion.timing import DURATION_WORDS, SPEED_BEATS, duration_seconds
+from .avatar.names import is_standard_joint
+from .step.engine import eval_arith
+from .step.terms import plain_name
+from .step.syntax import Atom, Number, String, Struct, Term, Var, format_term, list_items
+
+ROOT_ALIASES = frozenset({"HumanoidRoot", "humanoid_root", "root", "body"})
+FINGER_RE = re.compile(r"^[lr]_(thumb|index|middle|ring|pinky)[0-3]$")
+MAX_POSITION_M = 1e6  # farther than this from the origin is a mistake, not a place
+ARITH_FUNCTORS = frozenset({"+", "-", "*", "/", "//", "mod", "**", "min", "max", "abs", "sqrt", "pi"})
+_TURN_DIRECTION_HELP = "a direction word (front, left_front2, ...) or rotation(X, Y, Z, Angle)"
+
+
+def var_name(var: Var) -> str:
+    """A variable as the user wrote it (renaming appends '#<n>'), for messages."""
+    return plain_name(var.name)
+
+
+def unbound(what: str, var: Var) -> str:
+    """'<what> is not bound (variable 'X')', with a hint when X is a capitalised joint name."""
+    name = var_name(var)
+    note = ""
+    if name in ROOT_ALIASES or is_standard_joint(name):
+        note = f"; a capitalised word is a variable: write the joint name in quotes, '{name}'"
+    return f"{what} is not bound (variable '{name}'){note}"
+
+
+def _not_one(term: Term) -> str:
+    return f"variable '{var_name(term)}' is not bound" if isinstance(term, Var) else f"'{label(term)}' is not one"
+
+
+def label(term: Term, limit: int = 60) -> str:
+    text = format_term(term)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+# ---------------------------------------------------------------- argument readers
+
+
+def number(ev, term: Term, b, span: Span | None, what: str) -> float:
+    """An arithmetic argument, evaluated (unbound variable -> error naming `what`)."""
+    term = b.deref(term)
+    if isinstance(term, Var):
+        raise fail(unbound(what, term), term.span or span)
+    try:
+        value = float(eval_arith(term, b))
+    except OverflowError:
+        raise fail(f"{what} is too large a number", term.span or span) from None
+    if not math.isfinite(value):
+        raise fail(f"{what} must be a finite number, not {value}", term.span or span)
+    return value
+
+
+def count(ev, term: Term, b, span: Span | None, what: str) -> int:
+    value = number(ev, term, b, span, what)
+    if value < 0 or value != int(value):
+        raise fail(f"{what} must be a whole number >= 0, not {value:g}", b.deref(term).span or span)
+    return int(value)
+
+
+def seconds(ev, term: Term, b, span: Span | None) -> float:
+    """A duration in seconds at the current tempo (see the module docstring)."""
+    term = b.deref(term)
+    where = term.span or span
+    tempo = ev.tempo_bpm * ev.tempo_scale
+    if isinstance(term, Var):
+        raise fail(unbound("the duration", term), where)
+    if isinstance(term, Atom):
+        out = duration_seconds(term.name, None, tempo) if term.name in SPEED_BEATS else None
+        if out is None:
+            raise fail(f"unknown duration '{term.name}'{did_you_mean(term.name, SPEED_BEATS)}", where,
+                       hint="a duration is a speed word (" + ", ".join(SPEED_BEATS)
+                       + "), a number of beats, or time(N, second)")
+    elif isinstance(term, Struct) and term.functor == "time" and len(term.args) == 2:
+        amount = number(ev, term.args[0], b, where, "the amount of time")
+        unit = b.deref(term.args[1])
+        out = duration_seconds(unit.name, amount, tempo) if isinstance(unit, Atom) else None
+        if out is None or unit.name in SPEED_BEATS:
+            name = format_term(unit)
+            raise fail(f"unknown time unit '{name}'{did_you_mean(name, DURATION_WORDS)}", unit.span or where,
+                       hint="write time(N, second), time(N, millisecond) or time(N, beat)")
+    elif isinstance(term, Number) or (isinstance(term, Struct) and term.functor in ARITH_FUNCTORS):
+        out = duration_seconds("beat", number(ev, term, b, where, "the duration"), tempo)
+    else:
+        raise fail(f"'{label(term)}' is not a duration", where,
+                   hint="a duration is a speed word (fast, slow, ...), a number of beats, or time(N, second)")
+    if out < 0:
+        raise fail(f"a duration cannot be negative ({out:g} s)", where)
+    return out
+
+
+def direction_problem(name: str) -> tuple[str, str | None]:
+    """(message, hint) for a word that is not a direction."""
+    words = name.rstrip("2").split("_")
+    hint = None
+    opposite = [(a, b) for a, b in (("left", "right"), ("front", "back"), ("up", "down")) if a in words and b in words]
+    if opposite:
+        a, b = opposite[0]
+        hint = f"'{a}' and '{b}' point opposite ways: a direction takes at most one word of each pair"
+    return f"unknown direction '{name}'{did_you_mean(name, DIRECTION_NAMES)}", hint
+
+
+def _named_direction(term: Atom, span: Span | None) -> np.ndarray:
+    vec = direction(term.name)
+    if vec is None:
+        message, hint = direction_problem(term.name)
+        raise fail(message, term.span or span, hint=hint)
+    return vec
+
+
+def _triple(ev, term: Struct, b, span) -> np.ndarray:
+    return np.array([number(ev, a, b, span, f"{term.functor}'s {axis}") for a, axis in zip(term.args, "XYZ")])
+
+
+def rotation_arg(ev, term: Term, b, span) -> np.ndarray | None:
+    """rotation(X, Y, Z, Angle) as a quaternion; None when the term is not a rotation(...)."""
+    if isinstance(term, Struct) and term.functor == "rotation" and len(term.args) == 4:
+        axis = _triple(ev, Struct("rotation", term.args[:3], term.span), b, term.span or span)
+        angle = number(ev, term.args[3], b, term.span or span, "the rotation angle")
+        biggest = float(np.max(np.abs(axis)))
+        return quat.from_axis_angle(axis / biggest if biggest > 0 else axis, angle)  # scaled: no overflow
+    return None
+
+
+def joint_arg(ev, term: Term, b, span, action: str):
+    """The avatar's Joint a name means, or None when the avatar lacks it (warning; error for a typo)."""
+    term = b.deref(term)
+    where = term.span or span
+    if isinstance(term, Var):
+        raise fail(unbound(f"the joint of {action}", term), where)
+    if not isinstance(term, Atom):
+        raise fail(f"expected a joint name in {action}, not '{label(term)}'", where)
+    joint = ev.humanoid.joint(term.name)
+    if joint is None:
+        ev.missing_joint(term.name, where)
+    return joint
+
+
+# ---------------------------------------------------------------- channels and limits
+
+
+def joint_channel(ev, joint):
+    return ev.timeline.channel("joint:" + joint.name, "rotation", quat.identity(), joint.name)
+
+
+def body_rotation(ev):
+    return ev.timeline.channel("body_rotation", "rotation", ev.initial_body_rotation, "body")
+
+
+def body_translation(ev):
+    return ev.timeline.channel("body_translation", "position", ev.initial_body_translation, "body")
+
+
+def root_translation(ev):
+    return ev.timeline.channel("root_translation", "position", np.zeros(3), "root")
+
+
+def _euler_xyz(q: np.ndarray) -> np.ndarray:
+    """Angles (a, b, c) with q = Rx(a) Ry(b) Rz(c)."""
+    m = quat.to_matrix(q)
+    b = math.asin(max(-1.0, min(1.0, m[0, 2])))
+    return np.array([math.atan2(-m[1, 2], m[2, 2]), b, math.atan2(-m[0, 1], m[0, 0])])
+
+
+def _from_euler_xyz(angles: np.ndarray) -> np.ndarray:
+    out = quat.identity()
+    for axis, angle in zip(np.eye(3), angles):
+        out = quat.mul(out, quat.from_axis_angle(axis, float(angle)))
+    return out
+
+
+def clamp_to_limits(joint, q: np.ndarray) -> tuple[np.ndarray, bool]:
+    """q clamped to the joint's llimit/ulimit (X-Y-Z angles in the limitOrientation frame); (q, changed)."""
+    if not joint.llimit or not joint.ulimit or len(joint.llimit) != 3 or len(joint.ulimit) != 3:
+        return q, False
+    axis, angle = joint.limit_orientation[:3], joint.limit_orientation[3]
+    frame = quat.from_axis_angle(axis, angle)
+    angles = _euler_xyz(quat.mul(quat.conj(frame), quat.mul(q, frame)))
+    low = np.minimum(joint.llimit, joint.ulimit)
+    high = np.maximum(joint.llimit, joint.ulimit)
+    clamped = np.clip(angles, low, high)
+    if np.allclose(clamped, angles, atol=math.radians(0.1)):
+        return q, False
+    return quat.normalize(quat.mul(frame, quat.mul(_from_euler_xyz(clamped), quat.conj(frame)))), True
+
+
+# ---------------------------------------------------------------- primitives
+
+
+def _turn_target(ev, joint, term: Term, b, span, t: float) -> np.ndarray:
+    term = b.deref(term)
+    where = term.span or span
+    if isinstance(term, Atom):
+        vec = _named_direction(term, where)
+        if joint is None:
+            return quat.identity()
+        _, source = rest_direction(ev.humanoid, joint.name)
+        if source != "model":
+            ev.undefined_direction(joint, source, where)
+        current = joint_channel(ev, joint).value_at(t)
+        key = (joint.name, term.name, current.tobytes())  # scripts repeat their turns: solve each once
+        q = ev.direction_cache.get(key)
+        if q is None:
+            q = ev.direction_cache[key] = local_rotation_for_direction(
+                ev.humanoid, joint.name, vec, pose={joint.name: current})
+        return q
+    q = rotation_arg(ev, term, b, where)
+    if q is None:
+        what = _not_one(term)
+        raise fail(f"expected {_TURN_DIRECTION_HELP}: {what}", where)
+    return q
+
+
+def turn(ev, args, span, t, b, depth):
+    h, part, dir_term, dur_term = args
+    name = label(Struct("turn", args))
+    dur = seconds(ev, dur_term, b, span)
+    joint = joint_arg(ev, part, b, span, "turn")
+    q = _turn_target(ev, joint, dir_term, b, span, t)
+    end = ev.check_end(t + dur, span)
+    if joint is not None:
+        q, clamped = clamp_to_limits(joint, q)
+        if clamped:
+            ev.warn(f"{name} goes past the joint limits of '{joint.name}'; clamped to them", span)
+        ev.timeline.schedule(joint_channel(ev, joint), t, end, q, span, name)
+    return end
+
+
+def checked_position(p: np.ndarray, span: Span | None) -> np.ndarray:
+    if not np.all(np.abs(p) <= MAX_POSITION_M):
+        where = "(" + ", ".join(f"{v:.6g}" for v in p) + ")"
+        raise fail(f"the position {where} is more than {MAX_POSITION_M:g} m from the origin", span)
+    return p
+
+
+def _move_target(ev, term: Term, b, span, current: np.ndarray, step: float, frame: np.ndarray) -> np.ndarray:
+    term = b.deref(term)
+    where = term.span or span
+    if isinstance(term, Atom):
+        return current + step * quat.rotate(frame, _named_direction(term, where))
+    if isinstance(term, Struct) and len(term.args) == 3 and term.functor in ("position", "increment"):
+        v = _triple(ev, term, b, where)
+        return checked_position(v if term.functor == "position" else current + v, where)
+    what = _not_one(term)
+    raise fail(f"expected a direction word, position(X, Y, Z) or increment(X, Y, Z): {what}", where)
+
+
+def move_part(ev, args, span, t, b, depth):
+    h, part, dir_term, dur_term = args
+    name = label(Struct("move", args))
+    dur = seconds(ev, dur_term, b, span)
+    part_term = b.deref(part)
+    is_root = isinstance(part_term, Atom) and part_term.name in ROOT_ALIASES
+    joint = None if is_root else joint_arg(ev, part, b, span, "move")
+    if joint is not None and joint.parent is None:
+        is_root = True
+    end = ev.check_end(t + dur, span)
+    if is_root:
+        ch = root_translation(ev)
+        target = _move_target(ev, dir_term, b, span, ch.value_at(t), MOVE_STEP_M, quat.identity())
+        ev.timeline.schedule(ch, t, end, target, span, name)
+    else:
+        _move_target(ev, dir_term, b, span, np.zeros(3), MOVE_STEP_M, quat.identity())  # still checked
+        if joint is not None:
+            ev.warn(f"only the whole body or HumanoidRoot can be moved; '{joint.name}' is not translated", span)
+    return end
+
+
+def move_body(ev, args, span, t, b, depth):
+    h, dir_term, dur_term = args
+    name = label(Struct("move_body", args))
+    dur = seconds(ev, dur_term, b, span)
+    ch = body_translation(ev)
+    facing = body_rotation(ev).value_at(t)
+    target = _move_target(ev, dir_term, b, span, ch.value_at(t), BODY_STEP_M, facing)
+    end = ev.check_end(t + dur, span)
+    ev.timeline.schedule(ch, t, end, target, span, name)
+    return end
+
+
+def turn_body(ev, args, span, t, b, depth):
+    h, dir_term, dur_term = args
+    name = label(Struct("turn_body", args))
+    dur = seconds(ev, dur_term, b, span)
+    term = b.deref(dir_term)
+    where = term.span or span
+    if isinstance(term, Atom):
+        vec = _named_direction(term, where)
+        if math.hypot(vec[0], vec[2]) < 1e-9:
+            raise fail(f"turn_body turns the body about the vertical only: '{term.name}' has no horizontal part",
+                       where)
+        q = quat.from_axis_angle((0.0, 1.0, 0.0), math.atan2(vec[0], vec[2]))
+    else:
+        q = rotation_arg(ev, term, b, where)
+        if q is None:
+            what = _not_one(term)
+            raise fail(f"expected {_TURN_DIRECTION_HELP}: {what}", where)
+    end = ev.check_end(t + dur, span)
+    ev.timeline.schedule(body_rotation(ev), t, end, q, span, name)
+    return end
+
+
+def wait(ev, args, span, t, b, depth):
+    return ev.check_end(t + seconds(ev, args[0], b, span), span)
+
+
+def set_tempo(ev, args, span, t, b, depth):
+    bpm = number(ev, args[0], b, span, "the tempo")
+    if bpm <= 0:
+        raise fail(f"the tempo must be a positive number of beats per minute, not {bpm:g}", span)
+    old = ev.tempo_bpm
+    ev.tempo_bpm = bpm
+
+    def undo() -> None:
+        ev.tempo_bpm = old
+
+    ev.timeline.on_undo(undo)
+    return t
+
+
+def is_finger(joint) -> bool:
+    return bool(FINGER_RE.match(joint.canonical) or FINGER_RE.match(joint.name))
+
+
+def _reset(ev, args, span, t, b, joints, what: str) -> float:
+    dur = seconds(ev, args[1], b, span) if len(args) > 1 else seconds(ev, Atom("fast"), b, span)
+    end = ev.check_end(t + dur, span)
+    for joint in joints:
+        ch = ev.timeline.channels.get("joint:" + joint.name)
+        if ch is not None and quat.angle_between(ch.value_at(t), quat.identity()) > 1e-9:
+            ev.timeline.schedule(ch, t, end, quat.identity(), span, what)
+    return end
+
+
+def pose_reset(ev, args, span, t, b, depth):
+    return _reset(ev, args, span, t, b, ev.body_joints, "pose_reset")
+
+
+def finger_reset(ev, args, span, t, b, depth):
+    return _reset(ev, args, span, t, b, ev.finger_joints, "finger_reset")
+
+
+def speak(ev, args, span, t, b, depth):
+    term = b.deref(args[-1])
+    if isinstance(term, String):
+        text = term.value
+    elif isinstance(term, Atom):
+        text = term.name
+    elif isinstance(term, Number):
+        text = format_term(term)
+    elif isinstance(term, Var):
+        raise fail(unbound("the text to speak", term), term.span or span)
+    else:
+        raise fail(f"the text to speak must be a string, an atom or a number, not '{label(term)}'",
+                   term.span or span)
+    ev.timeline.caption(t, text, span)
+    return t
+
+
+def par_turn(ev, args, span, t, b, depth):
+    h, dirs, dur = args
+    items, tail = list_items(b.resolve(dirs))
+    if tail != Atom("[]"):
+        raise fail("par_turn expects a list of body_direction(Joint, Direction)", span)
+    end = t
+    for item in items:
+        if not (isinstance(item, Struct) and item.functor == "body_direction" and len(item.args) == 2):
+            raise fail(f"expected body_direction(Joint, Direction) in par_turn, not '{label(item)}'",
+                       item.span or span)
+        end = max(end, turn(ev, (h, item.args[0], item.args[1], dur), item.span or span, t, b, depth))
+    return end
+
+
+PRIMITIVES = {
+    ("turn", 4): turn,
+    ("move", 4): move_part,
+    ("move", 3): move_body,
+    ("move_body", 3): move_body,
+    ("turn_body", 3): turn_body,
+    ("wait", 1): wait,
+    ("set_tempo", 1): set_tempo,
+    ("pose_reset", 1): pose_reset,
+    ("pose_reset", 2): pose_reset,
+    ("finger_pose_reset", 1): finger_reset,
+    ("finger_pose_reset", 2): finger_reset,
+    ("finger_reset", 1): finger_reset,
+    ("finger_reset", 2): finger_reset,
+    ("speak", 1): speak,
+    ("speak", 2): speak,
+    ("say", 1): speak,
+    ("say", 2): speak,
+    ("par_turn", 3): par_turn,
+}

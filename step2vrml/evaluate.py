@@ -1,0 +1,449 @@
+"""The evaluator: a parsed STEP program, its libraries and a humanoid in, an Animation (keyframe tracks, captions, warnings) out.
+
+Actions run on a simulated timeline (timeline.py) with state: every joint's
+rotation, the body's position and orientation, world objects, the tempo.
+Evaluating an action at start time t returns its end time, or None when it
+fails. The vocabulary (step/vocabulary.py) maps each primitive and operator
+to a handler: primitives in actions.py, operators here.
+
+- An action term is a primitive/operator by its handler; else a defined
+  script: `script(Term, Action)` solved with the engine's `first` (the first
+  clause whose head unifies and whose body succeeds), then Action is
+  evaluated; else a predicate or builtin, run as `do(Term)`; else an
+  "unknown action" error with a did-you-mean. A plain list is a sequence.
+- Bindings made by one action (`do(X is ...)`, a pure-computation script)
+  are visible to the actions after it. `repeat` and `until` run a fresh copy
+  of their action's unbound variables each iteration, so one iteration's
+  bindings do not constrain the next (and are not visible after the loop).
+- `seq` chains; `par`/`parallel` start every child at t and end at the
+  latest; `choice` picks one child with `random.Random(seed)`; `disjunct`
+  tries children in order until one succeeds, taking back the motion and
+  bindings of each failed one; `test(G)` fails unless G holds (its bindings
+  are kept); `do(G)` runs G (a failing G fails the action, and world changes
+  it made are taken back); `if_then_else(G, A, B)`; `until(A, G)` runs A
+  while G holds (G is tested before each iteration, as the thesis says: "the
+  action runs as long as the condition holds"). A failure propagates to the
+  enclosing sequence; a failed top-level action is an error.
+  The error names the innermost action that failed (a `test`, a `do`, a
+  script none of whose clauses applies), with a note pointing at the
+  top-level action when that is elsewhere.
+- Top-level action groups run one after another; each group has its own
+  variables. With `entry` (a script name, or an action's text), that one
+  action runs instead; a bare name of a script of arity 1 means `name(h)`.
+  No top-level actions and no entry is an error listing the user's scripts.
+- The primitives' meaning (directions, joints without a segment direction,
+  move, turn_body, durations and tempo, resets, captions) is written down in
+  actions.py; the world built-ins (getPosition/4, getRotation/5,
+  setPosition/4, setRotation/5 and the avatar's geometry) in timeline.py.
+- Warnings (a joint the avatar lacks, overlapping motions, clamped limits,
+  a joint that cannot be moved, ...) go into Animation.warnings; with
+  `strict` every warning is an error.
+- Bounds (Limits): action nesting depth, inference steps (engine),
+  repeat/until iterations, animation length and keyframe count, each a
+  StepError at the action's span.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import re
+import sys
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from . import actions
+from .avatar.model import Humanoid
+from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
+from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
+from .motion import quat
+from .motion.tracks import Animation, Caption, PositionTrack, RotationTrack
+from .step import vocabulary
+from .step.engine import Bindings, Engine, Limits
+from .step.library import Combined, TopLevel, combine, script_key
+from .step.syntax import NIL, Atom, Program, Struct, Term, Var, format_term
+from .timeline import Timeline, World
+
+CAPTION_MIN_S = 1.5  # a caption stays at least this long...
+CAPTION_PER_WORD_S = 0.35  # ...or this long per word, until the next caption
+EMPTY_CLIP_S = 1.0  # length of a clip whose actions take no time and say nothing
+_NAME_RE = re.compile(r"[^A-Za-z0-9_]")
+
+
+class Evaluator:
+    """The state of one evaluation; `run()` gives the Animation."""
+
+    def __init__(self, combined: Combined, humanoid: Humanoid, *, seed: int, tempo: float | None,
+                 objects: Mapping[str, tuple[float, float, float]] | None, limits: Limits,
+                 strict: bool, name: str) -> None:
+        if tempo is not None and not (tempo > 0 and math.isfinite(tempo)):
+            raise fail(f"--tempo must be a positive number of beats per minute, not {tempo}")
+        self.combined = combined
+        self.humanoid = humanoid
+        self.limits = limits
+        self.strict = strict
+        self.name = _NAME_RE.sub("_", name) or "clip"
+        self.rng = random.Random(seed)
+        self.tempo_bpm = 60.0  # the script's tempo (set_tempo)
+        self.tempo_scale = 1.0 if tempo is None else tempo / 60.0  # --tempo on top of it
+        self.timeline = Timeline(limits.max_keys)
+        self.warnings: list[Diagnostic] = [d for d in combined.problems if d.severity != "error"]
+        self._warned: set[tuple] = set()
+        self.failure: tuple[str, Span | None] | None = None
+        self.initial_body_translation = np.asarray(humanoid.translation, dtype=float)
+        axis, angle = humanoid.rotation[:3], humanoid.rotation[3]
+        self.initial_body_rotation = quat.from_axis_angle(axis, angle)
+        self.body_joints, self.finger_joints = _joint_groups(humanoid)
+        self.engine = Engine(combined.clauses, limits=limits)
+        self.world = World(self, combined.clauses, combined.actions, objects or {})
+        self.world.register(self.engine)
+        self.handlers = {**actions.PRIMITIVES, **OPERATORS}
+        self.direction_cache: dict[tuple, np.ndarray] = {}  # (joint, direction, current rotation) -> target
+
+    # ------------------------------------------------------------ reporting
+
+    def warn(self, message: str, span: Span | None, key: tuple | None = None) -> None:
+        key = key or (message, span)
+        if key not in self._warned:
+            self._warned.add(key)
+            self.warnings.append(warning(message, span))
+
+    def missing_joint(self, name: str, span: Span | None) -> None:
+        """A joint the avatar lacks: a warning for a standard H-Anim name, an error for anything else."""
+        known = self.humanoid.script_names()
+        if not (is_standard_joint(name) or name in ALIASES or name.startswith("x_")):
+            hint = did_you_mean(name, known) or did_you_mean(name, JOINT_NAMES_11)
+            raise fail(f"unknown joint '{name}'{hint}", span)
+        self.warn(f"the avatar '{self.humanoid.name}' has no joint '{name}'; the action only takes its time",
+                  span, ("joint", name, span))
+
+    def undefined_direction(self, joint, source: str, span: Span | None) -> None:
+        how = "the direction from its parent toward it" if source == "parent" else "up (+Y)"
+        self.warn(f"the avatar does not define where the segment of '{joint.name}' points; "
+                  f"named directions take {how} as its rest direction", span, ("rest", joint.name))
+
+    def check_end(self, end: float, span: Span | None) -> float:
+        if end > self.limits.max_duration_s:
+            raise fail(f"the animation would last more than {self.limits.max_duration_s:g} s (the limit)", span)
+        return end
+
+    def failed(self, message: str, span: Span | None) -> None:
+        self.failure = (message, span)
+        return None
+
+    # ------------------------------------------------------------ evaluation
+
+    def eval(self, term: Term, t: float, b: Bindings, depth: int, where: Span | None = None) -> float | None:
+        """Run one action starting at t; its end time, or None when it fails."""
+        term = b.deref(term)
+        span = term.span or where
+        if depth > self.limits.max_depth:
+            raise fail(f"actions nested deeper than {self.limits.max_depth} levels (a script that never stops "
+                       f"calling itself?)", span, hint="the limit is Limits.max_depth")
+        if isinstance(term, Var):
+            raise fail(actions.unbound("the action", term), span)
+        if term == NIL or (isinstance(term, Struct) and term.functor == "[|]"):
+            return self.run_seq(self.action_list(term, b, span), t, b, depth, span)
+        key = script_key(term)
+        if key is None:
+            raise fail(f"'{format_term(term)}' is not an action", span)
+        args = term.args if isinstance(term, Struct) else ()
+        handler = self.handlers.get(key)
+        if handler is not None:
+            return handler(self, args, span, t, b, depth)
+        if key in self.combined.scripts:
+            return self.run_script(term, t, b, depth, span)
+        if self.engine.has_predicate(*key):
+            return self.run_goal(term, t, b, span, f"{actions.label(b.resolve(term))} failed")
+        raise self.unknown_action(key, span)
+
+    def unknown_action(self, key: tuple[str, int], span: Span | None) -> StepError:
+        name, arity = key
+        forms = vocabulary.forms_named(name)
+        if forms:
+            takes = " or ".join(str(f.arity) for f in forms)
+            return fail(f"'{name}' takes {takes} argument{'s' if takes != '1' else ''}, not {arity}: "
+                        f"{vocabulary.signatures(name)}", span)
+        scripts = sorted(a for n, a in self.combined.scripts if n == name)
+        if scripts:
+            defined = ", ".join(f"{name}/{a}" for a in scripts)
+            return fail(f"script '{name}' is not defined with {arity} argument{'s' if arity != 1 else ''} "
+                        f"(defined: {defined})", span)
+        known = vocabulary.indicators() + [f"{n}/{a}" for n, a in self.combined.scripts]
+        return fail(f"unknown action '{name}/{arity}'{did_you_mean(f'{name}/{arity}', known)}", span)
+
+    def action_list(self, term: Term, b: Bindings, span: Span | None) -> list[Term]:
+        items: list[Term] = []
+        term = b.deref(term)
+        while isinstance(term, Struct) and term.functor == "[|]" and len(term.args) == 2:
+            items.append(term.args[0])
+            term = b.deref(term.args[1])
+        if term != NIL:
+            what = "ends in an unbound variable" if isinstance(term, Var) else "is not a list"
+            raise fail(f"the list of actions {what}", span)
+        return items
+
+    def run_seq(self, items: Sequence[Term], t: float, b: Bindings, depth: int, span) -> float | None:
+        for item in items:
+            end = self.eval(item, t, b, depth + 1, span)
+            if end is None:
+                return None
+            t = end
+        return t
+
+    def run_script(self, term: Term, t: float, b: Bindings, depth: int, span) -> float | None:
+        action = self.engine.fresh_var("Action")
+        if not self.engine.first(Struct("script", (term, action), span), b):
+            return self.failed(f"no clause of script '{script_key(term)[0]}' applies to "
+                               f"{actions.label(b.resolve(term))}", span)
+        return self.eval(action, t, b, depth + 1, span)
+
+    def run_goal(self, goal: Term, t: float, b: Bindings, span, message: str) -> float | None:
+        """Solve a goal at time t; world changes of a failed goal are taken back."""
+        mark = self.timeline.mark()
+        self.world.now = t
+        if self.engine.first(goal, b):
+            return t
+        self.timeline.rollback(mark)
+        return self.failed(message, span)
+
+    def fresh_copy(self, term: Term, b: Bindings, span) -> Term:
+        """The term with its bound variables substituted and its unbound ones renamed apart."""
+        return b.copy(term, self.engine)
+
+    # ------------------------------------------------------------ running
+
+    def run(self, entry: str | None) -> Animation:
+        groups = self._groups(entry)
+        # a few Python frames per nesting level (evaluate() puts the old limit back)
+        sys.setrecursionlimit(max(sys.getrecursionlimit(), min(50_000, 4 * self.limits.max_depth + 4_000)))
+        try:
+            t = 0.0
+            for group in groups:
+                t = self._run_group(group, t)
+        except RecursionError:
+            raise fail(f"actions nested too deeply (more than Python can follow; the limit is "
+                       f"{self.limits.max_depth})") from None
+        return self._animation(t)
+
+    def _groups(self, entry: str | None) -> list[TopLevel]:
+        if entry is not None:
+            return [entry_group(entry, self.combined)]
+        if not self.combined.actions:
+            scripts = ", ".join(self.combined.user_scripts[:8]) or "none defined"
+            near = [d for d in self.combined.problems if "is read as a fact" in d.message]
+            raise StepError([Diagnostic("error", "nothing to run: the script has no top-level actions "
+                                        f"(use --entry NAME to run a defined script: {scripts})"), *near])
+        return self.combined.actions
+
+    def _run_group(self, group: TopLevel, t: float) -> float:
+        head = self.fresh_copy(Struct("$group", tuple(group.items)), Bindings(), group.span)
+        b = Bindings()
+        self.engine.reset_steps()
+        for item, original in zip(head.args, group.items):
+            self.failure = None
+            end = self.eval(item, t, b, 0, original.span or group.span)
+            if end is None:
+                message, span = self.failure or (f"{actions.label(original)} failed", None)
+                where = original.span or group.span
+                hint = None
+                if span is not None and where is not None and span.line != where.line:
+                    hint = f"in the top-level action at {where}"
+                raise fail(f"action failed: {message}", span or where, hint=hint)
+            t = end
+        return t
+
+    def _animation(self, end: float) -> Animation:
+        duration = end if end > 0 else 0.0
+        captions = _captions(self.timeline.captions, duration)
+        if duration <= 0:
+            duration = max([c.end for c in captions], default=EMPTY_CLIP_S)
+        built = self.timeline.build(duration)
+        self.warnings.extend(built.warnings)
+        if self.strict and self.warnings:
+            raise StepError([Diagnostic("error", d.message + " (--strict)", d.span, d.hint) for d in self.warnings])
+        tracks = {n: RotationTrack(n, ts, qs) for n, (ts, qs) in sorted(built.rotations.items()) if n != "body"}
+        body = built.rotations.get("body")
+        trans = built.positions.get("body")
+        root = built.positions.get("root")
+        return Animation(
+            duration=duration,
+            tracks=tracks,
+            translation=PositionTrack("body", *trans) if trans else None,
+            root_translation=PositionTrack("root", *root) if root else None,
+            body_rotation=RotationTrack("body", *body) if body else None,
+            captions=captions,
+            warnings=list(self.warnings),
+            name=self.name,
+            keys_before_reduction=built.keys_before,
+        )
+
+
+# ---------------------------------------------------------------- operators
+
+
+def _seq(ev: Evaluator, args, span, t, b, depth):
+    return ev.run_seq(ev.action_list(args[0], b, span), t, b, depth, span)
+
+
+def _par(ev: Evaluator, args, span, t, b, depth):
+    end = t
+    for item in ev.action_list(args[0], b, span):
+        out = ev.eval(item, t, b, depth + 1, span)
+        if out is None:
+            return None
+        end = max(end, out)
+    return end
+
+
+def _choice(ev: Evaluator, args, span, t, b, depth):
+    items = ev.action_list(args[0], b, span)
+    if not items:
+        return ev.failed("choice([]) has nothing to choose from", span)
+    return ev.eval(items[ev.rng.randrange(len(items))], t, b, depth + 1, span)
+
+
+def _disjunct(ev: Evaluator, args, span, t, b, depth):
+    for item in ev.action_list(args[0], b, span):
+        mark, bmark = ev.timeline.mark(), b.mark()
+        out = ev.eval(item, t, b, depth + 1, span)
+        if out is not None:
+            return out
+        ev.timeline.rollback(mark)
+        b.undo(bmark)
+    return ev.failed(f"no alternative of {actions.label(Struct('disjunct', args))} succeeded", span)
+
+
+def _repeat(ev: Evaluator, args, span, t, b, depth):
+    n = actions.count(ev, args[1], b, span, "the repeat count")
+    if n > ev.limits.max_iterations:
+        raise fail(f"repeat count {n} is more than the limit of {ev.limits.max_iterations} iterations", span)
+    for _ in range(n):
+        out = ev.eval(ev.fresh_copy(args[0], b, span), t, b, depth + 1, span)
+        if out is None:
+            return None
+        t = out
+    return t
+
+
+def _until(ev: Evaluator, args, span, t, b, depth):
+    for _ in range(ev.limits.max_iterations):
+        action, goal = ev.fresh_copy(Struct("$until", args), b, span).args
+        ev.world.now = t
+        if not ev.engine.first(goal, b):
+            return t
+        out = ev.eval(action, t, b, depth + 1, span)
+        if out is None:
+            return None
+        t = out
+    raise fail(f"{actions.label(Struct('until', args))} did not stop after {ev.limits.max_iterations} iterations",
+               span, hint="the limit is Limits.max_iterations")
+
+
+def _test(ev: Evaluator, args, span, t, b, depth):
+    return ev.run_goal(args[0], t, b, span, f"{actions.label(b.resolve(Struct('test', args)))} did not hold")
+
+
+def _do(ev: Evaluator, args, span, t, b, depth):
+    return ev.run_goal(args[0], t, b, span, f"{actions.label(b.resolve(Struct('do', args)))} failed")
+
+
+def _if_then_else(ev: Evaluator, args, span, t, b, depth):
+    ev.world.now = t
+    branch = args[1] if ev.engine.first(args[0], b) else args[2]
+    return ev.eval(branch, t, b, depth + 1, span)
+
+
+OPERATORS = {
+    ("seq", 1): _seq,
+    ("par", 1): _par,
+    ("parallel", 1): _par,
+    ("choice", 1): _choice,
+    ("disjunct", 1): _disjunct,
+    ("repeat", 2): _repeat,
+    ("until", 2): _until,
+    ("test", 1): _test,
+    ("do", 1): _do,
+    ("if_then_else", 3): _if_then_else,
+}
+
+
+# ---------------------------------------------------------------- helpers
+
+
+def _joint_groups(humanoid: Humanoid) -> tuple[list, list]:
+    """(body joints, finger joints): fingers by name; the face is every joint below skullbase."""
+    skull = humanoid.joint("skullbase")
+    face: set[str] = set()
+    if skull is not None:
+        stack = list(skull.children)
+        while stack:
+            name = stack.pop()
+            face.add(name)
+            stack.extend(humanoid.joints[name].children)
+    fingers = [j for j in humanoid.joints.values() if actions.is_finger(j)]
+    body = [j for j in humanoid.joints.values() if j.name not in face and not actions.is_finger(j)]
+    return body, fingers
+
+
+def _captions(entries, duration: float) -> list[Caption]:
+    ordered = sorted(entries, key=lambda e: e.start)
+    out = []
+    for i, entry in enumerate(ordered):
+        end = entry.start + max(CAPTION_MIN_S, CAPTION_PER_WORD_S * len(entry.text.split()))
+        if i + 1 < len(ordered):
+            end = min(end, ordered[i + 1].start)
+        if duration > 0:
+            end = min(end, duration)
+        out.append(Caption(entry.start, max(end, entry.start), entry.text, entry.span))
+    return out
+
+
+def entry_group(entry: str, combined: Combined) -> TopLevel:
+    """The action `--entry` names: a term text, or a bare script name (arity 1 means name(h))."""
+    from .step.parser import parse_term
+
+    term = parse_term(entry, "<entry>")
+    span = term.span
+    if isinstance(term, Atom):
+        arities = sorted(a for n, a in combined.scripts if n == term.name)
+        if 0 in arities or (term.name, 0) in vocabulary.VOCABULARY:
+            pass
+        elif 1 in arities:
+            term = Struct(term.name, (Atom("h"),), span)
+        elif arities:
+            forms = ", ".join(f"{term.name}/{a}" for a in arities)
+            raise fail(f"--entry {term.name}: the script takes arguments ({forms}); "
+                       f"write them out, e.g. --entry '{term.name}(h, ...)'")
+        else:
+            known = [n for n, _ in combined.scripts]
+            raise fail(f"--entry: no script named '{term.name}'{did_you_mean(term.name, known)}")
+    return TopLevel([term], term, span or Span("<entry>", 1, 1))
+
+
+def evaluate(
+    program: Program,
+    humanoid: Humanoid,
+    *,
+    entry: str | None = None,
+    seed: int = 0,
+    tempo: float | None = None,
+    objects: Mapping[str, tuple[float, float, float]] | None = None,
+    library: Sequence[Program] = (),
+    limits: Limits = Limits(),
+    strict: bool = False,
+    name: str = "clip",
+) -> Animation:
+    """Run a program's top-level actions (or `entry`) on `humanoid`; the Animation, or StepError."""
+    combined = combine(program, library)
+    errors = [d for d in combined.problems if d.severity == "error"]
+    if errors:
+        raise StepError(errors)
+    old_limit = sys.getrecursionlimit()  # the engine and run() raise it; leave the process as it was
+    try:
+        ev = Evaluator(combined, humanoid, seed=seed, tempo=tempo, objects=objects, limits=limits,
+                       strict=strict, name=name)
+        return ev.run(entry)
+    finally:
+        sys.setrecursionlimit(old_limit)

@@ -1,0 +1,243 @@
+"""Parsed STEP programs in (the script, the standard library, `-I` folders), one combined rule base and the top-level actions out.
+
+Sentence kinds (decided here, with every program in view):
+- `Head :- Body` and `script(...)` facts are rules (engine clauses);
+- a top-level comma sequence `a, b, c.` is an action group (run in order);
+- a single term is an action when its name is a primitive or operator of the
+  vocabulary or the name of a defined script (a `script(Name(...), _)` head),
+  whatever its arity, so a wrong arity is reported instead of silently
+  becoming a fact; any other single term is a fact (`object(ball,
+  position(1.5, 0.1, 2.0)).` declares a world object);
+- a directive `:- Goal.` is the top-level action `do(Goal)`.
+
+Shadowing: clauses come user first, then each library in the order given
+(`-I` folders before the standard library). A script (by its name/arity) or
+a predicate (name/arity) defined in an earlier layer hides every clause of
+the same key in later layers, so a user's `walk_pose(H)` replaces the
+library's instead of being tried before it. Top-level actions of a library
+file are ignored (with a warning). A user fact whose name/arity is close to
+an action's (`walk_forwrd(h, 0.7, 3).`) gets a warning with a did-you-mean.
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Sequence
+
+from ..diagnostics import Diagnostic, Span, StepError, fail, warning
+from ..resources import STDLIB_DIR
+from . import vocabulary
+from .engine import Clause
+from .syntax import Atom, Program, Sentence, Struct, Term, format_term
+
+TRUE = Atom("true")
+
+
+@dataclass
+class TopLevel:
+    """One top-level action group: `a, b, c.` (a single action is a group of one)."""
+
+    items: list[Term]  # the actions, in order
+    term: Term  # the sentence's whole term (variables are shared across the group)
+    span: Span
+
+
+@dataclass
+class Combined:
+    """The rule base and the actions of a script together with its libraries."""
+
+    clauses: list[Clause]  # user first, then libraries; shadowed clauses dropped
+    actions: list[TopLevel]  # the user program's top-level groups, in file order
+    scripts: dict[tuple[str, int], Span]  # every defined script name/arity -> its first head's span
+    user_scripts: list[str]  # 'name/arity' of the scripts the user program defines, in order
+    problems: list[Diagnostic] = field(default_factory=list)  # malformed sentences (errors), ignored items
+
+
+def script_key(term: Term) -> tuple[str, int] | None:
+    """name/arity of an action or script head term (an atom has arity 0), None for other terms."""
+    if isinstance(term, Atom):
+        return (term.name, 0)
+    if isinstance(term, Struct):
+        return (term.functor, len(term.args))
+    return None
+
+
+def _rule_head(term: Term) -> Term:
+    if isinstance(term, Struct) and term.functor == ":-" and len(term.args) == 2:
+        return term.args[0]
+    return term
+
+
+def _script_head(head: Term) -> Term | None:
+    """The defined action of a `script(Action, _)` head, else None."""
+    if isinstance(head, Struct) and head.functor == "script" and len(head.args) == 2:
+        return head.args[0]
+    return None
+
+
+def defined_scripts(programs: Iterable[Program]) -> dict[tuple[str, int], Span]:
+    """Every script name/arity the programs define, with the span of its first definition."""
+    out: dict[tuple[str, int], Span] = {}
+    for program in programs:
+        for sentence in program.sentences:
+            inner = _script_head(_rule_head(sentence.term))
+            key = script_key(inner) if inner is not None else None
+            if key is not None and key not in out:
+                out[key] = inner.span or sentence.span
+    return out
+
+
+def conjuncts(term: Term) -> list[Term]:
+    """[a, b, c] for `a, b, c` (right-nested ',' terms)."""
+    out: list[Term] = []
+    while isinstance(term, Struct) and term.functor == "," and len(term.args) == 2:
+        out.append(term.args[0])
+        term = term.args[1]
+    out.append(term)
+    return out
+
+
+def is_action_term(term: Term, scripts: dict[tuple[str, int], Span]) -> bool:
+    key = script_key(term)
+    if key is None:
+        return False
+    name = key[0]
+    return name in vocabulary.NAMES or any(k[0] == name for k in scripts)
+
+
+def classify(sentence: Sentence, scripts: dict[tuple[str, int], Span]) -> Clause | TopLevel | Diagnostic:
+    """What one sentence is: a clause, a top-level action group, or an error about it."""
+    term = sentence.term
+    if isinstance(term, Struct) and term.functor == ":-" and len(term.args) == 2:
+        head, body = term.args
+        if script_key(head) is None:
+            return Diagnostic("error", f"a clause head must be an atom or a compound term, not '{format_term(head)}'",
+                              head.span or sentence.span)
+        return Clause(head, body, sentence.span)
+    if isinstance(term, Struct) and term.functor == ":-" and len(term.args) == 1:
+        goal = term.args[0]
+        return TopLevel([Struct("do", (goal,), term.span)], term, sentence.span)
+    if isinstance(term, Struct) and term.functor == "," and len(term.args) == 2:
+        return TopLevel(conjuncts(term), term, sentence.span)
+    if isinstance(term, Struct) and term.functor == "[|]":
+        return TopLevel([term], term, sentence.span)
+    if _script_head(term) is not None:
+        return Clause(term, TRUE, sentence.span)
+    if is_action_term(term, scripts):
+        return TopLevel([term], term, sentence.span)
+    if script_key(term) is None:
+        return Diagnostic("error", f"'{format_term(term)}' is neither an action nor a fact", term.span or sentence.span)
+    return Clause(term, TRUE, sentence.span)
+
+
+def near_miss(term: Term, scripts: dict[tuple[str, int], Span]) -> str | None:
+    """The action a fact looks like a misspelling of ('walk_forward/3' for `walk_forwrd(h, 0.7, 3).`), or None."""
+    key = script_key(term)
+    if key is None or key[0] == "object":
+        return None
+    known = vocabulary.indicators() + [f"{n}/{a}" for n, a in scripts]
+    close = difflib.get_close_matches(f"{key[0]}/{key[1]}", known, n=1, cutoff=0.75)
+    return close[0] if close else None
+
+
+def _clause_key(clause: Clause) -> tuple:
+    inner = _script_head(clause.head)
+    if inner is not None:
+        return ("script", *(script_key(inner) or ("?", 0)))
+    return ("pred", *(script_key(clause.head) or ("?", 0)))
+
+
+def combine(program: Program, library: Sequence[Program] = ()) -> Combined:
+    """The user program's clauses and actions plus the libraries' clauses, with shadowing (module docstring)."""
+    layers = [program, *library]
+    scripts = defined_scripts(layers)
+    clauses: list[Clause] = []
+    actions: list[TopLevel] = []
+    problems: list[Diagnostic] = []
+    hidden: set[tuple] = set()
+    facts: list[Clause] = []
+    for index, layer in enumerate(layers):
+        own: list[Clause] = []
+        for sentence in layer.sentences:
+            kind = classify(sentence, scripts)
+            if isinstance(kind, Diagnostic):
+                problems.append(kind)
+            elif isinstance(kind, TopLevel):
+                if index == 0:
+                    actions.append(kind)
+                else:
+                    problems.append(warning("top-level actions in a library file are ignored", kind.span))
+            else:
+                own.append(kind)
+                if index == 0 and kind.body == TRUE and _script_head(kind.head) is None:
+                    facts.append(kind)
+        clauses.extend(c for c in own if _clause_key(c) not in hidden)
+        hidden |= {_clause_key(c) for c in own}
+    counts: dict[tuple, int] = {}
+    for fact in facts:
+        counts[_clause_key(fact)] = counts.get(_clause_key(fact), 0) + 1
+    for fact in facts:
+        close = near_miss(fact.head, scripts) if counts[_clause_key(fact)] == 1 else None
+        if close is not None:
+            name = "/".join(map(str, script_key(fact.head)))
+            problems.append(warning(f"'{format_term(fact.head)}' is read as a fact: no action is called "
+                                    f"'{name}'; did you mean '{close}'?", fact.head.span or fact.span))
+    user = defined_scripts([program])
+    return Combined(clauses, actions, scripts, [f"{n}/{a}" for n, a in user], problems)
+
+
+def humanoid_atoms(clauses: Iterable[Clause], groups: Iterable[TopLevel],
+                   scripts: dict[tuple[str, int], Span]) -> set[str]:
+    """Atoms a program passes as the humanoid: the first argument of a primitive or of a script call."""
+    found: set[str] = set()
+    stack = [c.head for c in clauses] + [c.body for c in clauses] + [g.term for g in groups]
+    while stack:
+        term = stack.pop()
+        if isinstance(term, Struct):
+            key = (term.functor, len(term.args))
+            form = vocabulary.VOCABULARY.get(key)
+            if (key in scripts or (form is not None and form.roles[0] == vocabulary.HUMANOID)) \
+                    and isinstance(term.args[0], Atom):
+                found.add(term.args[0].name)
+            stack.extend(term.args)
+    return found
+
+
+def _parse_file(path: Path) -> Program:
+    from .parser import parse
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise fail(f"cannot read STEP library file {path}: {exc}") from None
+    return parse(text, str(path))
+
+
+@functools.lru_cache(maxsize=1)
+def _stdlib() -> tuple[Program, ...]:
+    return tuple(_parse_file(p) for p in sorted(STDLIB_DIR.glob("*.step")))
+
+
+def stdlib_programs() -> list[Program]:
+    """The shipped standard library (step2vrml/stdlib/*.step, in file-name order), parsed once per process."""
+    return list(_stdlib())
+
+
+def load_programs(paths_or_dirs: Iterable[str | Path]) -> list[Program]:
+    """The programs of `-I` arguments: a folder gives its *.step files (sorted), a file itself; in argument order."""
+    programs: list[Program] = []
+    errors: list[Diagnostic] = []
+    for item in paths_or_dirs:
+        path = Path(item)
+        if path.is_dir():
+            programs.extend(_parse_file(p) for p in sorted(path.glob("*.step")))
+        elif path.is_file():
+            programs.append(_parse_file(path))
+        else:
+            errors.append(Diagnostic("error", f"no such STEP library file or folder: {path}"))
+    if errors:
+        raise StepError(errors)
+    return programs

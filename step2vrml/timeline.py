@@ -1,0 +1,510 @@
+"""The simulated timeline: scheduled motion segments in (joint or body, start, end, target), the value of any channel at any time and finished keyframe tracks out.
+
+A *channel* is one animated quantity: a joint's rotation, the body's
+rotation, the body's translation, or HumanoidRoot's translation. Every
+`turn`/`move` schedules one `Segment` on its channel: from the channel's
+value at the segment's start to an absolute target, with the
+ease-in/ease-out profile (`motion.timing.ease`), slerp for rotations and a
+straight line for positions.
+
+Overlaps: a channel's segments are ordered by start time (ties: the one
+scheduled later). Where a segment starts before the previous one has ended,
+the later-started one wins from its start; the earlier one is cut there and
+the build reports it (a warning naming both lines). Each segment starts
+from the channel's actual value at its start (the value of whatever was
+playing then), so an overridden motion never jumps. Queries during
+evaluation (`value_at`) and the finished tracks use this same resolution.
+
+Undo: every change is recorded in a log; `mark()` / `rollback(mark)` take
+back everything done after the mark (the evaluator does this for a failed
+branch of `disjunct`).
+
+Tracks: each segment of a channel is sampled densely (30 samples per
+second, the exact eased curve: `motion.reduce.sample_eased_*`) and reduced
+to the fewest keys that keep the player's interpolation within 0.5 degrees
+(1 mm for positions) of the samples (`motion.reduce.reduce_*_keys`); the
+pieces are joined with a key at 0 (the initial value), holds between
+segments and a key at the clip's end. Reducing per segment keeps every
+segment's start and end, which a hold needs anyway, and lets a repeated
+motion (a walk cycle) be reduced once.
+
+World: the rest of the simulated state, the world objects, lives here too
+(`World`), with the built-ins the rule engine calls to read and change the
+state at the current action's start time (`World.now`):
+- getPosition(Obj, X, Y, Z) / getRotation(Obj, X, Y, Z, R): an object's
+  position / rotation (axis-angle); for the humanoid (`humanoid`, `h`, the
+  avatar's name, or any atom the program passes as the first argument of a
+  primitive or a script call, objects excepted) the body's position and
+  rotation at that time;
+- setPosition(Obj, X, Y, Z) / setRotation(Obj, X, Y, Z, R): for an object an
+  update of the world; for the humanoid an instant change of the body (a
+  step in its track at the current time);
+- geometry of the avatar at rest, in humanoid coordinates:
+  get_upperarm_length(H, L) and get_forearm_length(H, L) (left arm; also
+  (H, Hand, L) with Hand l/r/left/right), get_shoulder_center(H, Hand,
+  position(X,Y,Z)), get_arm_vector(H, Hand, vector(X,Y,Z)) (unit, shoulder
+  to wrist), get_upperarm_vector(H, Hand, vector(X,Y,Z)) (shoulder to
+  elbow, not unit), get_forearm_vector(H, Hand, vector(X,Y,Z)) (elbow to
+  wrist), get_joint_center(H, Joint, position(X,Y,Z)); and
+  get_joint_position(H, Joint, position(X,Y,Z)), where the joint is now in
+  the world (the pose and the body's transform at the current time).
+Objects come from `object(Name, position(X, Y, Z))` facts and `--object`
+(which wins).
+"""
+
+from __future__ import annotations
+
+import bisect
+import itertools
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from . import actions
+from .diagnostics import Diagnostic, Span, did_you_mean, fail, warning
+from .motion import quat
+from .motion.reduce import (
+    reduce_position_keys,
+    reduce_rotation_keys,
+    sample_eased_position,
+    sample_eased_rotation,
+)
+from .motion.timing import ease
+from .step.engine import Bindings
+from .step.library import humanoid_atoms
+from .step.syntax import Atom, Number, Struct, Var, format_term
+
+SAMPLES_PER_SECOND = 30.0
+ROTATION_TOL_DEG = 0.5
+POSITION_TOL_M = 0.001
+_EPS_T = 1e-9  # seconds: closer than this counts as the same instant
+
+ROTATION = "rotation"
+POSITION = "position"
+
+
+@dataclass(eq=False)
+class Segment:
+    """One scheduled motion of one channel."""
+
+    start: float  # seconds from the clip's start
+    end: float  # seconds, >= start (equal: an instant change)
+    target: np.ndarray  # (4,) unit quaternion w x y z, or (3,) metres
+    span: Span | None  # the action that scheduled it
+    label: str  # the action as written, for warnings
+    order: int  # global scheduling order: breaks ties between equal starts
+
+
+def _interp(kind: str, a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
+    if kind == ROTATION:
+        return quat.slerp(a, b, u)
+    return a + (b - a) * u
+
+
+class Channel:
+    """The segments of one animated quantity, ordered by (start, order)."""
+
+    def __init__(self, kind: str, initial: np.ndarray, target: str) -> None:
+        self.kind = kind  # ROTATION or POSITION
+        self.initial = np.asarray(initial, dtype=float)
+        self.target = target  # track target name: joint `name`, "body" or "root"
+        self.segments: list[Segment] = []
+        self._keys: list[tuple[float, int]] = []
+        self._froms: list[np.ndarray] = []  # resolved start value of each segment
+        self._valid = 0  # _froms[:_valid] are up to date
+
+    def insert(self, seg: Segment) -> None:
+        i = bisect.bisect_right(self._keys, (seg.start, seg.order))
+        self._keys.insert(i, (seg.start, seg.order))
+        self.segments.insert(i, seg)
+        self._froms.insert(i, self.initial)
+        self._valid = min(self._valid, i)
+
+    def remove(self, seg: Segment) -> None:
+        i = next(k for k in range(len(self.segments) - 1, -1, -1) if self.segments[k] is seg)
+        del self.segments[i], self._keys[i], self._froms[i]
+        self._valid = min(self._valid, i)
+
+    def _cut(self, i: int) -> float:
+        """Where segment i stops playing: its end, or the next segment's start if that is earlier."""
+        seg = self.segments[i]
+        if i + 1 < len(self.segments):
+            return min(seg.end, self.segments[i + 1].start)
+        return seg.end
+
+    def _curve(self, i: int, t: float) -> np.ndarray:
+        seg = self.segments[i]
+        if t >= seg.end or seg.end - seg.start <= _EPS_T:
+            return seg.target
+        u = ease((t - seg.start) / (seg.end - seg.start))
+        return _interp(self.kind, self._froms[i], seg.target, u)
+
+    def _resolve(self, upto: int) -> None:
+        for i in range(self._valid, upto + 1):
+            self._froms[i] = self.initial if i == 0 else self._curve(i - 1, self._cut(i - 1))
+        self._valid = max(self._valid, upto + 1)
+
+    def value_at(self, t: float) -> np.ndarray:
+        """The channel's value at time t given everything scheduled so far (latest start <= t wins)."""
+        i = bisect.bisect_right(self._keys, (t + _EPS_T, float("inf"))) - 1
+        if i < 0:
+            return self.initial.copy()
+        self._resolve(i)
+        return np.array(self._curve(i, t), dtype=float)
+
+    def overlaps(self) -> list[tuple[Segment, Segment]]:
+        """(earlier, later) pairs where the later starts before the earlier has ended."""
+        out = []
+        for a, b in itertools.pairwise(self.segments):
+            if b.start < a.end - _EPS_T:
+                out.append((a, b))
+        return out
+
+    def _piece(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """Dense samples of segment i's eased curve, cut where the next segment takes over."""
+        seg = self.segments[i]
+        sampler = sample_eased_rotation if self.kind == ROTATION else sample_eased_position
+        ts, vs = sampler(self._froms[i], seg.target, seg.start, seg.end, SAMPLES_PER_SECOND)
+        cut = self._cut(i)
+        if cut < seg.end - _EPS_T:
+            keep = ts < cut - _EPS_T
+            ts = np.append(ts[keep], cut)
+            vs = np.vstack([vs[keep], self._curve(i, cut)[None, :]])
+        return ts, vs
+
+    def keys(self, duration: float, reducer: "Reducer") -> tuple[np.ndarray, np.ndarray, int]:
+        """(times, values, dense sample count): the reduced track from 0 to `duration`.
+
+        Each segment's dense samples are reduced on their own (the segment's
+        ends are kept, so holds and joins are exact) and the pieces are
+        joined; an initial key at 0 and a hold key at the clip's end are added.
+        """
+        if self.segments:
+            self._resolve(len(self.segments) - 1)
+        times: list[np.ndarray] = [np.zeros(1)]
+        values: list[np.ndarray] = [self.initial.reshape(1, -1)]
+        dense = 1
+        last = 0.0
+        for i, seg in enumerate(self.segments):
+            rel, vs, n = reducer.piece(self, i)
+            dense += n
+            ts = seg.start + rel
+            keep = slice(1, None) if ts[0] <= last + _EPS_T else slice(None)
+            if len(ts[keep]):  # the first key is dropped when the previous one already holds it
+                times.append(ts[keep])
+                values.append(vs[keep])
+                last = float(ts[-1])
+        if duration > last + _EPS_T:
+            times.append(np.array([duration]))
+            values.append(values[-1][-1:])
+        t = np.concatenate(times)
+        v = np.vstack(values)
+        if self.kind == ROTATION:
+            v = quat.same_hemisphere(quat.normalize(v))
+        return t, v, dense
+
+
+class Reducer:
+    """Per-segment sampling and key reduction, cached: a repeated motion (a walk cycle) is done once."""
+
+    def __init__(self) -> None:
+        self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, int]] = {}
+
+    def piece(self, ch: Channel, i: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """(kept times relative to the segment's start, kept values, dense sample count) of segment i."""
+        seg = ch.segments[i]
+        key = (ch.kind, ch._froms[i].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
+               round(ch._cut(i) - seg.start, 9))
+        hit = self._cache.get(key)
+        if hit is None:
+            ts, vs = ch._piece(i)
+            if ch.kind == ROTATION:
+                kept = reduce_rotation_keys(ts, vs, ROTATION_TOL_DEG)
+            else:
+                kept = reduce_position_keys(ts, vs, POSITION_TOL_M)
+            hit = self._cache[key] = (ts[kept] - seg.start, vs[kept], len(ts))
+        return hit
+
+
+@dataclass
+class CaptionEntry:
+    start: float
+    text: str
+    span: Span | None
+
+
+@dataclass
+class Built:
+    """The reduced tracks of every channel that moves, with the figures."""
+
+    rotations: dict[str, tuple[np.ndarray, np.ndarray]]  # channel target -> (times, quats)
+    positions: dict[str, tuple[np.ndarray, np.ndarray]]  # "body" / "root" -> (times, positions)
+    keys_before: int  # dense samples over all tracks
+    keys_after: int  # kept keys over all tracks
+    warnings: list[Diagnostic] = field(default_factory=list)
+
+
+class Timeline:
+    """Every channel, the captions, and the undo log."""
+
+    def __init__(self, max_keys: int = 1_000_000) -> None:
+        self.channels: dict[str, Channel] = {}
+        self.captions: list[CaptionEntry] = []
+        self.max_keys = max_keys
+        self._log: list[Callable[[], None]] = []
+        self._order = itertools.count()
+        self._estimated_keys = 0
+
+    def channel(self, key: str, kind: str, initial: np.ndarray, target: str) -> Channel:
+        ch = self.channels.get(key)
+        if ch is None:
+            ch = self.channels[key] = Channel(kind, initial, target)
+        return ch
+
+    def mark(self) -> int:
+        return len(self._log)
+
+    def rollback(self, mark: int) -> None:
+        while len(self._log) > mark:
+            self._log.pop()()
+
+    def on_undo(self, undo: Callable[[], None]) -> None:
+        """Record how to take back a change made outside the timeline (world objects, tempo)."""
+        self._log.append(undo)
+
+    def schedule(self, ch: Channel, start: float, end: float, target, span: Span | None, label: str) -> Segment:
+        estimate = int((end - start) * SAMPLES_PER_SECOND) + 2
+        if self._estimated_keys + estimate > self.max_keys:
+            raise fail(f"the animation needs more than {self.max_keys} keyframes (the limit)", span)
+        seg = Segment(start, end, np.asarray(target, dtype=float), span, label, next(self._order))
+        ch.insert(seg)
+        self._estimated_keys += estimate
+
+        def undo() -> None:
+            ch.remove(seg)
+            self._estimated_keys -= estimate
+
+        self._log.append(undo)
+        return seg
+
+    def caption(self, start: float, text: str, span: Span | None) -> None:
+        self.captions.append(CaptionEntry(start, text, span))
+        self._log.append(self.captions.pop)
+
+    def build(self, duration: float) -> Built:
+        """Sample, check overlaps and reduce every channel that has segments."""
+        rotations: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        positions: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        before = after = 0
+        warnings = []
+        reducer = Reducer()
+        for ch in self.channels.values():
+            if not ch.segments:
+                continue
+            warnings.extend(_overlap_warnings(ch))
+            times, values, dense = ch.keys(duration, reducer)
+            (rotations if ch.kind == ROTATION else positions)[ch.target] = (times, values)
+            before += dense
+            after += len(times)
+        return Built(rotations, positions, before, after, warnings)
+
+
+def _line(span: Span | None) -> str:
+    return f"line {span.line}" if span is not None else "an unknown line"
+
+
+def _overlap_warnings(ch: Channel) -> list[Diagnostic]:
+    out = []
+    seen: set[tuple] = set()
+    for a, b in ch.overlaps():
+        key = (a.span, b.span)
+        if key in seen:
+            continue  # a repeated pair (inside repeat/until) is reported once
+        seen.add(key)
+        what = "the body" if ch.target in ("body", "root") else f"'{ch.target}'"
+        out.append(warning(
+            f"{what} is driven by two actions at once: {a.label} ({_line(a.span)}, from {a.start:.2f} s) "
+            f"and {b.label} ({_line(b.span)}, from {b.start:.2f} s); the later-started one wins",
+            b.span,
+        ))
+    return out
+
+
+# ---------------------------------------------------------------- the world
+
+
+HAND_SIDES = {"l": "l", "left": "l", "r": "r", "right": "r"}
+_WORLD_BUILTINS = {
+    ("getPosition", 4): "get_position", ("getRotation", 5): "get_rotation",
+    ("setPosition", 4): "set_position", ("setRotation", 5): "set_rotation",
+    ("get_joint_center", 3): "joint_center", ("get_joint_position", 3): "joint_position",
+}  # fmt: skip
+# arm queries: name -> (result kind, from joint, to joint); the hand is l/r (left when omitted)
+_ARM_QUERIES = {
+    "get_upperarm_length": ("length", "shoulder", "elbow"), "get_forearm_length": ("length", "elbow", "wrist"),
+    "get_shoulder_center": ("center", "shoulder", "shoulder"), "get_arm_vector": ("unit", "shoulder", "wrist"),
+    "get_upperarm_vector": ("vector", "shoulder", "elbow"), "get_forearm_vector": ("vector", "elbow", "wrist"),
+}  # fmt: skip
+_ARM_ARITIES = {"get_upperarm_length": (2, 3), "get_forearm_length": (2, 3)}
+WORLD_PREDICATES: frozenset[tuple[str, int]] = frozenset(_WORLD_BUILTINS) | {
+    (name, arity) for name in _ARM_QUERIES for arity in _ARM_ARITIES.get(name, (3,))}
+
+
+class World:
+    """World objects and the built-ins that read and change the simulated state (module docstring)."""
+
+    def __init__(self, ev, clauses, groups, objects) -> None:
+        self.ev = ev
+        self.now = 0.0  # start time of the action whose goal is running
+        self.objects: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # name -> (position (3,), rotation (4,))
+        for clause in clauses:
+            head = clause.head
+            if isinstance(head, Struct) and head.functor == "object" and len(head.args) == 2 \
+                    and clause.body == Atom("true") and isinstance(head.args[0], Atom):
+                self.objects[head.args[0].name] = (self._position_fact(head.args[1], clause.span), quat.identity())
+        for name, xyz in objects.items():
+            self.objects[name] = (np.asarray(xyz, dtype=float).reshape(3), quat.identity())
+        h = ev.humanoid
+        self.humanoid_names = {"humanoid", "h", h.name} | ({h.def_name} if h.def_name else set())
+        self.humanoid_names |= humanoid_atoms(clauses, groups, ev.combined.scripts) - set(self.objects)
+
+    def _position_fact(self, term, span) -> np.ndarray:
+        if isinstance(term, Struct) and term.functor == "position" and len(term.args) == 3:
+            return np.array([actions.number(self.ev, a, Bindings(), span, "the object's position")
+                             for a in term.args])
+        raise fail(f"an object is declared as object(Name, position(X, Y, Z)), not with '{format_term(term)}'",
+                   term.span or span)
+
+    def register(self, engine) -> None:
+        for (name, arity), fn in self.builtins().items():
+            engine.register(name, arity, fn)
+
+    def builtins(self) -> dict:
+        out = {key: getattr(self, method) for key, method in _WORLD_BUILTINS.items()}
+        for name in _ARM_QUERIES:
+            out.update({(name, arity): self.arm_query(name) for arity in _ARM_ARITIES.get(name, (3,))})
+        return out
+
+    # ------------------------------------------------------------ objects and the body
+
+    def _which(self, term, b, span, what: str) -> str:
+        """The object's name, or '' for the humanoid."""
+        term = b.deref(term)
+        if isinstance(term, Var):
+            raise fail(actions.unbound(f"{what}: the object", term), term.span or span)
+        name = term.name if isinstance(term, Atom) else format_term(term)
+        if name in self.objects:
+            return name
+        if name in self.humanoid_names:
+            return ""
+        known = sorted(self.objects) + sorted(self.humanoid_names)
+        raise fail(f"{what}: unknown object '{name}'{did_you_mean(name, known)}", term.span or span,
+                   hint=f"declare it with object({name}, position(X, Y, Z)). or --object {name}=X,Y,Z")
+
+    def _numbers(self, args, b, span, what: str) -> list[float]:
+        return [actions.number(self.ev, a, b, span, what) for a in args]
+
+    @staticmethod
+    def _unify(b, pairs) -> bool:
+        return all(b.unify(term, Number(float(value))) for term, value in pairs)
+
+    def get_position(self, engine, args, b, span):
+        name = self._which(args[0], b, span, "getPosition")
+        pos = self.objects[name][0] if name else actions.body_translation(self.ev).value_at(self.now)
+        return self._unify(b, zip(args[1:], pos))
+
+    def get_rotation(self, engine, args, b, span):
+        name = self._which(args[0], b, span, "getRotation")
+        rot = self.objects[name][1] if name else actions.body_rotation(self.ev).value_at(self.now)
+        axis, angle = quat.to_axis_angle(rot)
+        return self._unify(b, zip(args[1:], [*axis, angle]))
+
+    def _update_object(self, name: str, pos, rot) -> None:
+        old = self.objects[name]
+        self.objects[name] = (old[0] if pos is None else pos, old[1] if rot is None else rot)
+        self.ev.timeline.on_undo(lambda: self.objects.__setitem__(name, old))
+
+    def set_position(self, engine, args, b, span):
+        name = self._which(args[0], b, span, "setPosition")
+        pos = actions.checked_position(np.array(self._numbers(args[1:], b, span, "setPosition's coordinate")), span)
+        if name:
+            self._update_object(name, pos, None)
+        else:
+            ch = actions.body_translation(self.ev)
+            self.ev.timeline.schedule(ch, self.now, self.now, pos, span, "setPosition")
+        return True
+
+    def set_rotation(self, engine, args, b, span):
+        name = self._which(args[0], b, span, "setRotation")
+        x, y, z, r = self._numbers(args[1:], b, span, "setRotation's value")
+        rot = quat.from_axis_angle((x, y, z), r)
+        if name:
+            self._update_object(name, None, rot)
+        else:
+            self.ev.timeline.schedule(actions.body_rotation(self.ev), self.now, self.now, rot, span, "setRotation")
+        return True
+
+    # ------------------------------------------------------------ geometry
+
+    def _joint(self, name: str, span, what: str):
+        joint = self.ev.humanoid.joint(name)
+        if joint is None:
+            raise fail(f"{what} needs the joint '{name}', which the avatar '{self.ev.humanoid.name}' lacks", span)
+        return joint
+
+    def _side(self, term, b, span, what: str) -> str:
+        term = b.deref(term)
+        side = HAND_SIDES.get(term.name) if isinstance(term, Atom) else None
+        if side is None:
+            raise fail(f"{what}: the hand must be l, r, left or right, not '{format_term(term)}'",
+                       term.span or span)
+        return side
+
+    def _centers(self, args, b, span, what: str, *parts: str) -> list[np.ndarray]:
+        side = self._side(args[1], b, span, what) if len(args) == 3 else "l"
+        return [np.asarray(self._joint(f"{side}_{p}", span, what).center, dtype=float) for p in parts]
+
+    @staticmethod
+    def _point(functor: str, xyz) -> Struct:
+        return Struct(functor, tuple(Number(float(v)) for v in xyz))
+
+    def arm_query(self, name: str):
+        """The builtin for one of _ARM_QUERIES: (H, [Hand,] Result) from the arm's rest centers."""
+        kind, first, second = _ARM_QUERIES[name]
+
+        def builtin(engine, args, b, span):
+            side = self._side(args[1], b, span, name) if len(args) == 3 else "l"
+            a, c = (np.asarray(self._joint(f"{side}_{p}", span, name).center, dtype=float) for p in (first, second))
+            v = c - a
+            if kind == "length":
+                return b.unify(args[-1], Number(float(np.linalg.norm(v))))
+            if kind == "center":
+                return b.unify(args[-1], self._point("position", a))
+            return b.unify(args[-1], self._point("vector", v / np.linalg.norm(v) if kind == "unit" else v))
+
+        return builtin
+
+    def _named_joint(self, term, b, span, what: str):
+        term = b.deref(term)
+        if not isinstance(term, Atom):
+            raise fail(f"{what}: expected a joint name, not '{format_term(term)}'", term.span or span)
+        joint = self.ev.humanoid.joint(term.name)
+        if joint is None:
+            self.ev.missing_joint(term.name, term.span or span)
+            raise fail(f"{what}: the avatar '{self.ev.humanoid.name}' has no joint '{term.name}'", term.span or span)
+        return joint
+
+    def joint_center(self, engine, args, b, span):
+        joint = self._named_joint(args[1], b, span, "get_joint_center")
+        return b.unify(args[2], self._point("position", joint.center))
+
+    def joint_position(self, engine, args, b, span):
+        from .motion.kinematics import world_positions
+
+        joint = self._named_joint(args[1], b, span, "get_joint_position")
+        ev, t = self.ev, self.now
+        pose = {ch.target: ch.value_at(t) for key, ch in ev.timeline.channels.items() if key.startswith("joint:")}
+        points = world_positions(ev.humanoid, pose, actions.body_translation(ev).value_at(t),
+                                 actions.body_rotation(ev).value_at(t), actions.root_translation(ev).value_at(t))
+        return b.unify(args[2], self._point("position", points[joint.name]))
