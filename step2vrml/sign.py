@@ -168,10 +168,10 @@ def program_text(actions: Sequence[str], comment: str = "") -> str:
 
 
 def gsl_library() -> list:
-    """The GSL scripts (stdlib/gsl/*.step) before the standard library."""
-    from .step.library import load_programs, stdlib_programs
+    """The standard library, which holds the GSL scripts (stdlib/gsl/*.step)."""
+    from .step.library import stdlib_programs
 
-    return load_programs([GSL_DIR]) + stdlib_programs()
+    return stdlib_programs()  # includes stdlib/gsl
 
 
 def run_program(text: str, humanoid: Humanoid, *, speed: float = 1.0, name: str = "sign") -> Animation:

@@ -192,7 +192,7 @@ def _evaluate(clips: list[ClipSource], humanoid, args: argparse.Namespace):
     from ..step.library import load_programs, stdlib_programs
     from ..step.parser import parse
 
-    library = ([] if args.no_stdlib else stdlib_programs()) + load_programs(args.include)
+    library = load_programs(args.include) + ([] if args.no_stdlib else stdlib_programs())  # -I shadows the stdlib
     objects = dict(_object(spec) for spec in args.object)
     programs: dict[str, object] = {}
     animations = []

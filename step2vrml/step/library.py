@@ -218,11 +218,15 @@ def _parse_file(path: Path) -> Program:
 
 @functools.lru_cache(maxsize=1)
 def _stdlib() -> tuple[Program, ...]:
-    return tuple(_parse_file(p) for p in sorted(STDLIB_DIR.glob("*.step")))
+    return tuple(_parse_file(p) for p in sorted(STDLIB_DIR.rglob("*.step")))
 
 
 def stdlib_programs() -> list[Program]:
-    """The shipped standard library (step2vrml/stdlib/*.step, in file-name order), parsed once per process."""
+    """The shipped standard library, parsed once per process.
+
+    Every step2vrml/stdlib/**/*.step file in path order: the body library and the
+    Greek Sign Language scripts (stdlib/gsl/), so sign authors need no -I flag.
+    """
     return list(_stdlib())
 
 
