@@ -24,3 +24,11 @@ def corpus() -> Path:
     if not CORPUS.is_dir():
         pytest.fail(f"the H-Anim corpus is missing: expected {CORPUS}")
     return CORPUS
+
+
+@pytest.fixture(scope="module")
+def humanoid():
+    """The shipped default avatar's humanoid (H-Anim 1.1, full hands and face)."""
+    from step2vrml.avatar.loader import load_avatar
+
+    return load_avatar(str(MODELS / "default.wrl"))[1][0]

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import CORPUS, GALLERY, MODELS
-from step2vrml.avatar.loader import load_avatar
+from conftest import GALLERY
 from step2vrml.check import check
 from step2vrml.evaluate import evaluate
 from step2vrml.motion import quat
@@ -23,14 +22,6 @@ BODY = ["walk", "run", "jump", "greet", "bow", "nod", "shake_head", "shrug"]
 THESIS = ["walk_forward", "run", "run_e", "look_at_ball", "run_to_ball", "touch_relative", "touch_absolute"]
 
 
-def _default_source() -> str:
-    default = MODELS / "default.wrl"
-    return str(default) if default.exists() else str(CORPUS / "hier2x3d" / "Humanoid4.x3d")
-
-
-@pytest.fixture(scope="module")
-def humanoid():
-    return load_avatar(_default_source())[1][0]
 
 
 def compile_example(path, humanoid):

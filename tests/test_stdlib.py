@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import CORPUS, MODELS
+from conftest import CORPUS
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.check import check
 from step2vrml.diagnostics import StepError
@@ -35,14 +35,6 @@ CALLS = ["walk_pose(h)", "walk_forward_step(h)", "walk_forward(h, 0.5, 2)", "bas
          "touch_absolute(h, position(0.2, 1.2, 0.35), left)"]
 
 
-def _default_source() -> str:
-    default = MODELS / "default.wrl"
-    return str(default) if default.exists() else str(CORPUS / "hier2x3d" / "Humanoid4.x3d")
-
-
-@pytest.fixture(scope="module")
-def humanoid():
-    return load_avatar(_default_source())[1][0]
 
 
 def run(text: str, humanoid, **kw):
@@ -79,7 +71,7 @@ def _deg(u, v) -> float:
 
 def test_stdlib_is_parsed_once_and_defines_the_scripts():
     first, second = stdlib_programs(), stdlib_programs()
-    assert [p.filename for p in first] == sorted(str(p) for p in STDLIB_DIR.glob("*.step"))
+    assert [p.filename for p in first] == sorted(str(p) for p in STDLIB_DIR.rglob("*.step"))
     assert all(a is b for a, b in zip(first, second))
     defined = {f"{n}/{a}" for n, a in defined_scripts(first)}
     assert sorted(set(SCRIPTS) - defined) == []

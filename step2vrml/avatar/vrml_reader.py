@@ -12,17 +12,16 @@ interface, or one of `MFNODE_FIELDS`), so `children Shape {}` and
 
 from __future__ import annotations
 
-import gzip
 import math
 import re
 import threading
-import zlib
 from pathlib import Path
 
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput
 
 from ..diagnostics import SOURCES, Span, StepError, did_you_mean, fail
+from .files import read_file_bytes
 from .scene import (
     IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
 )
@@ -85,17 +84,7 @@ def load_vrml(path: str | Path, *, inline: bool = False) -> Scene:
 def read_text(path: Path) -> str:
     """The file's text: gunzipped if gzip, utf-8; empty, binary or undecodable files are StepErrors."""
     name = str(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise fail(f"cannot read '{name}': no such file") from None
-    except OSError as exc:
-        raise fail(f"cannot read '{name}': {exc.strerror or exc}") from None
-    if data[:2] == b"\x1f\x8b":
-        try:
-            data = gzip.decompress(data)
-        except (OSError, EOFError, zlib.error) as exc:
-            raise fail(f"'{name}' is a damaged gzip file: {exc}", Span(name, 1, 1)) from None
+    data = read_file_bytes(path)
     if not data.strip():
         raise fail(f"'{name}' is empty: not a VRML file", Span(name, 1, 1))
     nul = data.find(b"\0")

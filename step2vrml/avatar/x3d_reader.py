@@ -16,14 +16,13 @@ unknown elements are kept as nodes with raw string attributes.
 
 from __future__ import annotations
 
-import gzip
 import re
-import zlib
 from pathlib import Path
 
 from lxml import etree
 
 from ..diagnostics import SOURCES, Span, StepError, did_you_mean, fail
+from .files import read_file_bytes
 from .fieldtypes import FIELD_TYPES, X3D_ACCESS, container_for, field_type, is_multiple
 from .scene import (
     IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scalar, Scene, Statement, Use, Values,
@@ -429,17 +428,6 @@ class _Reader:
 
 def read_x3d_bytes(path: Path) -> bytes:
     """The bytes of an X3D file (gunzipped if gzip), or a StepError naming the file."""
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise fail(f"cannot read '{path}': no such file") from None
-    except OSError as exc:
-        raise fail(f"cannot read '{path}': {exc.strerror or exc}") from None
-    if data[:2] == b"\x1f\x8b":
-        try:
-            data = gzip.decompress(data)
-        except (OSError, EOFError, zlib.error) as exc:
-            raise fail(f"'{path}' is a damaged gzip file: {exc}", Span(str(path), 1, 1)) from None
-    return data
+    return read_file_bytes(path)
 
 

@@ -179,7 +179,10 @@ def combine(program: Program, library: Sequence[Program] = ()) -> Combined:
     counts: dict[tuple, int] = {}
     for fact in facts:
         counts[_clause_key(fact)] = counts.get(_clause_key(fact), 0) + 1
+    used = _mentioned(c.body for c in clauses)
     for fact in facts:
+        if script_key(fact.head) in used:  # a helper fact that some rule reads, not a mistyped action
+            continue
         close = near_miss(fact.head, scripts) if counts[_clause_key(fact)] == 1 else None
         if close is not None:
             name = "/".join(map(str, script_key(fact.head)))
@@ -187,6 +190,20 @@ def combine(program: Program, library: Sequence[Program] = ()) -> Combined:
                                     f"'{name}'; did you mean '{close}'?", fact.head.span or fact.span))
     user = defined_scripts([program])
     return Combined(clauses, actions, scripts, [f"{n}/{a}" for n, a in user], problems)
+
+
+def _mentioned(terms: Iterable[Term]) -> set[tuple]:
+    """The (name, arity) of every compound or atom written anywhere in `terms`."""
+    seen: set[tuple] = set()
+    stack = list(terms)
+    while stack:  # iterative: bodies of long action groups nest deeply
+        term = stack.pop()
+        if isinstance(term, Struct):
+            seen.add((term.functor, len(term.args)))
+            stack.extend(term.args)
+        elif isinstance(term, Atom):
+            seen.add((term.name, 0))
+    return seen
 
 
 def humanoid_atoms(clauses: Iterable[Clause], groups: Iterable[TopLevel],
