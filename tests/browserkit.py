@@ -31,6 +31,7 @@ from typing import Iterator
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = Path("/usr/bin/chromium")
 X_ITE_DIST = ROOT / "node_modules" / "x_ite" / "dist"
+X3DOM_DIST = ROOT / "node_modules" / "x3dom"
 CHROMIUM_FLAGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",

@@ -1,0 +1,309 @@
+"""A gallery folder (manifests and scripts) and a site folder in; the static site (index, one page set per entry, downloads, plots, stills) written incrementally out.
+
+Incremental: each entry's inputs (its manifest table, script bytes, library
+and avatar file bytes) and the build's own inputs (step2vrml's version and
+source, templates, X3DOM mode) are hashed; the key and what the entry
+produced are kept in SITE/.build-state.json. An entry whose key did not
+change and whose files are all there is skipped. Every file is written only
+when its bytes differ (`_Writer`), so a second build without changes
+rewrites nothing and leaves every mtime alone.
+
+A broken entry (bad manifest values, a script that does not parse or
+evaluate) is printed in compiler style (file:line:col) and listed on the
+index as failed; the other entries still build.
+"""
+
+from __future__ import annotations
+
+import gzip
+import hashlib
+import json
+import shutil
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..diagnostics import StepError, fail, format_diagnostic
+from ..output import write_output
+from ..resources import PACKAGE_DIR, data_dir
+from . import pages, plots, thumbnails
+from .compiler import Compiled, Workshop, avatar_label
+from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
+
+STATE_FILE = ".build-state.json"
+STATE_VERSION = 1
+STATIC_FILES = ("gallery.css", "gallery.js")
+X3DOM_FILES = ("x3dom.js", "x3dom.css")
+
+
+@dataclass
+class BuildReport:
+    """What one build did."""
+
+    built: list[str] = field(default_factory=list)  # entry ids compiled this time
+    skipped: list[str] = field(default_factory=list)  # entry ids whose inputs did not change
+    failed: dict[str, str] = field(default_factory=dict)  # entry id -> formatted diagnostic
+    written: list[str] = field(default_factory=list)  # site-relative paths whose bytes changed
+    thumbnail_notes: dict[str, str] = field(default_factory=dict)  # entry id -> why it has no still
+
+
+class _Writer:
+    """Writes site files only when their bytes change; records what it wrote and what exists."""
+
+    def __init__(self, site: Path, report: BuildReport) -> None:
+        self.site, self.report = site, report
+
+    def write(self, rel: str, data: str | bytes) -> None:
+        data = data.encode("utf-8") if isinstance(data, str) else data
+        target = self.site / rel
+        if target.is_file() and target.read_bytes() == data:
+            return
+        target.parent.mkdir(parents=True, exist_ok=True)
+        write_output(data, target)
+        self.report.written.append(rel)
+
+
+def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list[str] | None = None,
+               manifests: list[Path] | None = None, thumbnails_on: bool = True,
+               progress: bool = True, force: bool = False) -> BuildReport:
+    """Build (or bring up to date) the site in `site` from the gallery folder `src`."""
+    entries = load_manifests(list(manifests) if manifests else manifest_files(Path(src)))
+    site = Path(site)
+    site.mkdir(parents=True, exist_ok=True)
+    report = BuildReport()
+    writer = _Writer(site, report)
+    x3dom_js, x3dom_css = _install_x3dom(x3dom, writer)
+    _install_static(writer)
+    old = _load_state(site)
+    build_key = _build_key(x3dom_js, thumbnails_on)
+    shop, metas, queued = Workshop(), {}, []
+    from tqdm import tqdm
+
+    with tqdm(total=len(entries), desc="gallery", unit="entry", file=sys.stderr,
+              disable=not progress, leave=False) as bar:
+        for entry in entries:
+            if avatars:
+                entry.avatars = list(avatars)
+            key = _entry_key(entry, build_key)
+            previous = old.get(entry.id)
+            if not force and previous and previous["key"] == key and all((site / p).is_file() for p in previous["outputs"]):
+                metas[entry.id] = previous
+                report.skipped.append(entry.id)
+                if not previous["ok"]:  # still broken: say so again, without recompiling
+                    report.failed[entry.id] = previous["error"]
+                    bar.write(previous["error"], file=sys.stderr)
+            else:
+                metas[entry.id] = _build_entry(entry, key, shop, writer, (x3dom_js, x3dom_css), report, bar)
+                if metas[entry.id]["ok"]:
+                    queued.append(entry.id)
+            bar.update(1)
+    _thumbnails(site, queued, metas, writer, report, thumbnails_on, progress)
+    _remove_stale(site, old, metas)
+    writer.write("index.html", _index_html(entries, metas))
+    writer.write(STATE_FILE, json.dumps({"version": STATE_VERSION, "entries": metas}, indent=1,
+                                        sort_keys=True) + "\n")
+    return report
+
+
+def _build_entry(entry: Entry, key: str, shop: Workshop, writer: _Writer, x3dom_urls, report: BuildReport,
+                 bar) -> dict:
+    meta = {"key": key, "id": entry.id, "title": entry.title, "category": entry.category,
+            "repeat": entry.repeat, "ok": False, "error": None, "outputs": []}
+    try:
+        if entry.problem is not None:
+            raise StepError(entry.problem)
+        compiled = [shop.compile(entry, a) for a in entry.avatars]
+    except StepError as err:
+        meta["error"] = "\n".join(format_diagnostic(d) for d in err.diagnostics)
+    except Exception as exc:  # noqa: BLE001 - a compiler bug in one entry must not sink the site
+        meta["error"] = f"{entry.span}: error: internal error while compiling: {type(exc).__name__}: {exc}"
+    if meta["error"] is not None:
+        report.failed[entry.id] = meta["error"]
+        bar.write(meta["error"], file=sys.stderr)
+        return meta
+    labels = [c.avatar for c in compiled]
+    folder = f"entries/{entry.id}"
+    for item in compiled:
+        meta["outputs"] += _write_entry_files(entry, item, labels, folder, writer, x3dom_urls)
+    duration = compiled[0].animation.duration
+    meta.update(ok=True, duration=round(duration, 3), length=round(duration * entry.repeat, 3),
+                avatars=labels, href=f"{folder}/{labels[0]}.html", thumbnail=None,
+                thumbnail_note="thumbnail not taken (--no-thumbnails)")
+    report.built.append(entry.id)
+    return meta
+
+
+def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: str, writer: _Writer,
+                       x3dom_urls) -> list[str]:
+    """Downloads, plot and page of one avatar's compile; returns their site-relative paths."""
+    written, downloads = [], []
+    for fmt, text in item.files.items():
+        name = f"{entry.id}-{item.avatar}.{fmt}"
+        data = text.encode("utf-8")
+        figures = plots.SizeFigures(item.animation.duration, len(data), len(gzip.compress(data, 9, mtime=0)))
+        writer.write(f"{folder}/{name}", data)
+        written.append(f"{folder}/{name}")
+        downloads.append({"name": name, "href": name, "bytes": figures.bytes,
+                          "gzip_bytes": figures.gzip_bytes, "kbps": figures.kbps, "figures": figures})
+    plot = f"angles-{item.avatar}.svg"
+    writer.write(f"{folder}/{plot}", plots.angle_plot(item.animation, entry.title))
+    written.append(f"{folder}/{plot}")
+    wrl = downloads[0]["figures"]
+    video = wrl.video_bytes()
+    html = pages.render(
+        "gallery_entry.html.j2", root="../../", title=entry.title, description=entry.description,
+        certainty=entry.certainty, category=entry.category, category_heading=CATEGORIES[entry.category],
+        avatar=item.avatar, avatars=[{"name": a, "href": f"{a}.html"} for a in labels],
+        x3dom_js=_from_entry(x3dom_urls[0]), x3dom_css=_from_entry(x3dom_urls[1]),
+        width=pages.PLAYER_SIZE[0], height=pages.PLAYER_SIZE[1], timer=item.timer,
+        duration=item.animation.duration, repeat=entry.repeat, joints=item.joints,
+        scene_fragment=item.fragment, viewpoints=item.viewpoints, downloads=downloads,
+        video=sorted(video.items()), ratio=min(video.values()) / max(wrl.gzip_bytes, 1),
+        bitrate_svg=plots.bitrate_figure(wrl, ".wrl"), plot=plot,
+        source_name=_source_name(entry), source_html=pages.highlight_step(item.source),
+        warnings=[format_diagnostic(w) for w in item.warnings])
+    writer.write(f"{folder}/{item.avatar}.html", html)
+    written.append(f"{folder}/{item.avatar}.html")
+    return written
+
+
+def _source_name(entry: Entry) -> str:
+    name = Path(entry.script).name
+    return f"the STEP program step2vrml sign made from {name}" if entry.kind == "sign" else name
+
+
+def _from_entry(url: str) -> str:
+    """A site-relative URL as seen from entries/<id>/ (absolute URLs unchanged)."""
+    return url if "//" in url else f"../../{url}"
+
+
+def _thumbnails(site: Path, queued: list[str], metas: dict, writer: _Writer, report: BuildReport,
+                enabled: bool, progress: bool) -> None:
+    if not enabled or not queued:
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=len(queued), desc="stills", unit="page", file=sys.stderr, disable=not progress,
+              leave=False) as bar:
+        stills = thumbnails.take_stills(site, [metas[i]["href"] for i in queued], pages.THUMB_SIZE,
+                                        lambda: bar.update(1))
+    for entry_id in queued:
+        meta, still = metas[entry_id], stills[metas[entry_id]["href"]]
+        if isinstance(still, bytes):
+            rel = f"entries/{entry_id}/thumb.png"
+            writer.write(rel, still)
+            meta.update(thumbnail=rel, thumbnail_note=None)
+            meta["outputs"].append(rel)
+        else:
+            meta.update(thumbnail=None, thumbnail_note=still)
+            report.thumbnail_notes[entry_id] = still
+
+
+def _index_html(entries: list[Entry], metas: dict) -> str:
+    groups = []
+    for key, heading in CATEGORIES.items():
+        members = [metas[e.id] for e in entries if metas[e.id]["category"] == key]
+        if members:
+            groups.append({"key": key, "heading": heading, "entries": members})
+    unknown = [metas[e.id] for e in entries if metas[e.id]["category"] not in CATEGORIES]
+    if unknown:
+        groups.append({"key": "unsorted", "heading": "Entries with a bad category", "entries": unknown})
+    failed = sum(1 for m in metas.values() if not m["ok"])
+    return pages.render("gallery_index.html.j2", root="", categories=groups, entries=entries,
+                        failed=failed, thumb_width=pages.THUMB_SIZE[0], thumb_height=pages.THUMB_SIZE[1])
+
+
+def _install_static(writer: _Writer) -> None:
+    static = data_dir("templates") / "static"
+    for name in STATIC_FILES:
+        writer.write(f"static/{name}", (static / name).read_bytes())
+    writer.write("static/pygments.css", pages.pygments_css())
+
+
+def default_x3dom_dir() -> Path | None:
+    """node_modules/x3dom under the working folder, else beside the step2vrml checkout."""
+    for base in (Path.cwd(), PACKAGE_DIR.parent):
+        folder = base / "node_modules" / "x3dom"
+        if all((folder / n).is_file() for n in X3DOM_FILES):
+            return folder
+    return None
+
+
+def _install_x3dom(x3dom: str | None, writer: _Writer) -> tuple[str, str]:
+    """Copy X3DOM into SITE/x3dom/ (from a folder) or link it (a URL); the two URLs pages use."""
+    from ..emit.x3dom import is_url, player_urls
+
+    if is_url(x3dom):
+        return player_urls(x3dom)
+    folder = Path(x3dom) if x3dom else default_x3dom_dir()
+    if folder is None:
+        raise fail("no X3DOM found: node_modules/x3dom is missing",
+                   hint="run `npm install x3dom`, or give --x3dom DIR (the npm package's folder) or --x3dom URL")
+    missing = [n for n in X3DOM_FILES if not (folder / n).is_file()]
+    if missing:
+        raise fail(f"--x3dom '{x3dom}': no {' or '.join(missing)} in that folder",
+                   hint="give the folder of the x3dom npm package (node_modules/x3dom) or a URL")
+    for name in X3DOM_FILES:
+        writer.write(f"x3dom/{name}", (folder / name).read_bytes())
+    return "x3dom/x3dom.js", "x3dom/x3dom.css"
+
+
+def _remove_stale(site: Path, old: dict, metas: dict) -> None:
+    """Delete files an earlier build made that this build no longer produces."""
+    keep = {p for m in metas.values() for p in m["outputs"]}
+    for entry_id, meta in old.items():
+        for rel in meta.get("outputs", []):
+            if rel not in keep and rel.startswith("entries/"):
+                (site / rel).unlink(missing_ok=True)
+        folder = site / "entries" / entry_id
+        if entry_id not in metas and folder.is_dir() and not any(folder.iterdir()):
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+def _load_state(site: Path) -> dict:
+    try:
+        data = json.loads((site / STATE_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return data.get("entries", {}) if data.get("version") == STATE_VERSION else {}
+
+
+def _build_key(x3dom_js: str, thumbnails_on: bool) -> str:
+    """Hash of what every entry depends on: step2vrml's version, its STEP library, the templates and
+    the X3DOM mode. The compiler's Python source is covered by the version only (so a build does not
+    redo everything on every edit of a checkout); `force=True` rebuilds regardless."""
+    from .. import gallery
+
+    h = hashlib.sha256(f"{gallery.version()}\0{x3dom_js}\0{thumbnails_on}".encode())
+    for folder, patterns in ((PACKAGE_DIR / "stdlib", ("*.step",)), (data_dir("templates"), ("*",))):
+        for path in sorted(p for pat in patterns for p in folder.rglob(pat) if p.is_file()):
+            if "__pycache__" not in path.parts:
+                h.update(str(path.relative_to(folder)).encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
+
+
+def _entry_key(entry: Entry, build_key: str) -> str:
+    """Hash of one entry's inputs: its manifest table, script, libraries and avatar files."""
+    h = hashlib.sha256(build_key.encode())
+    h.update(json.dumps(entry.raw, sort_keys=True, default=str).encode())
+    h.update(json.dumps([entry.id, entry.avatars, entry.problem is None]).encode())
+    files = [entry.script] if entry.script else []
+    for inc in entry.include:
+        files += sorted(inc.rglob("*.step")) if inc.is_dir() else [inc]
+    files += [_avatar_file(a) for a in entry.avatars]
+    for path in files:
+        if path is not None and path.is_file():
+            h.update(str(path).encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
+
+
+def _avatar_file(avatar: str) -> Path | None:
+    from ..avatar.loader import resolve_avatar
+
+    try:
+        return resolve_avatar(avatar)
+    except StepError:
+        return None
+
+
+__all__ = ["BuildReport", "build_site", "avatar_label", "default_x3dom_dir"]

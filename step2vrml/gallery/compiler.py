@@ -1,0 +1,123 @@
+"""One manifest entry and one avatar in; the compiled files (.wrl, .x3d, .x3dv), the X3DOM scene fragment and the Animation out.
+
+Avatars and STEP libraries are loaded once per build (`Workshop` caches
+them), so an entry compiled for three avatars reads each avatar once and
+the standard library once. `kind = "step"` entries are parsed and evaluated
+like `step2vrml compile`; `kind = "sign"` entries sign their text with
+step2vrml.sign (its lexicon and fingerspelling) and show the generated
+STEP program as their source.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..diagnostics import SOURCES, Diagnostic
+from ..emit import EmitOptions, emit
+from ..emit.common import id_part
+from ..emit.x3dom import x3dom_scene_fragment
+from ..motion.tracks import Animation
+from .manifest import Entry
+
+DOWNLOAD_FORMATS = ("wrl", "x3d", "x3dv")
+_TIMER = re.compile(r"<TimeSensor DEF='([^']+_Timer)'")
+_VIEWPOINT = re.compile(r"<Viewpoint DEF='([^']+)'(?: description='([^']*)')?")
+
+
+@dataclass
+class Compiled:
+    """An entry compiled for one avatar."""
+
+    avatar: str  # the avatar's label (shipped name or file stem), [A-Za-z0-9_-]
+    animation: Animation
+    files: dict[str, str]  # format ("wrl", "x3d", "x3dv") -> file text
+    fragment: str  # the X3DOM <Scene> element (emit/x3dom.py)
+    timer: str  # DEF (and id) of the clip's TimeSensor in the fragment
+    joints: list[str]  # DEF names of the driven joints, in track order
+    viewpoints: list[tuple[str, str]]  # (DEF, description) of the avatar's viewpoints
+    source: str  # the STEP text shown on the page
+    warnings: list[Diagnostic] = field(default_factory=list)
+
+
+class Workshop:
+    """Loads avatars and libraries once per build and compiles entries with them."""
+
+    def __init__(self) -> None:
+        self._avatars: dict[str, tuple] = {}
+        self._libraries: dict[tuple[str, ...], list] = {}
+
+    def avatar(self, name: str):
+        """(scene, humanoid) of a shipped avatar name or an avatar file."""
+        if name not in self._avatars:
+            from ..commands.compile import load_standalone_avatar
+
+            scene, humanoids = load_standalone_avatar(name)
+            self._avatars[name] = (scene, humanoids[0])
+        return self._avatars[name]
+
+    def library(self, include: list[Path]) -> list:
+        key = tuple(str(p) for p in include)
+        if key not in self._libraries:
+            from ..step.library import load_programs, stdlib_programs
+
+            self._libraries[key] = stdlib_programs() + load_programs(include)
+        return self._libraries[key]
+
+    def compile(self, entry: Entry, avatar: str) -> Compiled:
+        """Compile `entry` onto `avatar`: every download format and the X3DOM fragment."""
+        scene, humanoid = self.avatar(avatar)
+        animation, source = KINDS[entry.kind](self, entry, humanoid)
+        options = EmitOptions(loop=True, start="load", title=entry.title)
+        warnings = list(animation.warnings)
+        files = {fmt: emit(fmt, scene, humanoid, [animation], options, warnings) for fmt in DOWNLOAD_FORMATS}
+        fragment = x3dom_scene_fragment(scene, humanoid, [animation], options, [])
+        timers = [t for t in _TIMER.findall(fragment) if t != "step2vrml_Loader"]
+        joints = [(humanoid.joints[n].def_name if n in humanoid.joints else None) or f"hanim_{id_part(n)}"
+                  for n in animation.tracks]
+        return Compiled(avatar=avatar_label(avatar), animation=animation, files=files, fragment=fragment,
+                        timer=timers[0], joints=joints, viewpoints=_viewpoints(fragment), source=source,
+                        warnings=warnings)
+
+
+def _compile_step(shop: Workshop, entry: Entry, humanoid) -> tuple[Animation, str]:
+    from ..evaluate import evaluate
+    from ..step.parser import parse
+
+    text = entry.script.read_text(encoding="utf-8")
+    SOURCES.add(str(entry.script), text)
+    program = parse(text, str(entry.script))
+    animation = evaluate(program, humanoid, entry=entry.entry, tempo=entry.tempo,
+                         library=shop.library(entry.include), name=clip_name(entry.id))
+    return animation, text
+
+
+def _compile_sign(shop: Workshop, entry: Entry, humanoid) -> tuple[Animation, str]:
+    from ..sign import sign_text
+
+    text = entry.script.read_text(encoding="utf-8")
+    SOURCES.add(str(entry.script), text)
+    speed = (entry.tempo or 60.0) / 60.0
+    result = sign_text(text, humanoid, speed=speed)
+    result.animation.name = clip_name(entry.id)
+    return result.animation, result.program
+
+
+# manifest `kind` -> how its script becomes an Animation (and the STEP text the page shows)
+KINDS = {"step": _compile_step, "sign": _compile_sign}
+
+
+def clip_name(entry_id: str) -> str:
+    name = id_part(entry_id.replace("-", "_"))
+    return f"c{name}" if name[0].isdigit() else name
+
+
+def avatar_label(avatar: str) -> str:
+    """A shipped avatar's name, or an avatar file's stem, safe as a file name."""
+    stem = Path(avatar).name.split(".")[0] if ("/" in avatar or "." in avatar) else avatar
+    return re.sub(r"[^A-Za-z0-9_-]", "_", stem) or "avatar"
+
+
+def _viewpoints(fragment: str) -> list[tuple[str, str]]:
+    return [(d, desc or d) for d, desc in _VIEWPOINT.findall(fragment)]

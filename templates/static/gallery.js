@@ -1,0 +1,119 @@
+/* step2vrml gallery player controls: play/pause, restart, loop, speed, viewpoints, space key.
+
+   How playback is driven: the page owns the clock. Once X3DOM has built the
+   scene, the clip's TimeSensor is disabled (enabled=false) and, every
+   animation frame, this script posts the clip fraction to the TimeSensor's
+   fraction_changed output; X3DOM's ROUTEs carry it to the interpolators and
+   the joints exactly as if the sensor had ticked. `phase` counts cycles
+   played (0.5 = half way through the first), so a speed change only scales
+   how fast the phase grows from now on: the pose stays continuous, which a
+   new cycleInterval on a running TimeSensor would not give (X3DOM ignores
+   cycleInterval and startTime changes while a sensor is active).
+   window.step2vrmlPlayer exposes the state for tests and for thumbnails
+   (?still=PHASE holds the pose at that phase, ?size=WxH sets the canvas size). */
+(function () {
+  "use strict";
+  var x3d = document.getElementById("step2vrml-player");
+  if (!x3d) return;
+  var gl = document.createElement("canvas");
+  if (!(window.WebGLRenderingContext && (gl.getContext("webgl") || gl.getContext("experimental-webgl")))) {
+    document.getElementById("no-webgl").hidden = false;
+    x3d.hidden = true;
+    document.getElementById("controls").hidden = true;
+    document.getElementById("viewpoints").hidden = true;
+    return;
+  }
+  var params = new URLSearchParams(window.location.search);
+  var size = /^(\d+)x(\d+)$/.exec(params.get("size") || "");
+  if (size) {  // before X3DOM sets up its canvas (it does so on window load)
+    x3d.setAttribute("width", size[1] + "px");
+    x3d.setAttribute("height", size[2] + "px");
+  }
+  var player = {
+    duration: parseFloat(x3d.dataset.duration), repeat: parseInt(x3d.dataset.repeat, 10) || 1,
+    phase: 0, speed: 1, playing: true, loop: true, ready: false, frames: 0,
+    fraction: function () {
+      if (this.loop) return this.phase - Math.floor(this.phase);
+      return this.phase >= this.repeat ? 1 : this.phase - Math.floor(this.phase);
+    }
+  };
+  window.step2vrmlPlayer = player;
+  var ui = {
+    play: document.getElementById("play"), restart: document.getElementById("restart"),
+    loop: document.getElementById("loop"), speed: document.getElementById("speed"),
+    speedValue: document.getElementById("speed-value"), clock: document.getElementById("clock")
+  };
+
+  function timer() {
+    var el = document.getElementById(x3d.dataset.timer);
+    return el && el._x3domNode && el._x3domNode._nameSpace ? el._x3domNode : null;
+  }
+  function post() {
+    var node = timer();
+    if (!node) return;
+    node.postMessage("fraction_changed", player.fraction());
+    node._nameSpace.doc.needRender = true;
+    ui.clock.textContent = (player.fraction() * player.duration).toFixed(1) + " / " + player.duration.toFixed(1) + " s";
+  }
+  function setPlaying(on) {
+    if (on && !player.loop && player.phase >= player.repeat) player.phase = 0;
+    player.playing = on;
+    ui.play.textContent = on ? "Pause" : "Play";
+    ui.play.setAttribute("aria-pressed", on ? "true" : "false");
+  }
+  player.play = function () { setPlaying(true); };
+  player.pause = function () { setPlaying(false); post(); };
+  player.toggle = function () { setPlaying(!player.playing); };
+  player.restart = function () { player.phase = 0; setPlaying(true); post(); };
+  player.seek = function (phase) { player.phase = phase; post(); };
+  player.setSpeed = function (speed) {
+    player.speed = Math.min(2, Math.max(0.25, speed));
+    ui.speed.value = String(player.speed);
+    ui.speedValue.textContent = player.speed + "x";
+  };
+  player.bind = function (def) {
+    var vp = document.getElementById(def);
+    if (vp) vp.setAttribute("set_bind", "true");
+  };
+
+  var last = null;
+  function tick(now) {
+    if (last !== null && player.playing) {
+      player.phase += (now - last) / 1000 * player.speed / player.duration;
+      if (!player.loop && player.phase >= player.repeat) { player.phase = player.repeat; setPlaying(false); }
+    }
+    last = now;
+    post();
+    player.frames += 1;
+    window.requestAnimationFrame(tick);
+  }
+  function start() {
+    var node = timer();
+    if (!node) { window.requestAnimationFrame(start); return; }
+    // the sensor no longer drives the clip: this script does (see the comment at the top)
+    document.getElementById(x3d.dataset.timer).setAttribute("enabled", "false");
+    var still = params.get("still");
+    if (still !== null) { player.phase = parseFloat(still) || 0; setPlaying(false); }
+    player.ready = true;
+    window.requestAnimationFrame(tick);
+  }
+
+  ui.play.addEventListener("click", player.toggle);
+  ui.restart.addEventListener("click", player.restart);
+  ui.loop.addEventListener("change", function () {
+    player.loop = ui.loop.checked;
+    if (!player.loop) player.phase = Math.min(player.phase, player.repeat);
+  });
+  ui.speed.addEventListener("input", function () { player.setSpeed(parseFloat(ui.speed.value)); });
+  Array.prototype.forEach.call(document.querySelectorAll("button.viewpoint"), function (b) {
+    b.addEventListener("click", function () { player.bind(b.dataset.viewpoint); });
+  });
+  document.addEventListener("keydown", function (e) {
+    var tag = e.target && e.target.tagName;
+    if (e.code !== "Space" && e.key !== " ") return;
+    if (tag === "INPUT" || tag === "TEXTAREA" || tag === "SELECT" || tag === "BUTTON") return;
+    e.preventDefault();
+    player.toggle();
+  });
+  start();
+})();

@@ -1,0 +1,252 @@
+"""The gallery without a browser: manifests, the site build (pages, downloads, plots), broken entries and incremental rebuilds."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from lxml import etree, html
+
+from conftest import GALLERY, ROOT
+from step2vrml.diagnostics import StepError
+from step2vrml.gallery.build import STATE_FILE, build_site
+from step2vrml.gallery.manifest import CATEGORIES, load_manifest, load_manifests, manifest_files
+from step2vrml.gallery.plots import SizeFigures, angle_plot, bitrate_figure
+
+BODY = ["walk", "run", "jump", "greet", "bow", "nod", "shake_head", "shrug"]
+THESIS = ["walk_forward", "run", "run_e", "look_at_ball", "run_to_ball", "touch_relative", "touch_absolute"]
+
+GOOD = """
+[[entry]]
+title = "Nod"
+category = "body"
+script = "nod.step"
+repeat = 2
+description = "The head nods."
+
+[[entry]]
+id = "walk"
+title = "Walk <two avatars>"
+category = "body"
+script = "walk.step"
+avatars = ["default", "second"]
+description = "Walks & swings."
+"""
+BROKEN = """
+[[entry]]
+title = "Broken"
+category = "thesis"
+script = "broken.step"
+description = "Does not parse."
+"""
+
+
+def write_gallery(folder: Path, manifest: str = GOOD + BROKEN) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "manifest.toml").write_text(textwrap.dedent(manifest), encoding="utf-8")
+    for name in ("nod", "walk"):
+        (folder / f"{name}.step").write_text((GALLERY / "body" / f"{name}.step").read_text("utf-8"), "utf-8")
+    (folder / "broken.step").write_text("% broken\nturn(humanoid, l_elbow, front fast).\n", "utf-8")
+    return folder
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    src = write_gallery(tmp_path_factory.mktemp("src"))
+    site = tmp_path_factory.mktemp("site")
+    report = build_site(src, site, thumbnails_on=False, progress=False)
+    return src, site, report
+
+
+# ---------------------------------------------------------------- manifests
+
+def test_shipped_manifest_has_body_and_thesis_examples():
+    entries = load_manifest(GALLERY / "manifest.toml")
+    scripts = {(e.category, e.script.stem) for e in entries}
+    assert {("body", n) for n in BODY} <= scripts
+    assert {("thesis", n) for n in THESIS} <= scripts
+    assert all(e.problem is None for e in entries), [e.problem for e in entries if e.problem]
+    by_stem = {e.script.stem: e for e in entries if e.category == "body"}
+    assert len(by_stem["walk"].avatars) == 2 and len(by_stem["greet"].avatars) == 2
+
+
+def test_every_gallery_toml_loads_with_unique_ids():
+    files = manifest_files(GALLERY)
+    assert files[0].name == "manifest.toml"
+    entries = load_manifests(files)
+    ids = [e.id for e in entries]
+    assert len(ids) == len(set(ids))
+    assert all(e.category in CATEGORIES for e in entries if e.problem is None)
+
+
+@pytest.mark.parametrize("table, message", [
+    ('title="a"\ncategory="bodyy"\nscript="nod.step"\ndescription="d"', "did you mean 'body'"),
+    ('title="a"\ncategory="body"\nscript="nod.step"\ndescription="d"\nrepeet=2', "did you mean 'repeat'"),
+    ('title="a"\ncategory="body"\nscript="missing.step"\ndescription="d"', "script 'missing.step' not found"),
+    ('title="a"\ncategory="body"\nscript="nod.step"', "no 'description'"),
+    ('title="a"\ncategory="body"\nscript="nod.step"\ndescription="d"\nrepeat=0', "'repeat' must be"),
+    ('title="a"\ncategory="body"\nscript="nod.step"\ndescription="d"\nkind="video"', "unknown kind"),
+    ('title="a"\ncategory="body"\nscript="nod.step"\ndescription="d"\navatars="default"\nid="Bad Id"',
+     "entry id 'Bad Id'"),
+])
+def test_bad_entries_become_problems_at_their_line(tmp_path, table, message):
+    write_gallery(tmp_path, GOOD + "\n[[entry]]\n" + table + "\n")
+    entries = load_manifest(tmp_path / "manifest.toml")
+    assert [e.problem is None for e in entries] == [True, True, False]
+    problem = entries[2].problem
+    assert message in problem.message
+    text = (tmp_path / "manifest.toml").read_text("utf-8")
+    headers = [i for i, line in enumerate(text.splitlines(), 1) if line.startswith("[[entry]]")]
+    assert problem.span.line == headers[2]
+
+
+def test_invalid_toml_is_an_error_with_its_position(tmp_path):
+    (tmp_path / "manifest.toml").write_text('[[entry]]\ntitle = "a\n', encoding="utf-8")
+    with pytest.raises(StepError) as info:
+        load_manifest(tmp_path / "manifest.toml")
+    span = info.value.diagnostics[0].span
+    assert (span.file, span.line) == (str(tmp_path / "manifest.toml"), 2)
+
+
+# ---------------------------------------------------------------- the built site
+
+def test_index_lists_every_entry_and_the_failed_one(built):
+    _, site, report = built
+    doc = html.parse(str(site / "index.html")).getroot()
+    cards = {li.get("data-entry"): li for li in doc.iter("li")}
+    assert set(cards) == {"nod", "walk", "broken"}
+    assert "failed" in cards["broken"].get("class")
+    assert re.search(r"broken\.step:2:\d+: error:", cards["broken"].text_content())
+    assert set(report.built) == {"nod", "walk"} and set(report.failed) == {"broken"}
+    assert "thumbnail not taken" in cards["nod"].text_content()
+    assert "Walk <two avatars>" in cards["walk"].text_content()  # escaped, not markup
+
+
+def test_every_local_link_of_every_page_resolves(built):
+    _, site, _ = built
+    pages = [site / "index.html", *sorted((site / "entries").rglob("*.html"))]
+    assert len(pages) == 1 + 3  # nod/default, walk/default, walk/second
+    for page in pages:
+        doc = html.parse(str(page)).getroot()
+        for el in doc.iter("a", "img", "link", "script"):
+            ref = el.get("href") or el.get("src")
+            if not ref or ref.startswith(("data:", "#", "http")):
+                continue
+            target = (page.parent / ref.split("#")[0].split("?")[0]).resolve()
+            assert target.is_file(), f"{page.relative_to(site)} links to missing {ref}"
+
+
+def test_entry_page_has_player_controls_source_and_figures(built):
+    _, site, _ = built
+    page = site / "entries" / "walk" / "default.html"
+    text = page.read_text("utf-8")
+    doc = html.fromstring(text)
+    x3d = doc.get_element_by_id("step2vrml-player")
+    timer = x3d.get("data-timer")
+    assert re.search(rf"<TimeSensor DEF='{timer}'", text)
+    assert float(x3d.get("data-duration")) > 0 and x3d.get("data-joints")
+    for control in ("play", "restart", "loop", "speed", "no-webgl"):
+        assert doc.get_element_by_id(control) is not None
+    speed = doc.get_element_by_id("speed")
+    assert (speed.get("min"), speed.get("max")) == ("0.25", "2")
+    views = [b.get("data-viewpoint") for b in doc.find_class("viewpoint")]
+    assert len(views) == 5 and all(f"<Viewpoint DEF='{v}'" in text for v in views)
+    assert [a.text for a in doc.get_element_by_id("avatars").iter("a")] == ["second"]
+    assert len(doc.find_class("highlight")) == 1 and doc.find_class("linenos")
+    assert {a.get("href").rsplit(".", 1)[1] for a in doc.iter("a") if a.get("download") is not None} \
+        == {"wrl", "x3d", "x3dv"}
+    assert "kbit/s" in text and "assumption" in text.lower()
+    assert 'id="avatars"' not in (site / "entries" / "nod" / "default.html").read_text("utf-8")
+
+
+def test_downloads_are_the_compiled_files(built):
+    _, site, _ = built
+    folder = site / "entries" / "walk"
+    assert (folder / "walk-default.wrl").read_text("utf-8").startswith("#VRML V2.0 utf8")
+    assert (folder / "walk-second.x3dv").read_text("utf-8").startswith("#X3D")
+    etree.parse(str(folder / "walk-default.x3d"))
+
+
+def test_plot_is_svg_with_one_line_per_driven_joint(built):
+    _, site, _ = built
+    svg = etree.parse(str(site / "entries" / "walk" / "angles-default.svg")).getroot()
+    lines = svg.findall("{http://www.w3.org/2000/svg}polyline")
+    titles = sorted(line.findtext("{http://www.w3.org/2000/svg}title") for line in lines)
+    assert titles == ["l_hip", "l_shoulder", "r_hip", "r_shoulder"]
+
+
+def test_rebuild_without_changes_rewrites_nothing(built, tmp_path):
+    src, site, _ = built
+    before = {p: p.stat().st_mtime_ns for p in site.rglob("*") if p.is_file()}
+    report = build_site(src, site, thumbnails_on=False, progress=False)
+    assert report.written == [] and report.built == [] and set(report.skipped) == {"nod", "walk", "broken"}
+    assert set(report.failed) == {"broken"}  # still reported, though not recompiled
+    assert {p: p.stat().st_mtime_ns for p in site.rglob("*") if p.is_file()} == before
+
+
+def test_changing_one_script_rebuilds_that_entry_only(tmp_path):
+    src, site = write_gallery(tmp_path / "src", GOOD), tmp_path / "site"
+    build_site(src, site, thumbnails_on=False, progress=False)
+    walk_mtime = (site / "entries" / "walk" / "default.html").stat().st_mtime_ns
+    script = src / "nod.step"
+    script.write_text(script.read_text("utf-8").replace("nod(", "nod(", 1) + "\n% edited\n", "utf-8")
+    report = build_site(src, site, thumbnails_on=False, progress=False)
+    assert report.built == ["nod"] and report.skipped == ["walk"]
+    assert (site / "entries" / "walk" / "default.html").stat().st_mtime_ns == walk_mtime
+    assert "% edited" in (site / "entries" / "nod" / "default.html").read_text("utf-8")
+
+
+def test_state_file_records_each_entry(built):
+    _, site, _ = built
+    import json
+
+    state = json.loads((site / STATE_FILE).read_text("utf-8"))["entries"]
+    assert set(state) == {"nod", "walk", "broken"}
+    assert state["walk"]["avatars"] == ["default", "second"] and not state["broken"]["ok"]
+
+
+def test_shipped_manifest_builds_every_entry(tmp_path):
+    report = build_site(GALLERY, tmp_path, manifests=[GALLERY / "manifest.toml"], thumbnails_on=False,
+                        progress=False)
+    assert report.failed == {}
+    assert len(report.built) == len(load_manifest(GALLERY / "manifest.toml"))
+
+
+# ---------------------------------------------------------------- figures and command
+
+def test_size_figures_and_bitrate_svg():
+    fig = SizeFigures(duration=4.0, bytes=40_000, gzip_bytes=5_000)
+    assert fig.kbps == pytest.approx(10.0)
+    assert fig.video_bytes()["sign video, 480p H.264 (assumed)"] == 250_000
+    svg = etree.fromstring(bitrate_figure(fig, ".wrl").encode())
+    assert len(svg.findall("{http://www.w3.org/2000/svg}rect")) == 4
+
+
+def test_angle_plot_of_a_still_clip():
+    from step2vrml.motion.tracks import Animation
+
+    svg = etree.fromstring(angle_plot(Animation(duration=1.0, tracks={}), "still").encode())
+    assert "no joint rotates" in "".join(svg.itertext())
+
+
+@pytest.mark.parametrize("extra, status, needle", [
+    ([], 1, "broken.step:2:"),
+    (["--x3dom", "/nonexistent"], 2, "no x3dom.js or x3dom.css"),
+])
+def test_command_line(tmp_path, extra, status, needle):
+    src = write_gallery(tmp_path / "src")
+    proc = subprocess.run([sys.executable, "-m", "step2vrml", "gallery", str(src), "-o", str(tmp_path / "site"),
+                           "--no-thumbnails", "-q", *extra], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == status, proc.stderr
+    assert needle in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_x3dom_url_is_linked_not_copied(tmp_path):
+    src, site = write_gallery(tmp_path / "src", GOOD), tmp_path / "site"
+    build_site(src, site, x3dom="https://example.org/x3dom/1.8.3/", thumbnails_on=False, progress=False)
+    text = (site / "entries" / "nod" / "default.html").read_text("utf-8")
+    assert 'src="https://example.org/x3dom/1.8.3/x3dom.js"' in text and not (site / "x3dom").exists()

@@ -1,0 +1,152 @@
+"""The built gallery in a real headless Chromium on 127.0.0.1: links resolve, pages play, speed works, the avatar is drawn, stills exist."""
+
+from __future__ import annotations
+
+import pytest
+from lxml import html
+
+import json
+from urllib.parse import urljoin
+
+from browserkit import LOAD_TIMEOUT_MS, chromium, missing_requirements, serve
+from test_gallery import GOOD, write_gallery
+from step2vrml.gallery.build import build_site
+
+pytestmark = pytest.mark.skipif(missing_requirements() is not None, reason=str(missing_requirements()))
+
+
+def page_errors_json(errors: list[str]) -> str:
+    return json.dumps(errors, indent=2)
+
+
+PAGES = ["entries/nod/default.html", "entries/walk/default.html", "entries/walk/second.html"]
+
+_JS_ROTATION = """(def) => {
+  const r = document.getElementById(def)._x3domNode._vf.rotation;
+  return [r.x, r.y, r.z, r.w];
+}"""
+_JS_RUN = """async ([speed, ms]) => {
+  const p = window.step2vrmlPlayer;
+  p.pause(); p.seek(0); p.setSpeed(speed);
+  const t0 = performance.now();
+  p.play();
+  await new Promise(r => setTimeout(r, ms));
+  p.pause();
+  const timer = document.getElementById(document.getElementById("step2vrml-player").dataset.timer);
+  return {phase: p.phase, elapsed: performance.now() - t0,
+          sensor: timer._x3domNode._vf.fraction_changed};
+}"""
+_JS_COVERAGE = """async () => {
+  const url = document.getElementById("step2vrml-player").runtime.getScreenshot();
+  const img = new Image();
+  await new Promise(r => { img.onload = r; img.src = url; });
+  const c = document.createElement("canvas");
+  c.width = img.width; c.height = img.height;
+  const g = c.getContext("2d");
+  g.drawImage(img, 0, 0);
+  const d = g.getImageData(0, 0, c.width, c.height).data;
+  let covered = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    if (Math.abs(d[i] - d[0]) + Math.abs(d[i + 1] - d[1]) + Math.abs(d[i + 2] - d[2]) > 40) covered++;
+  }
+  return covered / (d.length / 4);
+}"""
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    src = write_gallery(tmp_path_factory.mktemp("src"), GOOD)
+    folder = tmp_path_factory.mktemp("site")
+    report = build_site(src, folder, progress=False)
+    assert report.failed == {} and report.thumbnail_notes == {}, report
+    return folder
+
+
+@pytest.fixture(scope="module")
+def browser(site):
+    with serve(site) as base, chromium(900, 1200) as b:
+        b.base = base
+        yield b
+
+
+def open_page(browser, rel: str):
+    page = browser.new_page()
+    page.goto(browser.base + rel)
+    page.wait_for_function("window.step2vrmlPlayer && window.step2vrmlPlayer.ready "
+                           "&& window.step2vrmlPlayer.frames > 3", timeout=LOAD_TIMEOUT_MS)
+    return page
+
+
+def test_index_lists_every_entry_and_every_link_resolves(site, browser):
+    page = browser.new_page()
+    page.goto(browser.base + "index.html")
+    assert set(page.eval_on_selector_all("li.card", "els => els.map(e => e.dataset.entry)")) == {"nod", "walk"}
+    refs = page.eval_on_selector_all("a[href], img[src], link[href], script[src]",
+                                     "els => els.map(e => e.href || e.src)")
+    for rel in PAGES:  # and every link of every entry page
+        doc = html.parse(str(site / rel)).getroot()
+        refs += [urljoin(browser.base + rel, e.get("href") or e.get("src"))
+                 for e in doc.iter("a", "img", "link", "script") if e.get("href") or e.get("src")]
+    refs = {url.split("#")[0] for url in refs if url.startswith(browser.base)}
+    assert len(refs) > 20
+    for url in sorted(set(refs)):
+        response = page.request.get(url)
+        assert response.ok, f"{url}: HTTP {response.status}"
+    page.close()
+    assert not browser.errors, page_errors_json(browser.errors)
+
+
+@pytest.mark.parametrize("rel", PAGES)
+def test_entry_page_plays_without_errors(browser, rel):
+    page = open_page(browser, rel)
+    joint = page.eval_on_selector("#step2vrml-player", "e => e.dataset.joints.split(' ')[0]")
+    first = page.evaluate(_JS_ROTATION, joint)
+    page.wait_for_timeout(500)
+    second = page.evaluate(_JS_ROTATION, joint)
+    assert first != second, f"{joint} did not move in 0.5 s"
+    page.close()
+    assert not browser.errors, page_errors_json(browser.errors)
+
+
+def test_speed_control_changes_the_playback_rate(browser):
+    page = open_page(browser, "entries/walk/default.html")
+    slow = page.evaluate(_JS_RUN, [1.0, 800])
+    fast = page.evaluate(_JS_RUN, [2.0, 800])
+    rate = (fast["phase"] / fast["elapsed"]) / (slow["phase"] / slow["elapsed"])
+    assert 1.6 < rate < 2.4, (slow, fast)
+    # the TimeSensor's output (what the ROUTEs carry to the joints) follows the player's phase
+    assert fast["sensor"] == pytest.approx(fast["phase"] % 1, abs=1e-6)
+    page.evaluate("() => document.getElementById('speed').value = '0.25'")
+    page.dispatch_event("#speed", "input")
+    assert page.evaluate("window.step2vrmlPlayer.speed") == 0.25
+    page.close()
+
+
+def test_space_key_pauses_and_plays(browser):
+    page = open_page(browser, "entries/nod/default.html")
+    page.locator("h1").click()
+    page.keyboard.press("Space")
+    assert page.evaluate("window.step2vrmlPlayer.playing") is False
+    phase = page.evaluate("window.step2vrmlPlayer.phase")
+    page.wait_for_timeout(300)
+    assert page.evaluate("window.step2vrmlPlayer.phase") == phase
+    page.keyboard.press("Space")
+    assert page.evaluate("window.step2vrmlPlayer.playing") is True
+    page.close()
+
+
+def test_playing_page_shows_the_avatar(browser):
+    page = open_page(browser, "entries/walk/second.html")
+    page.click("button[data-viewpoint$='Front_view']")
+    page.wait_for_timeout(300)
+    share = page.evaluate(_JS_COVERAGE)
+    assert 0.03 < share < 0.7, f"the avatar covers {share:.1%} of the canvas"
+    page.close()
+
+
+def test_thumbnails_are_pngs_on_the_index(site):
+    doc = html.parse(str(site / "index.html")).getroot()
+    images = [img.get("src") for img in doc.iter("img")]
+    assert sorted(images) == ["entries/nod/thumb.png", "entries/walk/thumb.png"]
+    for src in images:
+        assert (site / src).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
