@@ -23,7 +23,7 @@ import gzip
 import numpy as np
 
 from step2vrml.avatar.loader import load_avatar
-from step2vrml.emit import emit
+from step2vrml.emit import animation_part, emit
 from step2vrml.evaluate import evaluate
 from step2vrml.motion.tracks import Animation
 from step2vrml.resources import STDLIB_DIR
@@ -37,15 +37,9 @@ MOTIONS = {
     "wave": "wave(h).\n",
     "fingerspelled word": "fingerspell(h, right, 'αθηνα').\n",
 }
-MARKERS = {"wrl": "DEF step2vrml_", "x3d": "<Group DEF='step2vrml_"}
 FRAME_RATE = 30
 REFERENCES = ("MPEG-4 BAP/BBA, compressed, 25 fps (thesis ch. 4)   5 - 30 kbps",
               "MPEG-4 BAP on sign language, 20 fps (literature)    3.3 - 12 kbps")
-
-
-def animation_part(text: str, fmt: str) -> bytes:
-    start = text.index(MARKERS[fmt])
-    return text[start:].encode("utf-8")
 
 
 def kbps(size: int, seconds: float) -> float:
@@ -97,8 +91,8 @@ def main() -> None:
         animation = evaluate(parse(text, "size.step"), humanoid, library=library, name="clip")
         d = animation.duration
         keys = sum(len(t.times) for t in animation.tracks.values())
-        wrl = animation_part(emit("wrl", scene, humanoid, [animation]), "wrl")
-        x3d = animation_part(emit("x3d", scene, humanoid, [animation]), "x3d")
+        wrl = animation_part(emit("wrl", scene, humanoid, [animation]), "wrl").encode("utf-8")
+        x3d = animation_part(emit("x3d", scene, humanoid, [animation]), "x3d").encode("utf-8")
         frames = frames_text(animation, joints)
         print(f"  {label:20} {d:5.2f} {len(animation.tracks):6d} {keys:6d} | {len(wrl):8d} "
               f"{len(gzip.compress(wrl, 9)):7d} {kbps(len(wrl), d):6.1f} "

@@ -72,20 +72,23 @@ def look_at(position, target) -> tuple[float, float, float, float]:
 
 
 def standard_views(height: float) -> list[ViewSpec]:
-    """Front, Side (from its left), Top, Inclined and Best (the signing space) views for a body this tall."""
+    """Front, Side (from its left), Top, Inclined and Best (the signing space, head to waist) views for a body this tall."""
     k = height / SKULL_TIP[1]  # the default body's views, scaled to this body
     middle = (0.0, round(0.9 * k, 3), 0.0)
 
     def at(x: float, y: float, z: float) -> Vec:
         return (round(x * k, 3), round(y * k, 3), round(z * k, 3))
 
-    inclined, chest = at(1.7, 1.7, 2.2), (0.0, round(1.25 * k, 3), 0.0)
+    # Best_view frames the signing space as a signer is watched: head to
+    # waist, about 1 m wide at the body (the default 45-degree field of view
+    # from 1.25 m), centred a little below the chin, the hands in front.
+    inclined, signing = at(1.7, 1.7, 2.2), (0.0, round(1.36 * k, 3), 0.0)
     return [
         ViewSpec("Front_view", at(0.0, 0.9, 2.3), (0.0, 0.0, 1.0, 0.0)),
         ViewSpec("Side_view", at(2.3, 0.9, 0.0), (0.0, 1.0, 0.0, round(math.pi / 2, 4))),
         ViewSpec("Top_view", at(0.0, 3.6, 0.0), (1.0, 0.0, 0.0, round(-math.pi / 2, 4))),
         ViewSpec("Inclined_view", inclined, look_at(inclined, middle)),
-        ViewSpec("Best_view", at(0.0, 1.3, 1.45), look_at(at(0.0, 1.3, 1.45), chest)),
+        ViewSpec("Best_view", at(0.0, 1.38, 1.25), look_at(at(0.0, 1.38, 1.25), signing)),
     ]
 
 

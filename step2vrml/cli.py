@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import sys
+from typing import Iterable
 
 from .diagnostics import StepError, format_diagnostic
 
@@ -20,6 +22,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "check": ("check", "parse and check a STEP script without compiling it"),
     "gallery": ("gallery", "build the static web gallery"),
     "sign": ("sign", "turn Greek text (or subtitles) into a signed animation"),
+    "author": ("author", "serve the interactive authoring page on 127.0.0.1"),
 }
 
 
@@ -30,24 +33,41 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
+    """The parser with every built subcommand; the options only of `commands` (None: of all).
+
+    A command's module is imported only when its options are needed, so
+    `step2vrml check` does not pay for what `compile` or `gallery` import.
+    """
     parser = _Parser(
         prog="step2vrml",
         description="Compile STEP scripts into H-Anim VRML97/X3D animations.",
         epilog="Run `step2vrml SCRIPT AVATAR` to compile; `step2vrml COMMAND -h` for each command.",
     )
     subs = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    wanted = set(SUBCOMMANDS if commands is None else commands)
     for name, (module, help_text) in SUBCOMMANDS.items():
-        try:
-            mod = importlib.import_module(f".commands.{module}", __package__)
-        except ModuleNotFoundError as exc:  # a command not built yet is absent, not broken
-            if exc.name and exc.name.endswith(f"commands.{module}"):
-                continue
-            raise
+        qualified = f"{__package__}.commands.{module}"
+        if importlib.util.find_spec(qualified) is None:  # a command not built yet is absent, not broken
+            continue
         sub = subs.add_parser(name, help=help_text, description=help_text)
-        mod.add_arguments(sub)
-        sub.set_defaults(run=mod.run)
+        if name in wanted:
+            mod = importlib.import_module(qualified)
+            mod.add_arguments(sub)
+            sub.set_defaults(run=mod.run)
     return parser
+
+
+class _Version(argparse.Action):
+    """--version: the installed distribution's version, looked up only when asked for."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0,
+                         help=help or "show the program's version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(_version())
+        parser.exit()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -55,8 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     # `step2vrml walk.step avatar.wrl` is `step2vrml compile walk.step avatar.wrl`
     if argv and argv[0] not in SUBCOMMANDS and argv[0] not in ("-h", "--help", "--version"):
         argv = ["compile", *argv]
-    parser = build_parser()
-    parser.add_argument("--version", action="version", version=_version())
+    parser = build_parser([argv[0]] if argv and argv[0] in SUBCOMMANDS else [])
+    parser.add_argument("--version", action=_Version)
     try:
         args = parser.parse_args(argv)
         if not getattr(args, "run", None):

@@ -35,6 +35,8 @@ to a handler: primitives in actions.py, operators here.
   move, turn_body, durations and tempo, resets, captions) is written down in
   actions.py; the world built-ins (getPosition/4, getRotation/5,
   setPosition/4, setRotation/5 and the avatar's geometry) in timeline.py.
+- Every declared world object's position over the clip goes into
+  Animation.objects (one key at t=0 unless a setPosition steps it).
 - Warnings (a joint the avatar lacks, overlapping motions, clamped limits,
   a joint that cannot be moved, ...) go into Animation.warnings; with
   `strict` every warning is an error.
@@ -277,7 +279,16 @@ class Evaluator:
             warnings=list(self.warnings),
             name=self.name,
             keys_before_reduction=built.keys_before,
+            objects=self._object_tracks(built.positions),
         )
+
+    def _object_tracks(self, positions: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, PositionTrack]:
+        """Each object's track: its built keys when setPosition moved it, else one key at t=0."""
+        out = {}
+        for name, ch in self.world.objects.items():
+            keys = positions.get(ch.target) or (np.zeros(1), ch.initial.reshape(1, 3))
+            out[name] = PositionTrack(name, *keys)
+        return out
 
 
 # ---------------------------------------------------------------- operators

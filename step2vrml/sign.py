@@ -6,6 +6,20 @@
 - Lookup (`plan_words`): at each word the longest lexicon key (in words)
   wins, so multi-word entries come first; a word with no entry is
   fingerspelled (`fingerspell/3`, stdlib/gsl/alphabet.step).
+- Grammar markers (`analyse`, gsl-reference §4): the text is cut into
+  sentences (. ! ? ; …) and clauses (, · :). A sentence ending in '?' or
+  the Greek question mark ';' gets the question brows over all its signs:
+  furrowed for a wh-question (it starts with a [grammar] question word of
+  lexicon.toml), raised otherwise (both unverified for GSL, §4.2). A
+  future particle («θα») is not signed: the rest of its clause gets the
+  forward lean (unverified: plausible, the thesis states it, no GSL
+  source, §4.4). A negator («δεν», «όχι») gives the NEG head tilt back
+  over the predicate that follows it in its clause and over its own sign,
+  which moves after the predicate (S9, documented, §4.1). Each marker is a
+  `nm_on` at its first sign and a `nm_off` after its last
+  (stdlib/gsl/nonmanual.step), so it spans the constituent whatever its
+  length; signs inside use `sign_under`, which leaves out their own
+  non-manual part on a channel the marker holds.
 - Co-articulation is the scripts' own: each sign starts with `place_moving`
   from wherever the hand is, its time growing with the distance, so there
   is no return to rest between signs; `sign_rest` only at the end (the
@@ -81,6 +95,9 @@ class Lexicon:
     index: dict[tuple[str, ...], str]  # normalised key -> gloss
     function_words: frozenset[str]  # normalised
     longest: int  # the most words in a key
+    question_words: frozenset[str] = frozenset()  # normalised; [grammar] of lexicon.toml
+    future_particles: frozenset[str] = frozenset()
+    negators: frozenset[str] = frozenset()
 
     @classmethod
     def load(cls, path: Path | None = None) -> "Lexicon":
@@ -101,7 +118,10 @@ class Lexicon:
             for key in keys:
                 index.setdefault(key, gloss)
         words = frozenset(normalize(w) for w in data.get("function_words", {}).get("words", []))
-        return cls(entries, index, words, max((len(k) for k in index), default=1))
+        grammar = {k: frozenset(normalize(w) for w in v) for k, v in data.get("grammar", {}).items()}
+        return cls(entries, index, words, max((len(k) for k in index), default=1),
+                   grammar.get("question_words", frozenset()), grammar.get("future_particles", frozenset()),
+                   grammar.get("negators", frozenset()))
 
 
 # ---------------------------------------------------------------- planning
@@ -117,9 +137,13 @@ class Item:
     priority: int  # 0 = a function word (dropped first)
     certainty: str  # the sign's, or "fingerspelled"
     duration: float = 0.0  # seconds at speed 1, filled by measuring
+    marks: tuple[tuple[str, int], ...] = ()  # the grammar markers over this item: (MARKERS key, span id)
 
-    def action(self, h: str = "h") -> str:
+    def action(self, h: str = "h", features: Sequence[str] = ()) -> str:
+        """The item's STEP action; under markers holding `features`, a sign leaves out its own on their channels."""
         if self.kind == "sign":
+            if features:
+                return f"sign_under({h}, {self.value}, [{', '.join(features)}])"
             return f"sign({h}, {self.value})"
         return f"fingerspell({h}, {HAND}, '{self.value}')"
 
@@ -154,7 +178,131 @@ def plan_words(words: Sequence[str], lexicon: Lexicon) -> list[Item]:
 
 
 def plan_text(text: str, lexicon: Lexicon) -> list[Item]:
-    return plan_words(normalize_words(text), lexicon)
+    """The items of a text in signing order, each with the grammar markers over it."""
+    return analyse(text, lexicon)[0]
+
+
+# ---------------------------------------------------------------- grammar markers
+
+
+@dataclass(frozen=True)
+class MarkerKind:
+    """A grammatical non-manual marker: which nonmanual.step feature, what it means, how sure we are."""
+
+    feature: str  # nm_pose/2 name in stdlib/gsl/nonmanual.step
+    meaning: str
+    status: str  # its standing in gsl-reference.md, shown in the report
+
+
+MARKERS: dict[str, MarkerKind] = {
+    "question_yn": MarkerKind("brows_raised", "yes/no question",
+                              "unverified for GSL: the cross-linguistic default (gsl-reference 4.2)"),
+    "question_wh": MarkerKind("brows_furrowed", "wh-question",
+                              "unverified for GSL: the cross-linguistic default (gsl-reference 4.2)"),
+    "future": MarkerKind("lean_forward", "future (θα)",
+                         "unverified: plausible, the thesis states it, no GSL source (gsl-reference 4.4)"),
+    "neg": MarkerKind("head_tilt_back", "negation (NEG)",
+                      "documented: the backward head tilt, S9 (gsl-reference 4.1)"),
+}
+_SENTENCE = re.compile(r"[^.!?;…]+(?:[.!?;…]+|$)")
+_CLAUSE = re.compile(r"[,·:]")
+
+
+@dataclass
+class Marker:
+    """One marker over a span of the utterance."""
+
+    kind: str  # a MARKERS key
+    span: int  # its id in Item.marks
+    words: tuple[str, ...] = ()  # the normalised words of the items it spans, in signing order
+
+    def line(self) -> str:
+        m = MARKERS[self.kind]
+        return f"{m.meaning} -> {m.feature} over '{' '.join(self.words)}' ({m.status})"
+
+
+class _Spans:
+    """Hands out span ids."""
+
+    def __init__(self) -> None:
+        self.kinds: dict[int, str] = {}
+
+    def new(self, kind: str) -> tuple[str, int]:
+        span = len(self.kinds)
+        self.kinds[span] = kind
+        return kind, span
+
+
+def _marked(items: list[Item], marks: tuple[tuple[str, int], ...]) -> list[Item]:
+    for item in items:
+        item.marks = marks + item.marks
+    return items
+
+
+def _plan_future(words: list[str], lexicon: Lexicon, marks, spans: _Spans) -> list[Item]:
+    """A future particle is not signed; the rest of the part leans forward."""
+    k = next((i for i, w in enumerate(words) if w in lexicon.future_particles), None)
+    if k is None:
+        return _marked(plan_words(words, lexicon), marks)
+    rest = _plan_future(words[k + 1:], lexicon, marks + (spans.new("future"),), spans)
+    return _marked(plan_words(words[:k], lexicon), marks) + rest
+
+
+def _plan_clause(words: list[str], lexicon: Lexicon, marks, spans: _Spans) -> list[Item]:
+    """A negator's sign moves after the predicate that follows it; NEG spans both."""
+    k = next((i for i, w in enumerate(words) if w in lexicon.negators), None)
+    if k is None:
+        return _plan_future(words, lexicon, marks, spans)
+    neg = marks + (spans.new("neg"),)
+    predicate = _plan_clause(words[k + 1:], lexicon, neg, spans)
+    negator = _marked(plan_words(words[k:k + 1], lexicon), neg)
+    return _plan_future(words[:k], lexicon, marks, spans) + predicate + negator
+
+
+def analyse(text: str, lexicon: Lexicon, spans: _Spans | None = None) -> tuple[list[Item], list[Marker]]:
+    """The items of a text, in signing order, and the grammar markers over them (span ids from `spans`)."""
+    spans, items = spans or _Spans(), []
+    for sentence in _SENTENCE.findall(unicodedata.normalize("NFC", text)):
+        body = sentence.rstrip(".!?;… \t\n")
+        first = normalize_words(body)[:1]
+        marks: tuple[tuple[str, int], ...] = ()
+        if "?" in sentence[len(body):] or ";" in sentence[len(body):]:
+            wh = bool(first) and first[0] in lexicon.question_words
+            marks = (spans.new("question_wh" if wh else "question_yn"),)
+        for clause in _CLAUSE.split(body):
+            items += _plan_clause(normalize_words(clause), lexicon, marks, spans)
+    return items, markers_of(items, spans.kinds)
+
+
+def markers_of(items: Sequence[Item], kinds: dict[int, str] | None = None) -> list[Marker]:
+    """The markers that span at least one of `items`, in order of their first item."""
+    found: dict[int, Marker] = {}
+    for item in items:
+        for kind, span in item.marks:
+            found.setdefault(span, Marker(kind, span)).words += item.words
+    return sorted(found.values(), key=lambda m: m.span)
+
+
+def marked_actions(items: Sequence[Item], lexicon: Lexicon, h: str = "h") -> list[str]:
+    """Each item's caption and action, markers switched on at their first item and off after their last."""
+    actions: list[str] = []
+    active: list[tuple[str, int]] = []
+
+    def off(marks) -> None:
+        if marks:
+            actions.append("par([" + ", ".join(f"nm_off({h}, {MARKERS[k].feature})" for k, _ in marks) + "])")
+
+    for item in items:
+        off([m for m in active if m not in item.marks])
+        active = [m for m in active if m in item.marks]
+        starting = [m for m in item.marks if m not in active]
+        active += starting
+        action = item.action(h, [MARKERS[k].feature for k, _ in active])
+        if starting:
+            action = "par([" + ", ".join(f"nm_on({h}, {MARKERS[k].feature})" for k, _ in starting) + f", {action}])"
+        actions += [f"speak({_quote(item.label(lexicon))})", action]
+    off(active)
+    return actions
 
 
 # ---------------------------------------------------------------- programs and evaluation
@@ -257,26 +405,25 @@ class SignResult:
     program: str  # the STEP program evaluated
     animation: Animation
     cues: list[CueReport] = field(default_factory=list)
+    markers: list[Marker] = field(default_factory=list)  # the grammar markers over what was signed
 
 
 def sign_text(text: str, humanoid: Humanoid, *, speed: float = 1.0, lexicon: Lexicon | None = None) -> SignResult:
     """Sign a Greek text on the humanoid: lexicon signs, fingerspelling for unknown words."""
     lexicon = lexicon or Lexicon.load()
-    items = plan_text(text, lexicon)
+    items, markers = analyse(text, lexicon)
     if not items:
         raise fail(f"nothing to sign in {text!r}: no Greek word in it")
-    actions = []
-    for item in items:
-        actions += [f"speak({_quote(item.label(lexicon))})", item.action()]
-    program = program_text(actions, f"step2vrml sign: {' '.join(normalize_words(text))}")
-    return SignResult(items, program, run_program(program, humanoid, speed=speed))
+    program = program_text(marked_actions(items, lexicon), f"step2vrml sign: {' '.join(normalize_words(text))}")
+    return SignResult(items, program, run_program(program, humanoid, speed=speed), markers=markers)
 
 
 def sign_cues(cues: Sequence[Cue], humanoid: Humanoid, *, speed: float = 1.0,
               lexicon: Lexicon | None = None, max_compression: float = MAX_COMPRESSION) -> SignResult:
     """Sign subtitle cues, each in its time window (compressed, then pruned, as fit_cue says)."""
     lexicon = lexicon or Lexicon.load()
-    planned = [plan_text(c.text, lexicon) for c in cues]
+    spans = _Spans()  # one numbering for every cue: a marker never runs from one cue into the next
+    planned = [analyse(c.text, lexicon, spans)[0] for c in cues]
     everything = [item for items in planned for item in items]
     if not everything:
         raise fail("nothing to sign: the subtitles have no Greek word")
@@ -290,9 +437,10 @@ def sign_cues(cues: Sequence[Cue], humanoid: Humanoid, *, speed: float = 1.0,
             actions.append(f"wait(time({gap:.3f}, second))")
             clock = report.cue.start
         actions.append(f"set_tempo({60.0 * report.compression:.4f})")
-        for item in report.items:
-            actions += [f"speak({_quote(item.label(lexicon))})", item.action()]
+        actions += marked_actions(report.items, lexicon)
         clock += sum(i.duration for i in report.items) / (speed * report.compression)
     actions.append("set_tempo(60)")
     program = program_text(actions, f"step2vrml sign --srt: {len(cues)} cues")
-    return SignResult(everything, program, run_program(program, humanoid, speed=speed), reports)
+    kept = [item for report in reports for item in report.items]
+    return SignResult(everything, program, run_program(program, humanoid, speed=speed), reports,
+                      markers_of(kept))

@@ -1,9 +1,9 @@
 """The simulated timeline: scheduled motion segments in (joint or body, start, end, target), the value of any channel at any time and finished keyframe tracks out.
 
 A *channel* is one animated quantity: a joint's rotation, the body's
-rotation, the body's translation, or HumanoidRoot's translation. Every
-`turn`/`move` schedules one `Segment` on its channel: from the channel's
-value at the segment's start to an absolute target, with the
+rotation or translation, HumanoidRoot's translation, or an object's
+position. Every `turn`/`move` schedules one `Segment` on its channel: from
+the channel's value at the segment's start to an absolute target, with the
 ease-in/ease-out profile (`motion.timing.ease`), slerp for rotations and a
 straight line for positions.
 
@@ -36,9 +36,10 @@ state at the current action's start time (`World.now`):
   avatar's name, or any atom the program passes as the first argument of a
   primitive or a script call, objects excepted) the body's position and
   rotation at that time;
-- setPosition(Obj, X, Y, Z) / setRotation(Obj, X, Y, Z, R): for an object an
-  update of the world; for the humanoid an instant change of the body (a
-  step in its track at the current time);
+- setPosition(Obj, X, Y, Z) / setRotation(Obj, X, Y, Z, R): an instant
+  change at the current time: a position is a step in a channel (the body's,
+  or the object's `object:<name>`, its track in Animation.objects); an
+  object's rotation is plain state (nothing draws it);
 - geometry of the avatar at rest, in humanoid coordinates:
   get_upperarm_length(H, L) and get_forearm_length(H, L) (left arm; also
   (H, Hand, L) with Hand l/r/left/right), get_shoulder_center(H, Hand,
@@ -82,6 +83,7 @@ _EPS_T = 1e-9  # seconds: closer than this counts as the same instant
 
 ROTATION = "rotation"
 POSITION = "position"
+OBJECT_PREFIX = "object:"  # channel key and target of a world object's position
 
 
 @dataclass(eq=False)
@@ -357,14 +359,20 @@ class World:
     def __init__(self, ev, clauses, groups, objects) -> None:
         self.ev = ev
         self.now = 0.0  # start time of the action whose goal is running
-        self.objects: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # name -> (position (3,), rotation (4,))
+        declared: dict[str, np.ndarray] = {}  # name -> position (3,) metres; --object wins over a fact
         for clause in clauses:
             head = clause.head
             if isinstance(head, Struct) and head.functor == "object" and len(head.args) == 2 \
                     and clause.body == Atom("true") and isinstance(head.args[0], Atom):
-                self.objects[head.args[0].name] = (self._position_fact(head.args[1], clause.span), quat.identity())
+                declared[head.args[0].name] = self._position_fact(head.args[1], clause.span)
         for name, xyz in objects.items():
-            self.objects[name] = (np.asarray(xyz, dtype=float).reshape(3), quat.identity())
+            declared[name] = np.asarray(xyz, dtype=float).reshape(3)
+        # positions are timeline channels, so a setPosition is an instant step at its time and is undone
+        # like any motion; rotations (setRotation) are only state: nothing draws them
+        self.objects: dict[str, Channel] = {
+            name: ev.timeline.channel(OBJECT_PREFIX + name, POSITION, pos, OBJECT_PREFIX + name)
+            for name, pos in declared.items()}
+        self.rotations: dict[str, np.ndarray] = {name: quat.identity() for name in declared}  # (4,) w x y z
         h = ev.humanoid
         self.humanoid_names = {"humanoid", "h", h.name} | ({h.def_name} if h.def_name else set())
         self.humanoid_names |= humanoid_atoms(clauses, groups, ev.combined.scripts) - set(self.objects)
@@ -409,30 +417,23 @@ class World:
     def _unify(b, pairs) -> bool:
         return all(b.unify(term, Number(float(value))) for term, value in pairs)
 
+    def _position_channel(self, name: str) -> Channel:
+        return self.objects[name] if name else actions.body_translation(self.ev)
+
     def get_position(self, engine, args, b, span):
         name = self._which(args[0], b, span, "getPosition")
-        pos = self.objects[name][0] if name else actions.body_translation(self.ev).value_at(self.now)
-        return self._unify(b, zip(args[1:], pos))
+        return self._unify(b, zip(args[1:], self._position_channel(name).value_at(self.now)))
 
     def get_rotation(self, engine, args, b, span):
         name = self._which(args[0], b, span, "getRotation")
-        rot = self.objects[name][1] if name else actions.body_rotation(self.ev).value_at(self.now)
+        rot = self.rotations[name] if name else actions.body_rotation(self.ev).value_at(self.now)
         axis, angle = quat.to_axis_angle(rot)
         return self._unify(b, zip(args[1:], [*axis, angle]))
-
-    def _update_object(self, name: str, pos, rot) -> None:
-        old = self.objects[name]
-        self.objects[name] = (old[0] if pos is None else pos, old[1] if rot is None else rot)
-        self.ev.timeline.on_undo(lambda: self.objects.__setitem__(name, old))
 
     def set_position(self, engine, args, b, span):
         name = self._which(args[0], b, span, "setPosition")
         pos = actions.checked_position(np.array(self._numbers(args[1:], b, span, "setPosition's coordinate")), span)
-        if name:
-            self._update_object(name, pos, None)
-        else:
-            ch = actions.body_translation(self.ev)
-            self.ev.timeline.schedule(ch, self.now, self.now, pos, span, "setPosition")
+        self.ev.timeline.schedule(self._position_channel(name), self.now, self.now, pos, span, "setPosition")
         return True
 
     def set_rotation(self, engine, args, b, span):
@@ -440,7 +441,9 @@ class World:
         x, y, z, r = self._numbers(args[1:], b, span, "setRotation's value")
         rot = quat.from_axis_angle((x, y, z), r)
         if name:
-            self._update_object(name, None, rot)
+            old = self.rotations[name]
+            self.rotations[name] = rot
+            self.ev.timeline.on_undo(lambda: self.rotations.__setitem__(name, old))
         else:
             self.ev.timeline.schedule(actions.body_rotation(self.ev), self.now, self.now, rot, span, "setRotation")
         return True
@@ -476,12 +479,16 @@ class World:
         def builtin(engine, args, b, span):
             side = self._side(args[1], b, span, name) if len(args) == 3 else "l"
             a, c = (np.asarray(self._joint(f"{side}_{p}", span, name).center, dtype=float) for p in (first, second))
-            v = c - a
-            if kind == "length":
-                return b.unify(args[-1], Number(float(np.linalg.norm(v))))
             if kind == "center":
                 return b.unify(args[-1], self._point("position", a))
-            return b.unify(args[-1], self._point("vector", v / np.linalg.norm(v) if kind == "unit" else v))
+            v = c - a
+            length = float(np.linalg.norm(v))
+            if kind == "length":
+                return b.unify(args[-1], Number(length))
+            if kind == "unit" and length == 0.0:  # a degenerate avatar: no direction, and no nan out
+                raise fail(f"{name}: the avatar's {side}_{first} and {side}_{second} are at the same place, "
+                           "so the arm has no direction", span)
+            return b.unify(args[-1], self._point("vector", v / length if kind == "unit" else v))
 
         return builtin
 

@@ -94,8 +94,10 @@ def wave(joint_names: dict[str, str], *, body: bool = True, name: str = "wave") 
             root_translation=PositionTrack("root", [0, 1, 2], [[0, 0, 0], [0, -0.02, 0], [0, 0, 0]]),
             body_rotation=RotationTrack("body", [0, 2], [quat([0, 1, 0], 0), quat([0, 1, 0], 0.5)]),
         )
+    objects = {"ball": PositionTrack("ball", [0, 1, 1, 2], [[0.6, 0.11, 0.8]] * 2 + [[-0.5, 0.11, 0.9]] * 2),
+               "cup": PositionTrack("cup", [0], [[0.3, 0.9, 0.4]])}  # the ball jumps at 1 s, the cup stays
     return Animation(2.0, tracks, captions=[Caption(0.5, 1.25, "hello, world")], name=name,
-                     keys_before_reduction=42, **extra)
+                     keys_before_reduction=42, objects=objects, **extra)
 
 
 @lru_cache(maxsize=None)
@@ -201,10 +203,31 @@ def assert_plays(fmt: str, text: str, humanoid, animation: Animation, *, humanoi
         root_def = humanoid.root.def_name or f"hanim_{humanoid.root.name}"
         assert_position_chain(chains[(root_def, "translation")], animation.root_translation,
                               animation.duration)
+    timers |= assert_objects(scene, chains, animation)
     assert len(timers) == 1 and None not in timers
     timer = scene.defs()[timers.pop()]
     assert timer.type == "TimeSensor"
     assert timer.fields["cycleInterval"].floats() == [pytest.approx(animation.duration, abs=1e-5)]
+
+
+def assert_objects(scene: Scene, chains: dict, animation: Animation) -> set[str]:
+    """Each object has its marker Transform where it starts, driven when it moves; the timers driving them."""
+    from step2vrml.emit.animation_nodes import marker_style
+
+    timers = set()
+    for name, track in animation.objects.items():
+        marker = scene.defs()[f"step2vrml_object_{name}"]
+        assert marker.type == "Transform"
+        np.testing.assert_allclose(marker.fields["translation"].floats(), track.positions[0], atol=POSITION_TOL)
+        sphere = next(n for n in marker.walk() if n.type == "Sphere")
+        assert sphere.fields["radius"].floats() == [marker_style(name)[1]]
+        chain = chains.get((marker.def_name, "translation"))
+        if len(track.times) > 1:
+            assert_position_chain(chain, track, animation.duration)
+            timers.add(chain["timer"])
+        else:
+            assert chain is None
+    return timers
 
 
 def assert_json_plays(text: str, humanoid, animation: Animation) -> None:
@@ -220,6 +243,10 @@ def assert_json_plays(text: str, humanoid, animation: Animation) -> None:
         np.testing.assert_allclose(data["translation"]["positions"], animation.translation.positions,
                                    atol=POSITION_TOL)
     assert [c["text"] for c in data["captions"]] == [c.text for c in animation.captions]
+    assert list(data["objects"]) == list(animation.objects)
+    for name, track in animation.objects.items():
+        assert data["objects"][name]["target"] == f"step2vrml_object_{name}"
+        np.testing.assert_allclose(data["objects"][name]["positions"], track.positions, atol=POSITION_TOL)
     assert data["keys_before_reduction"] == animation.keys_before_reduction
     assert isinstance(data["warnings"], list)
 

@@ -90,6 +90,7 @@ def animation_json(anim) -> dict:
         "root_translation": _track(anim.root_translation, "positions"),
         "body_rotation": _track(anim.body_rotation, "rotations"),
         "captions": [{"start": _r(c.start), "end": _r(c.end), "text": c.text} for c in anim.captions],
+        "objects": {n: _track(t, "positions") for n, t in anim.objects.items()},
         "warnings": [format_diagnostic(w) for w in anim.warnings],
     }
 

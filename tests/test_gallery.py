@@ -112,6 +112,60 @@ def test_invalid_toml_is_an_error_with_its_position(tmp_path):
     assert (span.file, span.line) == (str(tmp_path / "manifest.toml"), 2)
 
 
+@pytest.mark.parametrize("category, given, expected", [
+    ("signs", None, "Best_view"), ("phrases", None, "Best_view"), ("handshapes", None, "Best_view"),
+    ("alphabet", None, "Best_view"), ("body", None, None), ("body", "Side_view", "Side_view"),
+    ("signs", "hanim_Front_view", "hanim_Front_view"),
+])
+def test_viewpoint_defaults_by_category(tmp_path, category, given, expected):
+    extra = f'\nviewpoint = "{given}"' if given else ""
+    write_gallery(tmp_path, f'[[entry]]\ntitle="a"\ncategory="{category}"\nscript="nod.step"\ndescription="d"{extra}\n')
+    (entry,) = load_manifest(tmp_path / "manifest.toml")
+    assert entry.problem is None and entry.viewpoint == expected
+
+
+def test_a_bad_viewpoint_value_is_a_problem(tmp_path):
+    write_gallery(tmp_path, '[[entry]]\ntitle="a"\ncategory="signs"\nscript="nod.step"\ndescription="d"\nviewpoint=3\n')
+    assert "'viewpoint' must be" in load_manifest(tmp_path / "manifest.toml")[0].problem.message
+
+
+FRAGMENT = """<Scene>
+  <Transform DEF='hanim_Humanoid'>
+    <Group>
+      <Viewpoint DEF='hanim_Front_view' description='Front_view' position='0 0.9 2.3'></Viewpoint>
+      <Viewpoint DEF='hanim_Side_view' description='Side_view' position='2.3 0.9 0'></Viewpoint>
+      <Viewpoint DEF='hanim_Best_view' description='Best_view' position='0 1.38 1.25'/>
+    </Group>
+    <Transform DEF='hanim_body'><Viewpoint DEF='inner' description='Inner_view'></Viewpoint></Transform>
+  </Transform>
+</Scene>"""
+
+
+@pytest.mark.parametrize("name, first, note", [
+    ("Best_view", "hanim_Best_view", None),
+    ("hanim_Side_view", "hanim_Side_view", None),
+    ("Front_view", "hanim_Front_view", None),
+    ("Inner_view", "hanim_Front_view", "not beside"),  # another frame: not moved
+    ("Nope_view", "hanim_Front_view", "no viewpoint 'Nope_view'"),
+])
+def test_the_start_viewpoint_moves_first_among_its_siblings(name, first, note):
+    from step2vrml.gallery.compiler import _viewpoints, start_at_viewpoint
+
+    text, why = start_at_viewpoint(FRAGMENT, name)
+    assert _viewpoints(text)[0][0] == first
+    assert sorted(_viewpoints(text)) == sorted(_viewpoints(FRAGMENT))  # moved, none lost or doubled
+    assert (why is None) if note is None else (note in why)
+    etree.fromstring(text)  # still well-formed
+
+
+def test_sign_pages_start_at_the_signing_view(tmp_path):
+    src = write_gallery(tmp_path / "src", '[[entry]]\ntitle="a"\ncategory="handshapes"\nscript="nod.step"\n'
+                                          'description="d"\n')
+    build_site(src, tmp_path / "site", thumbnails_on=False, progress=False)
+    text = (tmp_path / "site" / "entries" / "nod" / "default.html").read_text("utf-8")
+    assert re.findall(r"<Viewpoint DEF='([^']+)'", text)[0] == "hanim_Best_view"
+
+
 # ---------------------------------------------------------------- the built site
 
 def test_index_lists_every_entry_and_the_failed_one(built):

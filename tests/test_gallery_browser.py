@@ -150,3 +150,17 @@ def test_thumbnails_are_pngs_on_the_index(site):
     assert sorted(images) == ["entries/nod/thumb.png", "entries/walk/thumb.png"]
     for src in images:
         assert (site / src).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_captions_show_as_text_in_their_window(browser):
+    """say/speak captions appear under the player (an aria-live region) only while they last."""
+    page = open_page(browser, "entries/nod/default.html")
+    read = """(phase) => { const p = window.step2vrmlPlayer; p.pause(); p.seek(phase);
+                           return document.getElementById("captions").textContent; }"""
+    assert page.evaluate(read, 0.1) == "Yes."
+    assert page.evaluate(read, 0.95) == ""
+    assert page.get_attribute("#captions", "aria-live") == "polite"
+    hidden = page.evaluate("""() => Array.from(document.querySelectorAll("[id$='_Caption1']"))
+                                    .map(e => e.getAttribute("render"))""")
+    assert hidden and all(h == "false" for h in hidden)  # the hard-to-read 3D text is hidden
+    page.close()

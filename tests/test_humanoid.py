@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gzip
 import shutil
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
@@ -372,9 +373,94 @@ def test_load_errors(tmp_path, models):
         load_avatar(str(tmp_path))
 
 
+# An X3D scene whose humanoid lives in an inlined file (X3D_MINI); nancy gets an inlined ground box.
+INLINE_WRAPPER = """<X3D profile='Immersive' version='4.0'><Scene>
+  <Transform translation='1 0 0'><Inline url='"http://example.com/mini.x3d" "parts/mini.x3d"'/></Transform>
+</Scene></X3D>
+"""
+
+
+@pytest.mark.parametrize("wrapper", ["wrapper.x3d", "nancy.wrl"])
+def test_load_avatar_resolves_inlines(tmp_path, wrapper):
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "mini.x3d").write_text(X3D_MINI, encoding="utf-8")
+    (tmp_path / "wrapper.x3d").write_text(INLINE_WRAPPER, encoding="utf-8")
+    nancy = (CORPUS / "nancy" / "nancy.wrl").read_text(encoding="utf-8")
+    geometry = "#VRML V2.0 utf8\nShape { geometry Box { size 0.1 0.1 0.1 } }\n"
+    (tmp_path / "parts" / "ground.wrl").write_text(geometry, encoding="utf-8")
+    (tmp_path / "nancy.wrl").write_text(nancy + '\nInline { url "parts/ground.wrl" }\n', encoding="utf-8")
+    written = loader.load_scene(tmp_path / wrapper)
+    assert any(n.type == "Inline" for n in written.nodes())
+    scene, (h,) = load_avatar(str(tmp_path / wrapper))
+    assert not any(n.type == "Inline" for n in scene.nodes())
+    assert h.name == {"wrapper.x3d": "mini", "nancy.wrl": "nancy"}[wrapper]
+    if wrapper == "nancy.wrl":
+        assert any(n.type == "Box" for n in scene.nodes())
+
+
+def test_a_missing_inline_is_an_error_at_the_inline(tmp_path):
+    (tmp_path / "wrapper.x3d").write_text(INLINE_WRAPPER, encoding="utf-8")
+    with pytest.raises(StepError, match="Inline file not found") as info:
+        load_avatar(str(tmp_path / "wrapper.x3d"))
+    span = info.value.diagnostics[0].span
+    assert (Path(span.file).name, span.line) == ("wrapper.x3d", 2)
+
+
 def test_real_shipped_avatars_load():
     avatars = loader.shipped_avatars()
     for name, path in avatars.items():
         assert path.is_file()
         _scene, humanoids = load_avatar(name)
         assert humanoids and humanoids[0].root is not None, name
+
+
+# ------------------------------------------------------------------ arm geometry queries (timeline.World.arm_query)
+
+# query -> what it reads from the humanoid's rest centers; the result goes into setPosition(h, X, Y, Z)
+ARM_QUERIES = {
+    "get_shoulder_center(h, l, position(X, Y, Z))": lambda h: h.joint("l_shoulder").center,
+    "get_shoulder_center(h, right, position(X, Y, Z))": lambda h: h.joint("r_shoulder").center,
+    "get_upperarm_vector(h, l, vector(X, Y, Z))": lambda h: h.joint("l_elbow").center - h.joint("l_shoulder").center,
+    "get_arm_vector(h, r, vector(X, Y, Z))": lambda h: _unit(h.joint("r_wrist").center - h.joint("r_shoulder").center),
+    "get_forearm_length(h, r, X), Y = 0, Z = 0": lambda h: [np.linalg.norm(
+        h.joint("r_wrist").center - h.joint("r_elbow").center), 0, 0],
+}
+ARM_AVATARS = ["default", "loa1", str(CORPUS / "nancy" / "nancy.wrl"),
+               str(CORPUS / "hier2x3d" / "Humanoid1.x3d")]
+
+
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
+def _run(goal: str, humanoid: Humanoid):
+    from step2vrml.evaluate import evaluate  # noqa: PLC0415 - a later stage, only for these tests
+    from step2vrml.step.parser import parse  # noqa: PLC0415
+
+    return evaluate(parse(goal, "<arm>"), humanoid)
+
+
+@pytest.mark.parametrize("avatar", ARM_AVATARS, ids=lambda a: Path(a).name)
+@pytest.mark.parametrize("query", sorted(ARM_QUERIES))
+def test_arm_queries_read_the_rest_pose_without_numpy_warnings(avatar, query):
+    h = load_avatar(avatar)[1][0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a divide-by-zero RuntimeWarning fails the test
+        animation = _run(f"{query}, setPosition(h, X, Y, Z).", h)
+    assert np.allclose(animation.translation.positions[-1], ARM_QUERIES[query](h), atol=1e-9)
+
+
+DEGENERATE_ARM = X3D_MINI.replace("center='0.2 1.1 0'>", "center='0.2 1.4 0'>").replace(
+    "<HAnimSegment DEF='hanim_l_forearm'", "<HAnimJoint DEF='hanim_l_wrist' name='l_wrist' center='0.2 1.4 0'/>"
+    "<HAnimSegment DEF='hanim_l_forearm'")
+
+
+def test_an_arm_of_no_length_is_an_error_not_a_nan(tmp_path):
+    assert DEGENERATE_ARM.count("center='0.2 1.4 0'") == 3  # shoulder, elbow and wrist at one place
+    (h,) = find_humanoids(parse_x3d(DEGENERATE_ARM, "flat.x3d"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(StepError, match="get_arm_vector: the avatar's l_shoulder and l_wrist are at the same"):
+            _run("get_arm_vector(h, l, vector(X, Y, Z)), setPosition(h, X, Y, Z).", h)
+        animation = _run("get_shoulder_center(h, l, position(X, Y, Z)), setPosition(h, X, Y, Z).", h)
+    assert np.allclose(animation.translation.positions[-1], [0.2, 1.4, 0])

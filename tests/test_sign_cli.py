@@ -141,3 +141,100 @@ def test_the_sign_command_reports_compression_and_dropping(tmp_path, capsys):
 def test_bad_sign_arguments_exit_2_with_a_diagnostic(argv, message, capsys):
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- grammar markers (gsl-reference §4.1-4.4)
+
+
+def _rotation_at(anim, joint: str, t: float):
+    """(axis, angle) of a joint's local rotation at time t (its last key at or before t)."""
+    track = anim.tracks.get(humanoid().joint(joint).name)
+    if track is None:
+        return np.array([0.0, 0.0, 1.0]), 0.0
+    i = int(np.searchsorted(track.times, t + 1e-9, side="right")) - 1
+    return quat.to_axis_angle(track.rotations[max(0, i)])
+
+
+def _during_each_caption(anim, joint: str):
+    """The joint's (axis, angle) 0.4 s into each caption, by caption text."""
+    return {c.text: _rotation_at(anim, joint, c.start + 0.4) for c in anim.captions}
+
+
+@functools.lru_cache(maxsize=None)
+def marked(text: str):
+    return sign_text(text, humanoid())
+
+
+@pytest.mark.parametrize("text, kind, axis", [
+    ("Εσύ κωφός;", "question_yn", 0),   # brows raised: turned about X
+    ("Εσύ κωφός?", "question_yn", 0),
+    ("Τι θέλεις;", "question_wh", 2),   # furrowed: turned about Z (inner ends down)
+    ("Πού είναι το σπίτι;", "question_wh", 2),
+])
+def test_question_brows_span_the_whole_sentence(text, kind, axis):
+    result = marked(text)
+    assert [m.kind for m in result.markers] == [kind]
+    assert result.markers[0].words == tuple(w for i in result.items for w in i.words)
+    for caption, (ax, angle) in _during_each_caption(result.animation, "l_eyebrow_joint").items():
+        assert angle > 0.25 and abs(ax[axis]) > 0.99, (caption, ax, angle)
+    assert _rotation_at(result.animation, "l_eyebrow_joint", result.animation.duration)[1] < 1e-6
+
+
+def test_a_statement_has_no_question_brows():
+    result = marked("Εσύ κωφός.")
+    assert not result.markers
+    assert "l_eyebrow_joint" not in result.animation.tracks
+
+
+def test_the_future_particle_is_not_signed_and_leans_the_rest_of_its_clause():
+    result = marked("Εγώ θα πάω σχολείο.")
+    assert [i.value for i in result.items] == ["ego", "παω", "sxoleio"]  # «θα» itself is not spelled
+    (future,) = result.markers
+    assert future.kind == "future" and future.words == ("παω", "σχολειο")
+    lean = _during_each_caption(result.animation, "vl5")
+    captions = [c.text for c in result.animation.captions]
+    assert lean[captions[0]][1] < 1e-6  # ΕΓΩ: before the particle, upright
+    for caption in captions[1:]:
+        ax, angle = lean[caption]
+        assert angle > 0.1 and ax[0] > 0.99, caption  # forward: +X turns the trunk toward the viewer
+
+
+def test_negation_tilts_the_head_back_over_the_predicate_and_moves_the_negator_after_it():
+    result = marked("Εγώ δεν θέλω νερό.")
+    assert [i.value for i in result.items] == ["ego", "θελω", "nero", "den"]  # NOT after the predicate (S9)
+    (neg,) = result.markers
+    assert neg.kind == "neg" and neg.words == ("θελω", "νερο", "δεν")
+    tilt = _during_each_caption(result.animation, "skullbase")
+    captions = [c.text for c in result.animation.captions]
+    assert tilt[captions[0]][1] < 1e-6
+    for caption in captions[1:]:
+        ax, angle = tilt[caption]
+        assert angle > 0.2 and ax[0] < -0.99, caption  # back: -X
+    assert "sign_under(h, den, [head_tilt_back])" in result.program  # ΔΕΝ's own tilt is not doubled
+    assert not result.animation.warnings
+
+
+def test_markers_nest_and_each_sentence_has_its_own():
+    result = marked("Όχι, δεν θα έρθω. Εσύ θα έρθεις;")
+    assert [(m.kind, m.words) for m in result.markers] == [
+        ("neg", ("οχι",)), ("neg", ("ερθω", "δεν")), ("future", ("ερθω",)),
+        ("question_yn", ("εσυ", "ερθεισ")), ("future", ("ερθεισ",))]
+    assert not result.animation.warnings
+
+
+def test_the_sign_command_reports_each_marker(tmp_path, capsys):
+    assert main(["sign", "Τι θα φας; Δεν ξέρω.", "-a", "default", "-o", str(tmp_path / "q.wrl")]) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("step2vrml sign: marker:")]
+    assert len(lines) == 3
+    assert "wh-question -> brows_furrowed over 'τι φασ'" in lines[0] and "unverified for GSL" in lines[0]
+    assert "future" in lines[1] and "unverified" in lines[1] and "thesis" in lines[1]
+    assert "head_tilt_back over 'ξερω δεν'" in lines[2] and "S9" in lines[2]
+
+
+def test_subtitle_cues_keep_their_markers_apart():
+    from step2vrml.sign import sign_cues
+
+    cues = [Cue(1, 0.0, 4.0, "Εσύ κωφός;", None), Cue(2, 4.5, 8.0, "Εσύ κωφός;", None)]
+    result = sign_cues(cues, humanoid())
+    assert [m.kind for m in result.markers] == ["question_yn", "question_yn"]
+    assert result.program.count("nm_on(h, brows_raised)") == 2

@@ -24,7 +24,8 @@ CASES = ROOT / "tests" / "cases" / "step_syntax"
 CASE_FILES = sorted(CASES.glob("*.step"))
 UPDATE = os.environ.get("STEP2VRML_UPDATE_GOLDEN") == "1"
 SYMBOL_FUNCTORS = {"-", "+", "*", "/", "//", "**", "=", "\\=", "=:=", "=\\=", "<", ">", "=<",
-                   ">=", "==", "\\==", ":-", "->", "\\+"}
+                   ">=", "==", "\\==", ":-", "->", "\\+", "=..", "@<", "@>", "@=<", "@>=",
+                   "/\\", "\\/", "<<", ">>", "^"}
 
 
 # ---------------------------------------------------------------- canonical form
@@ -154,6 +155,42 @@ TERM_CASES = [
     ("X == Y", "==(X, Y)"),
     ("X \\== Y", "\\==(X, Y)"),
     ("sign(D1-D)>sign(0.001-D)", ">(sign(-(D1, D)), sign(-(0.001, D)))"),
+    # the rest of ISO's operator table: 700 xfx =.. @< @> @=< @>=; 500 yfx /\ \/ xor;
+    # 400 yfx rem << >>; 200 xfy ^
+    ("X =.. [f, a]", "=..(X, [f, a])"),
+    ("f(a) =.. L", "=..(f(a), L)"),
+    ("X =.. L, L = [F|_]", "','(=..(X, L), =(L, [F|_G1]))"),
+    ("X=..Y", "=..(X, Y)"),
+    ("=..(X, Y)", "=..(X, Y)"),
+    ("X @< Y", "@<(X, Y)"),
+    ("X @> Y", "@>(X, Y)"),
+    ("X @=< Y", "@=<(X, Y)"),
+    ("X @>= Y", "@>=(X, Y)"),
+    ("a @< b, b @< c", "','(@<(a, b), @<(b, c))"),
+    ("X @< Y + 1", "@<(X, +(Y, 1))"),
+    ("7 rem 2", "rem(7, 2)"),
+    ("7 rem 2 * 3", "*(rem(7, 2), 3)"),
+    ("1 + 7 rem 2", "+(1, rem(7, 2))"),
+    ("A xor B xor C", "xor(xor(A, B), C)"),
+    ("A xor B * C", "xor(A, *(B, C))"),
+    ("a + b xor c", "xor(+(a, b), c)"),
+    ("1 << 2 >> 3", ">>(<<(1, 2), 3)"),
+    ("1 + 2 << 3", "+(1, <<(2, 3))"),
+    ("X<<-1", "<<(X, -1)"),
+    ("A /\\ B \\/ C", "\\/(/\\(A, B), C)"),
+    ("A \\/ B /\\ C", "/\\(\\/(A, B), C)"),
+    ("A /\\ B * C", "/\\(A, *(B, C))"),
+    ("2 ^ 3", "^(2, 3)"),
+    ("2 ^ 3 ^ 4", "^(2, ^(3, 4))"),
+    ("(2 ^ 3) ^ 4", "^(^(2, 3), 4)"),
+    ("2 ^ 3 ** 4", "^(2, **(3, 4))"),
+    ("2 ^ -1", "^(2, -1)"),
+    ("2 ^ - X", "^(2, -(X))"),
+    ("- 2 ^ 3", "-(^(2, 3))"),
+    ("2 * 3 ^ 2", "*(2, ^(3, 2))"),
+    ("X is 2 ^ 10 rem 7", "is(X, rem(^(2, 10), 7))"),
+    ("foo(rem, xor)", "foo(rem, xor)"),
+    ("rem(7, 2)", "rem(7, 2)"),
     ("\\+ a = b", "\\+(=(a, b))"),
     ("a :- \\+ b, c", ":-(a, ','(\\+(b), c))"),
     ("a :- b, !, c", ":-(a, ','(b, ','(!, c)))"),
@@ -366,7 +403,50 @@ ERROR_CASES = [
     ("a.\n. b.", "unexpected '.': there is no clause before it", (2, 1)),
     ("X is - \\+ a.", "'\\+' (priority 900) cannot follow '-' here: put parentheses around "
                      "the '\\+' term", (1, 8)),
+    ("X = 2 ** 3 ^ 4.", "operator priority clash at '^': add parentheses to say which operator "
+                        "applies first", (1, 12)),  # xfx 200 then xfy 200: ISO rejects it too
+    ("X =.. Y =.. Z.", "operator priority clash at '=..': add parentheses to say which operator "
+                       "applies first", (1, 9)),
+    ("X @<= Y.", "unknown operator '@<='; did you mean '@=<'?", (1, 3)),
+    ("X =.. .", "missing term after '=..'", (1, 3)),
 ]
+
+
+def test_unknown_operator_hint_lists_every_operator() -> None:
+    with pytest.raises(StepError) as info:
+        parse("X <=> Y.", "slip.step")
+    hint = info.value.diagnostics[0].hint
+    for op in ("=..", "@=<", "/\\", "\\/", "<<", ">>", "^", "**", " is ", " mod ", " rem ", " xor"):
+        assert op in hint, op
+
+
+# ---------------------------------------------------------------- the engine runs the new operators
+
+ENGINE_CASES = [
+    # goal text, variable, its value (as format_term writes it)
+    ("X =.. [f, a]", "X", "f(a)"),
+    ("point(1, 2) =.. L", "L", "[point, 1, 2]"),
+    ("(a @< b -> X = yes ; X = no)", "X", "yes"),
+    ("(f(z) @> g(a) -> X = yes ; X = no)", "X", "no"),
+    ("(1 @=< 1, b @>= a -> X = yes ; X = no)", "X", "yes"),
+    ("X is 7 rem -2", "X", "1"),
+    ("X is 12 xor 10", "X", "6"),
+    ("X is 1 << 4 >> 2", "X", "4"),
+    ("X is 12 /\\ 10 \\/ 1", "X", "9"),
+    ("X is 2 ^ 3 ^ 2", "X", "512"),
+    ("X is 2 ^ 10 rem 7", "X", "2"),
+]
+
+
+@pytest.mark.parametrize("goal, name, value", ENGINE_CASES, ids=[c[0] for c in ENGINE_CASES])
+def test_the_engine_runs_the_iso_operators_from_parsed_text(goal: str, name: str, value: str) -> None:
+    from step2vrml.step.engine import Bindings, Engine  # noqa: PLC0415 - a later stage than parsing
+
+    bindings = Bindings()
+    answers = []
+    for _ in Engine([]).solve(parse_term(goal, "query"), bindings):
+        answers.append(format_term(bindings.lookup(name)))
+    assert answers == [value]
 
 
 @pytest.mark.parametrize("source, message, where", ERROR_CASES, ids=[c[0] for c in ERROR_CASES])

@@ -8,7 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from conftest import CORPUS, CORPUS_FILES, MODELS, ROOT
+from lxml import etree
+
+from conftest import CORPUS, CORPUS_FILES, GALLERY, MODELS, ROOT
+from step2vrml import compile_script
+from step2vrml.avatar import names as N
 from step2vrml.avatar.scene import Node, NodeList, Scene, Values
 from step2vrml.avatar.validate import counts, validate_file, validate_scene
 from step2vrml.avatar.vrml_reader import parse_vrml
@@ -129,6 +133,60 @@ def test_shipped_avatars_have_no_errors(path: Path):
     findings = validate_file(path)
     errors = [finding_line(d, path.name) for d in findings if d.severity == "error"]
     assert not errors, "\n".join(errors)
+
+
+# ---------------------------------------------------------------- 1.1 names in an X3D humanoid: one warning per kind
+
+# shipped X3D avatar -> (joints, segments) spelled the H-Anim 1.1 way, measured (the 2.0 spelling differs)
+FOREIGN_11 = {"default.x3d": (49, 48), "second.x3d": (49, 48), "loa1.x3d": (5, 4)}
+
+
+def _spelled_11(path: Path, element: str, table: dict) -> int:
+    """How many of the file's joints (segments) carry a 1.1-only name, counted straight from the XML."""
+    only_11, only_20 = set(table["1.1"]), set(table["2.0"])
+    names = [e.get("name") for e in etree.parse(str(path)).iter(element) if e.get("name")]
+    return sum(1 for n in names if n in only_11 - only_20)
+
+
+@pytest.mark.parametrize("name", sorted(FOREIGN_11))
+def test_shipped_x3d_avatars_get_one_warning_per_kind_for_their_11_names(name: str):
+    path = MODELS / name
+    joints, segments = FOREIGN_11[name]
+    assert _spelled_11(path, "HAnimJoint", {"1.1": N.PARENTS_11, "2.0": N.PARENTS_20}) == joints
+    assert _spelled_11(path, "HAnimSegment", {"1.1": N.SEGMENTS_11.values(),
+                                              "2.0": N.SEGMENTS_20.values()}) == segments
+    findings = validate_file(path)
+    assert counts(findings) == (0, 2), "\n".join(d.message for d in findings)
+    joint, segment = (d.message for d in findings)
+    assert f"uses H-Anim 1.1 joint names for {joints} joints (HumanoidRoot, l_ankle, " in joint
+    assert "X3D 4.0 HAnim expects the 2.0 names (humanoid_root, l_talocrural, " in joint
+    assert f"uses H-Anim 1.1 segment names for {segments} segments (l_hindfoot, " in segment
+    assert all(m.endswith(": scripts work either way") for m in (joint, segment))
+    assert all(d.span.line == findings[0].span.line for d in findings)  # on the humanoid
+
+
+def test_joints_without_a_20_equivalent_are_named_in_the_summary():
+    joint = validate_file(MODELS / "default.x3d")[0].message
+    assert "; 6 of them have no 2.0 equivalent (l_subtalar, l_midtarsal, l_metatarsal, ...; " in joint
+
+
+def test_an_x3d_file_compiled_from_vrml97_gets_the_summary_not_one_line_per_joint():
+    text = compile_script(GALLERY / "body" / "walk.step", str(CORPUS / "nancy" / "nancy.wrl"), format="x3d")
+    findings = validate_scene(parse_x3d(text.encode("utf-8"), "nancy.x3d"))
+    foreign = [d for d in findings if "H-Anim 1.1 name" in d.message or "uses H-Anim 1.1" in d.message]
+    assert [d.message.split(" (")[0] for d in foreign] == [
+        "humanoid 'nancy' uses H-Anim 1.1 joint names for 5 joints",
+        "humanoid 'nancy' uses H-Anim 1.1 segment names for 4 segments",
+    ]
+
+
+def test_a_lone_other_version_name_and_nonstandard_names_keep_their_own_line():
+    lines = (CASES / "x3d_structure.x3d.out").read_text(encoding="utf-8").splitlines()
+    assert "x3d_structure.x3d:21:13: warning: segment 'l_hindfoot' is an H-Anim 1.1 name; " \
+           "H-Anim 2.0 calls it 'l_talus'" in lines
+    names = render(validate_scene(parse_case(CASES / "names.wrl")), "names.wrl")
+    assert "joint 'l_sholder' is not a standard H-Anim 1.1 name; did you mean 'l_shoulder'?" in names
+    assert "humanoid 'case' uses H-Anim 2.0 joint names for 2 joints (l_radiocarpal); " in names
 
 
 # ---------------------------------------------------------------- the API on its own

@@ -419,6 +419,7 @@ MALFORMED = [
     ("bad COMPONENT", b"#X3D V4.0 utf8\nPROFILE Full\nCOMPONENT HAnim\n", "name:level", 3),
     ("unclosed interface", b"#VRML V2.0 utf8\nPROTO A [ field SFFloat x 1\n{ Group { } }\n",
      "']' to close the interface of PROTO 'A' opened at 2:9", 3),
+    ("ROUTE without TO", b"#VRML V2.0 utf8\nROUTE A.b C.d\n", "unexpected name 'C'; expected 'TO'", 2),
 ]
 
 

@@ -6,8 +6,12 @@ other extension is sniffed from the content (`<` starts XML, `#VRML` / `#X3D`
 a VRML-style file). A short name with no extension and no directory (`default`,
 `loa1`, ...) names a shipped avatar: the file `hanim_models/<name>.wrl` (or
 .x3d, .x3dv, .wrz when there is no .wrl) found through
-`step2vrml.resources.data_dir("hanim_models")`. A missing file, or a file with
-no Humanoid / HAnimHumanoid in it, is a StepError.
+`step2vrml.resources.data_dir("hanim_models")`. `load_avatar` resolves Inline
+nodes (relative to the file, inline.py) before it looks for humanoids, so every
+command gets a standalone scene, and a humanoid kept in an inlined file is
+found. A missing file (or Inline'd file), or no Humanoid / HAnimHumanoid after
+inlining, is a StepError; `load_scene` reads the file as written (the validator
+checks that).
 """
 
 from __future__ import annotations
@@ -41,9 +45,13 @@ def shipped_avatars() -> dict[str, Path]:
 
 
 def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
-    """Read an avatar (a file, or a shipped avatar's short name) and find its humanoids."""
+    """Read an avatar (a file, or a shipped avatar's short name), resolve its Inlines, find its humanoids."""
     path = resolve_avatar(path_or_name)
     scene = load_scene(path)
+    if any(node.type == "Inline" for node in scene.nodes()):
+        from .inline import resolve_inlines  # noqa: PLC0415 - lazy, like the readers it uses
+
+        scene = resolve_inlines(scene, path.parent)
     humanoids = find_humanoids(scene)
     if not humanoids:
         raise fail(f"'{path}' has no H-Anim humanoid (no Humanoid or HAnimHumanoid node)",

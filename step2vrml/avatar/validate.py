@@ -38,11 +38,14 @@ Errors (structure: a conforming browser or our compiler can trip on them)
   0.005), TimeSensor cycleInterval > 0.
 
 Warnings (naming: the file works, but scripts may not find what they expect)
-- joint and segment names outside the humanoid's version's standard list (a
-  1.1 name in a 2.0 humanoid and the other way round get the equivalent name;
-  others a did-you-mean), unless `x_`-prefixed. X3D 4.0's XSD enumerates only
-  the 2.0 names (hanimJointNameValues, "unbounded"), so 1.1 names in an X3D
-  humanoid are warned about, not rejected;
+- joint and segment names outside the humanoid's version's standard list,
+  unless `x_`-prefixed: a did-you-mean for each name that is neither 1.1 nor
+  2.0. Names of the other version (1.1 names in a 2.0 humanoid, which every
+  X3D file compiled from a VRML97 avatar has, and the other way round) get ONE
+  warning per humanoid and kind, listing a few with their equivalents; a lone
+  one is reported where it is, with its equivalent. X3D 4.0's XSD enumerates
+  only the 2.0 names (hanimJointNameValues, "unbounded"), so 1.1 names in an
+  X3D humanoid are warned about, not rejected, and scripts use either;
 - a standard segment on a joint other than the one the standard gives it;
 - segments or sites missing from (or listed twice in) `segments` / `sites`:
   animation does not depend on those lists;
@@ -140,9 +143,12 @@ def check_names(body: Body, fields: Fields, out: Findings) -> None:
     """The naming warnings of one humanoid: joints, segments, sites, displacers, viewpoints, loa, info."""
     checks = {"joint": _joint_name, "segment": _segment_name, "site": _site_name,
               "displacer": _displacer_name}
+    foreign: Foreign = {"joint": [], "segment": []}
     for part in body.parts:
         if part.name:
-            checks[part.kind](part, body, out)
+            checks[part.kind](part, body, out, foreign)
+    for kind, found in foreign.items():
+        _report_foreign(kind, found, body, fields, out)
     _check_viewpoints(body, fields, out)
     _check_loa(body, fields, out)
     for entry in fields.strings(body.node, "info"):
@@ -150,46 +156,92 @@ def check_names(body: Body, fields: Fields, out: Findings) -> None:
             out.warning(f"info entry \"{entry[:40]}\" is not a tag=value pair", body.node.span)
 
 
-def _joint_name(part: Part, body: Body, out: Findings) -> None:
+# kind -> the joints (segments) named in the other H-Anim version, in document order, each with its
+# equivalent in the humanoid's own version (None when that version has none)
+Foreign = dict[str, list[tuple[Part, str | None]]]
+
+
+def _joint_name(part: Part, body: Body, out: Findings, foreign: Foreign) -> None:
     name = part.name
     own, other, mapping, _, _ = _tables(body.flavour)
     if name in own or name.startswith("x_"):
         return
-    mine, theirs = _VERSIONS[body.flavour]
     if name in other:
-        equivalent = mapping.get(name)
-        if equivalent:
-            message = f"joint '{name}' is an {theirs} name; {mine} calls it '{equivalent}'"
-        else:
-            message = (f"joint '{name}' is an {theirs} joint with no {mine} equivalent "
-                       f"(as an extra joint it would be 'x_{name}')")
-    else:
-        hint = did_you_mean(name, own)
-        message = f"joint '{name}' is not a standard {mine} name{hint or ' (extra joints are named x_...)'}"
-    out.warning(message, part.node.span)
+        foreign["joint"].append((part, mapping.get(name)))
+        return
+    mine = _VERSIONS[body.flavour][0]
+    hint = did_you_mean(name, own)
+    out.warning(f"joint '{name}' is not a standard {mine} name{hint or ' (extra joints are named x_...)'}",
+                part.node.span)
 
 
-def _segment_name(part: Part, body: Body, out: Findings) -> None:
+def _segment_name(part: Part, body: Body, out: Findings, foreign: Foreign) -> None:
     name = part.name
     _, _, _, by_joint, mapping = _tables(body.flavour)
     standard = set(by_joint.values())
-    mine, theirs = _VERSIONS[body.flavour]
     if name.startswith("x_"):
         return
     if name not in standard:
         other = set((N.SEGMENTS_11 if body.flavour == "2.0" else N.SEGMENTS_20).values())
         if name in mapping:
-            out.warning(f"segment '{name}' is an {theirs} name; {mine} calls it '{mapping[name]}'",
-                        part.node.span)
+            foreign["segment"].append((part, mapping[name]))
         elif name in other:
-            out.warning(f"segment '{name}' is an {theirs} segment with no {mine} equivalent", part.node.span)
+            foreign["segment"].append((part, None))
             return
         else:
             hint = (did_you_mean(name, standard) or _carried_hint(part, body)
                     or " (extra segments are named x_...)")
+            mine = _VERSIONS[body.flavour][0]
             out.warning(f"segment '{name}' is not a standard {mine} name{hint}", part.node.span)
             return
     _segment_owner(part, body, mapping.get(name, name), out)
+
+
+def _report_foreign(kind: str, found: list[tuple[Part, str | None]], body: Body, fields: Fields,
+                    out: Findings) -> None:
+    """One warning for the humanoid's other-version names; a lone one where it is, with its equivalent."""
+    if len(found) > 1:
+        out.warning(_foreign_summary(kind, found, body, fields), body.node.span)
+        return
+    mine, theirs = _VERSIONS[body.flavour]
+    for part, equivalent in found:
+        if equivalent:
+            message = f"{kind} '{part.name}' is an {theirs} name; {mine} calls it '{equivalent}'"
+        elif kind == "joint":
+            message = (f"joint '{part.name}' is an {theirs} joint with no {mine} equivalent "
+                       f"(as an extra joint it would be 'x_{part.name}')")
+        else:
+            message = f"segment '{part.name}' is an {theirs} segment with no {mine} equivalent"
+        out.warning(message, part.node.span)
+
+
+def _foreign_summary(kind: str, found: list[tuple[Part, str | None]], body: Body, fields: Fields) -> str:
+    """'humanoid 'h' uses H-Anim 1.1 joint names for 49 joints (a, b, c, ...); X3D 4.0 HAnim expects ...'."""
+    mine, theirs = (v.split()[-1] for v in _VERSIONS[body.flavour])
+    if body.flavour == "1.1":
+        expects = "H-Anim 1.1"
+    else:
+        expects = "X3D 4.0 HAnim" if fields.x3d4 else "HAnim 2.0"
+    mapped = [(part.name, equivalent) for part, equivalent in found if equivalent]
+    unmapped = [part.name for part, equivalent in found if not equivalent]
+    who = f"humanoid '{body.name}'" if body.name else "the humanoid"
+    text = f"{who} uses H-Anim {theirs} {kind} names for {len(found)} {kind}s"
+    if mapped:
+        text += (f" ({_some(n for n, _ in mapped)}); {expects} expects the {mine} names "
+                 f"({_some(e for _, e in mapped)})")
+        if unmapped:
+            text += f"; {len(unmapped)} of them {'has' if len(unmapped) == 1 else 'have'} no {mine} equivalent"
+    else:
+        text += f" with no {mine} equivalent"
+    if unmapped:
+        text += f" ({_some(unmapped)}; extra {kind}s are named x_...)"
+    return text + ": scripts work either way"
+
+
+def _some(names, shown: int = 3) -> str:
+    """The first few names, then '...' when there are more."""
+    names = list(names)
+    return ", ".join(names[:shown]) + (", ..." if len(names) > shown else "")
 
 
 def _carried_hint(part: Part, body: Body) -> str:
@@ -220,14 +272,14 @@ def _segment_owner(part: Part, body: Body, segment: str, out: Findings) -> None:
                     part.node.span)
 
 
-def _site_name(part: Part, body: Body, out: Findings) -> None:
+def _site_name(part: Part, body: Body, out: Findings, _foreign: Foreign) -> None:
     if N.site_kind(part.name) is None:
         out.warning(f"site '{part.name}' has no standard suffix: _tip (end effector), _view (viewpoint) "
                     f"or _pt (point, e.g. '{part.name}_pt'), or an x_ prefix for an application site",
                     part.node.span)
 
 
-def _displacer_name(part: Part, body: Body, out: Findings) -> None:
+def _displacer_name(part: Part, body: Body, out: Findings, _foreign: Foreign) -> None:
     if not part.name.endswith(N.DISPLACER_SUFFIXES):
         out.warning(f"displacer '{part.name}' has no standard suffix (_feature, _action or _config)",
                     part.node.span)

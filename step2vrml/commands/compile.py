@@ -157,16 +157,10 @@ def _clip_name(text: str) -> str:
 
 
 def load_standalone_avatar(avatar: str):
-    """The avatar's scene with its Inline'd files pulled in, and its humanoids (found after inlining)."""
-    from ..avatar.humanoid import find_humanoids
-    from ..avatar.inline import resolve_inlines
+    """The avatar's scene (its Inlines resolved: load_avatar does it) and its humanoids."""
     from ..avatar.loader import load_avatar
 
-    scene, humanoids = load_avatar(avatar)
-    if any(n.type == "Inline" for n in scene.nodes()):
-        scene = resolve_inlines(scene, Path(scene.filename).parent)
-        humanoids = find_humanoids(scene) or humanoids
-    return scene, humanoids
+    return load_avatar(avatar)
 
 
 def read_script(script: str) -> tuple[str, str]:

@@ -1,7 +1,10 @@
 """`step2vrml sign TEXT -a AVATAR [-o OUT] [--speed X] [--srt FILE]`: Greek text or subtitles in, one compiled signed animation (any emitter format, e.g. an HTML page) and a report on stderr out.
 
 The report lists each sign with its certainty (verified / partial /
-unverified, from stdlib/gsl/lexicon.toml) and each fingerspelled word; with
+unverified, from stdlib/gsl/lexicon.toml) and each fingerspelled word, then
+one `marker:` line per grammatical non-manual marker (question brows,
+future lean, NEG head tilt) with the words it spans and its standing in
+gsl-reference.md; with
 --srt, one line per cue saying whether it fitted, how much it was
 compressed and which words were dropped. `--script FILE` also saves the
 generated STEP program, which `step2vrml compile -I step2vrml/stdlib/gsl`
@@ -75,9 +78,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _report(result, lexicon) -> None:
-    """The plan with each sign's certainty, then (with --srt) one line per cue."""
+    """The plan with each sign's certainty, the grammar markers, then (with --srt) one line per cue."""
     for item in result.items:
         print(f"step2vrml sign: {' '.join(item.words)} -> {item.label(lexicon)}", file=sys.stderr)
+    for marker in result.markers:
+        print(f"step2vrml sign: marker: {marker.line()}", file=sys.stderr)
     unverified = sorted({i.value for i in result.items if i.kind == "sign" and i.certainty != "verified"})
     if unverified:
         print("step2vrml sign: note: not verified against a GSL source (partial or unverified forms): "

@@ -9,6 +9,7 @@ the format from an output file's extension. Each format is one module with
 from __future__ import annotations
 
 import importlib
+import re
 from pathlib import Path
 
 from ..diagnostics import Diagnostic, did_you_mean, fail
@@ -40,3 +41,24 @@ def format_for_path(path: str | Path | None, default: str = "wrl") -> str:
     if path is None or str(path) == "-":
         return default
     return EXTENSIONS.get(Path(path).suffix.lower(), default)
+
+
+# Where the compiler's own nodes start in each format: every DEF we add starts with step2vrml_;
+# the TouchSensor and the body wrapper (step2vrml_Touch, step2vrml_Body) sit before the avatar.
+_ADDED = {"wrl": re.compile(r"DEF step2vrml_(?!Touch\b|Body\b)"),
+          "x3dv": re.compile(r"DEF step2vrml_(?!Touch\b|Body\b)"),
+          "x3d": re.compile(r"DEF='step2vrml_(?!Touch'|Body')")}
+
+
+def animation_part(text: str, fmt: str) -> str:
+    """The part of an emitted file that the compiler added to the avatar.
+
+    From the first line holding one of our DEF names to the end: the
+    TimeSensors, interpolators, caption displays, object markers and ROUTEs,
+    which follow the avatar. That is what each further clip costs a viewer
+    whose browser already holds the avatar. A file with no such node gives "".
+    """
+    found = _ADDED[fmt].search(text)
+    if found is None:
+        return ""
+    return text[text.rfind("\n", 0, found.start()) + 1:]

@@ -13,7 +13,18 @@ writers spell them in VRML97, ClassicVRML or XML. Per clip:
   (motion within the body's frame);
 - per caption a Transform (`..._Caption<i>`) holding a Billboard with Text,
   hidden by scale 0 outside its time window: a PositionInterpolator with step
-  keys drives its scale from the clip's Timer, so no Script is needed.
+  keys drives its scale from the clip's Timer, so no Script is needed;
+- per world object one marker for the whole file, `step2vrml_object_<name>`:
+  a Transform at the object's position holding a Sphere, which the caller
+  puts beside the humanoid (object positions are in the frame the body
+  travels in). An object whose name contains "ball" (any case: ball,
+  red_ball, Football) is an orange sphere of radius 0.11 m (a football);
+  any other is a small neutral grey sphere (radius 0.04 m) that marks the
+  point without hiding the avatar. The marker starts where the object is
+  just after t=0; when some clip moves it (setPosition), every clip that
+  has the object drives its translation with a `..._object_<name>_Pos`
+  PositionInterpolator, so starting any clip puts the object where that
+  clip has it.
 
 One starter per file sets the first clip's startTime: on load, a TimeSensor
 that becomes active as the world loads (VRML97: its `cycleTime`; X3D: its
@@ -33,13 +44,20 @@ import numpy as np
 from ..avatar.scene import Node, NodeList, Route
 from ..motion.tracks import Animation, Caption, PositionTrack, RotationTrack
 from .common import (
-    TIME_DECIMALS, EmitOptions, Names, id_part, key_items, number, numbers, position_items,
-    rotation_items, vals,
+    POSITION_DECIMALS, TIME_DECIMALS, EmitOptions, Names, id_part, key_items, number, numbers,
+    position_items, rotation_items, vals,
 )
 
 Starter = Literal["cycleTime", "TimeTrigger"]
 LOADER_CYCLE = 10**12  # seconds: the load-time starter never begins a second cycle
-CAPTION_COLOR = (1, 0.8, 0.2)  # amber: readable on the black and the white default backgrounds
+CAPTION_COLOR = (1, 1, 1)  # white text...
+CAPTION_PLATE = (0.0, 0.0, 0.0)  # ...on a dark plate, like TV subtitles: readable on any background
+CAPTION_PLATE_TRANSPARENCY = 0.25
+CAPTION_CHAR_WIDTH = 0.6  # average glyph advance in text heights, to size the plate
+BALL_COLOR = (1, 0.45, 0)  # orange
+BALL_RADIUS = 0.11  # metres: a football
+OBJECT_COLOR = (0.6, 0.6, 0.6)  # neutral grey for any other object
+OBJECT_RADIUS = 0.04  # metres
 
 
 @dataclass
@@ -49,7 +67,7 @@ class Targets:
     joints: dict[str, str]  # joint `name` (track key) -> DEF name of its Joint / HAnimJoint node
     humanoid: str  # DEF name of the node whose translation/rotation move the whole body
     root: str | None  # DEF name of the HumanoidRoot joint; None when the humanoid has none
-    caption_position: tuple[float, float, float] = (0.0, 2.0, 0.0)  # above-left of the head
+    caption_position: tuple[float, float, float] = (0.16, 1.75, 0.0)  # beside the head (assemble.py)
     caption_size: float = 0.09  # text height, metres
 
 
@@ -60,6 +78,7 @@ class Parts:
     nodes: list[Node] = field(default_factory=list)
     routes: list[Route] = field(default_factory=list)
     touch: Node | None = None  # start-on-click TouchSensor; goes in a Group beside the humanoid
+    markers: list[Node] = field(default_factory=list)  # world-object Transforms; go beside the humanoid
     timers: list[str] = field(default_factory=list)  # Timer DEF name per clip, in clip order
 
 
@@ -71,8 +90,9 @@ def build_parts(animations: list[Animation], targets: Targets, names: Names,
                 options: EmitOptions, starter: Starter) -> Parts:
     """Nodes and ROUTEs for every clip, plus the starter of the first clip."""
     parts = Parts()
+    parts.markers, moving = object_markers(animations, names)
     for animation in animations:
-        group, routes, timer = _clip(animation, targets, names, options)
+        group, routes, timer = _clip(animation, targets, moving, names, options)
         parts.nodes.append(group)
         parts.routes.extend(routes)
         parts.timers.append(timer)
@@ -81,7 +101,7 @@ def build_parts(animations: list[Animation], targets: Targets, names: Names,
     return parts
 
 
-def _clip(animation: Animation, targets: Targets, names: Names,
+def _clip(animation: Animation, targets: Targets, moving: dict[str, str], names: Names,
           options: EmitOptions) -> tuple[Node, list[Route], str]:
     prefix = f"step2vrml_{id_part(animation.name)}"
     timer = names.fresh(f"{prefix}_Timer")
@@ -113,6 +133,10 @@ def _clip(animation: Animation, targets: Targets, names: Names,
     if animation.root_translation is not None and targets.root is not None:
         drive(_position(names.fresh(f"{prefix}_Root_Pos"), animation.root_translation, duration),
               targets.root, "set_translation")
+    for name, track in animation.objects.items():
+        if name in moving:
+            drive(_position(names.fresh(f"{prefix}_object_{id_part(name)}_Pos"), track, duration),
+                  moving[name], "set_translation")
     for i, caption in enumerate(animation.captions, 1):
         display, show = _caption(names.fresh(f"{prefix}_Caption{i}"), caption, duration, targets)
         children.append(display)
@@ -137,22 +161,81 @@ def _caption(def_name: str, caption: Caption, duration: float,
              targets: Targets) -> tuple[Node, Node]:
     """The hidden caption Transform and the step interpolator that shows it in its window."""
     size = number(targets.caption_size, 4)
+    lines = caption.text.splitlines() or [""]
     text = node("Text", None,
-                string=vals(caption.text.splitlines() or [""], True),
+                string=vals(lines, True),
                 fontStyle=node("FontStyle", None, size=vals([size]),
-                               justify=vals(["MIDDLE", "MIDDLE"], True)))
+                               justify=vals(["BEGIN", "MIDDLE"], True)))
     look = node("Appearance", None, material=node(
         "Material", None, diffuseColor=vals([0, 0, 0]), emissiveColor=vals(CAPTION_COLOR)))
     shape = node("Shape", None, appearance=look, geometry=text)
-    display = node("Transform", def_name,
-                   translation=vals(numbers(targets.caption_position, 4)),
-                   scale=vals([0, 0, 0]),
-                   children=NodeList([node("Billboard", None, children=NodeList([shape]))]))
+    display = _caption_display(def_name, shape, lines, size, targets)
     keys, shown = _window(caption.start / duration, caption.end / duration)
     values = [v for s in shown for v in ((1, 1, 1) if s else (0, 0, 0))]
     show = node("PositionInterpolator", f"{def_name}_Show",
                 key=vals(numbers(keys, 5), True), keyValue=vals(values, True))
     return display, show
+
+
+def _caption_display(def_name: str, text: Node, lines: list[str], size: float, targets: Targets) -> Node:
+    """The hidden Transform facing the viewer: the text starting at its origin, a dark plate behind it.
+
+    Players have no text-extent query, so the plate's width is estimated
+    from the longest line (CAPTION_CHAR_WIDTH text heights a character).
+    """
+    width = CAPTION_CHAR_WIDTH * size * max(len(line) for line in lines) + size
+    height = size * (1.25 * len(lines) + 0.5)
+    plate = node("Shape", None,
+                 appearance=node("Appearance", None, material=node(
+                     "Material", None, diffuseColor=vals(list(CAPTION_PLATE)),
+                     emissiveColor=vals(list(CAPTION_PLATE)),
+                     transparency=vals([CAPTION_PLATE_TRANSPARENCY]))),
+                 geometry=node("Box", None, size=vals(numbers((width, height, 0.002), 4))))
+    behind = node("Transform", None, translation=vals(numbers((width / 2 - size / 2, 0, -0.01), 4)),
+                  children=NodeList([plate]))
+    return node("Transform", def_name,
+                translation=vals(numbers(targets.caption_position, 4)),
+                scale=vals([0, 0, 0]),
+                children=NodeList([node("Billboard", None, children=NodeList([behind, text]))]))
+
+
+def object_markers(animations: list[Animation], names: Names) -> tuple[list[Node], dict[str, str]]:
+    """A marker per world object (first-seen order), and object name -> marker DEF for those some clip moves."""
+    first: dict[str, PositionTrack] = {}
+    moved: set[str] = set()
+    for animation in animations:
+        for name, track in animation.objects.items():
+            first.setdefault(name, track)
+            if not np.allclose(track.positions, track.positions[0], rtol=0, atol=1e-9):
+                moved.add(name)
+    markers, moving = [], {}
+    for name, track in first.items():
+        marker = _marker(names.fresh(f"step2vrml_object_{id_part(name)}"), name, _start_position(track))
+        markers.append(marker)
+        if name in moved:
+            moving[name] = marker.def_name
+    return markers, moving
+
+
+def marker_style(name: str) -> tuple[tuple[float, float, float], float]:
+    """(diffuse colour, sphere radius in metres) of an object's marker: a ball is orange and football-sized."""
+    if "ball" in name.lower():
+        return BALL_COLOR, BALL_RADIUS
+    return OBJECT_COLOR, OBJECT_RADIUS
+
+
+def _start_position(track: PositionTrack) -> np.ndarray:
+    """Where the object is just after t=0 (a setPosition at t=0 counts), for the marker's resting place."""
+    i = max(int(np.searchsorted(track.times, 1e-9, side="right")) - 1, 0)
+    return track.positions[i]
+
+
+def _marker(def_name: str, name: str, position: np.ndarray) -> Node:
+    color, radius = marker_style(name)
+    look = node("Appearance", None, material=node("Material", None, diffuseColor=vals(color)))
+    sphere = node("Sphere", None, radius=vals([number(radius, 4)]))
+    return node("Transform", def_name, translation=vals(numbers(position, POSITION_DECIMALS)),
+                children=NodeList([node("Shape", None, appearance=look, geometry=sphere)]))
 
 
 def _window(start: float, end: float) -> tuple[list[float], list[bool]]:

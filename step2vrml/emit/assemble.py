@@ -11,7 +11,11 @@ The steps, the same for every encoding:
 3. strip the avatar's own animation when asked (`strip.py`);
 4. convert to the target's node set (`convert.py`, `x3dom_tree.py`);
 5. add the clips' nodes and ROUTEs (`animation_nodes.py`), and, to start on
-   click, put a TouchSensor beside the humanoid in a new Group.
+   click, put a TouchSensor beside the humanoid in a new Group;
+6. put the world objects' markers right after the humanoid (or that Group)
+   in the list it stands in, so they share the frame the body travels in
+   (object positions are given in it); where the humanoid is not in a plain
+   list of children, humanoid and markers go in a new Group instead.
 
 A Humanoid PROTO without translation/rotation fields (not the standard one)
 cannot carry body travel: the humanoid is then wrapped in a Transform
@@ -33,7 +37,7 @@ from .animation_nodes import Targets, build_parts
 from .common import EmitOptions, Names, id_part
 from .convert import convert
 from .strip import strip_animation
-from .tree import find_def, replace
+from .tree import find_def, insert_after, replace
 from .x3dom_tree import to_x3dom
 
 Target = Literal["vrml97", "x3d", "x3dv", "x3dom"]
@@ -56,8 +60,11 @@ def assemble(scene: Scene, humanoid: Humanoid, animations: list[Animation], opti
         scene = convert(scene, target, names, warnings)
     starter = "cycleTime" if target == "vrml97" else "TimeTrigger"
     parts = build_parts(animations, targets, names, options, starter)
+    body = find_def(scene, humanoid_def)
     if parts.touch is not None or wrap is not None:
-        _wrap(scene, find_def(scene, humanoid_def), parts.touch, wrap)
+        body = _wrap(scene, body, parts.touch, wrap)
+    if parts.markers:
+        _beside(scene, body, parts.markers)
     scene.statements.extend(parts.nodes)
     scene.statements.extend(parts.routes)
     return scene
@@ -129,21 +136,40 @@ def _ensure_def(node: Node, wanted: str, names: Names) -> str:
 
 
 def _caption_place(humanoid: Humanoid, options: EmitOptions) -> tuple[tuple[float, float, float], float]:
-    """Above-left of the head as the front view sees it (the humanoid's -X), in world coordinates."""
+    """Beside the top of the head, on the viewer's right in the front views (the humanoid's +X).
+
+    That spot is inside both the full-body Front_view and the head-to-waist
+    signing framing (Best_view) of a standard avatar, and clear of the
+    signing space in front of the chest; the text starts there and runs
+    outward (justify BEGIN), so it never covers the face.
+    """
     points = [j.center for j in humanoid.joints.values()] + [s.position for s in humanoid.sites.values()]
     top = max((float(p[1]) for p in points), default=1.75)
     height = max(top, 0.5)
-    local = np.array([-0.3 * height, top + 0.22 * height, 0.0])
+    local = np.array([0.09 * height, top, 0.0])
     world = np.asarray(humanoid.translation, float) + np.asarray(humanoid.scale, float) * local
-    size = options.caption_size or 0.05 * height * float(np.mean(humanoid.scale))
+    size = options.caption_size or 0.045 * height * float(np.mean(humanoid.scale))
     return tuple(float(v) for v in world), size
 
 
-def _wrap(scene: Scene, body: Node | None, touch: Node | None, wrap: str | None) -> None:
+_NO_BODY = "cannot find the humanoid node in the output scene to attach the animation to"
+
+
+def _wrap(scene: Scene, body: Node | None, touch: Node | None, wrap: str | None) -> Node:
+    """The humanoid put in a new Group (with the TouchSensor) or Transform (`wrap`); returns that holder."""
     if body is None:
-        raise fail("cannot find the humanoid node in the output scene to attach the animation to")
+        raise fail(_NO_BODY)
     children = ([touch] if touch is not None else []) + [body]
     holder = (Node("Transform", {"children": NodeList(children)}, def_name=wrap)
               if wrap is not None else Node("Group", {"children": NodeList(children)}))
     if not replace(scene, body, holder):
-        raise fail("cannot find the humanoid node in the output scene to attach the animation to")
+        raise fail(_NO_BODY)
+    return holder
+
+
+def _beside(scene: Scene, body: Node | None, markers: list[Node]) -> None:
+    if body is None:
+        raise fail(_NO_BODY)
+    if not insert_after(scene, body, markers) and \
+            not replace(scene, body, Node("Group", {"children": NodeList([body, *markers])})):
+        raise fail(_NO_BODY)

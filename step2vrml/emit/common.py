@@ -47,7 +47,7 @@ class EmitOptions:
     x3dom: str | None = None  # X3DOM page: None or a folder -> x3dom.js/.css beside the page; a URL -> linked there
     width: int = 640  # X3DOM page: canvas size in CSS pixels
     height: int = 480
-    caption_size: float | None = None  # caption text height in metres; None: 5 % of the avatar's height
+    caption_size: float | None = None  # caption text height in metres; None: 4.5 % of the avatar's height
 
 
 def number(value: float, decimals: int) -> int | float:

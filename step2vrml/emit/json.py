@@ -8,12 +8,16 @@ One clip gives one object; several give `{"clips": [object, ...]}`:
      "translation": {"target": "Humanoid", "times": [...], "positions": [[x, y, z], ...]},
      "root_translation": ..., "body_rotation": ...,   (null when absent)
      "captions": [{"start": s, "end": s, "text": "..."}],
+     "objects": {"ball": {"target": "step2vrml_object_ball", "times": [...],
+                          "positions": [[x, y, z], ...]}},
      "keys_before_reduction": n, "warnings": ["file:line:col: warning: ..."]}
 
 Tracks are keyed by the DEF name the compiled file ROUTEs to (a joint
 without one is named `hanim_<name>`, as the other emitters name it). Times
 are seconds to 5 decimals, rotations SFRotation to 4, positions metres to 4
 (`common.py`). The scene is not needed: only the humanoid's names are.
+An object's target is its marker's DEF name as the other emitters give it
+when the avatar does not already use that name (they number it then).
 """
 
 from __future__ import annotations
@@ -77,6 +81,8 @@ def animation_dict(animation: Animation, humanoid: Humanoid) -> dict:
                           if animation.body_rotation is not None else None),
         "captions": [{"start": number(c.start, TIME_DECIMALS), "end": number(c.end, TIME_DECIMALS),
                       "text": c.text} for c in animation.captions],
+        "objects": {name: _positions(track, f"step2vrml_object_{id_part(name)}")
+                    for name, track in animation.objects.items()},
         "keys_before_reduction": int(animation.keys_before_reduction),
         "warnings": [_warning_text(d) for d in animation.warnings],
     }

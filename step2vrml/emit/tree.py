@@ -50,6 +50,22 @@ def replace(scene: Scene, target: Node, replacement: Node) -> bool:
     return False
 
 
+def insert_after(scene: Scene, target: Node, nodes: list[Node]) -> bool:
+    """Put `nodes` right after `target` among the top-level statements or in the `children` list it sits in.
+
+    False when `target` stands anywhere else (an SFNode field, a Switch's
+    choices, an LOD's levels): there a sibling would change what is shown.
+    """
+    lists = [scene.statements] + [n.fields["children"].nodes for n in scene.nodes()
+                                  if isinstance(n.fields.get("children"), NodeList)]
+    for items in lists:
+        for i, item in enumerate(items):
+            if item is target:
+                items[i + 1:i + 1] = nodes
+                return True
+    return False
+
+
 def relink(scene: Scene) -> int:
     """Make each DEF'd node's first appearance a full node and the later ones USEs.
 

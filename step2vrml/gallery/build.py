@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..diagnostics import StepError, fail, format_diagnostic
+from ..emit import animation_part
 from ..output import write_output
 from ..resources import PACKAGE_DIR, data_dir
 from . import pages, plots, thumbnails
@@ -150,6 +151,10 @@ def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: 
     written.append(f"{folder}/{plot}")
     wrl = downloads[0]["figures"]
     video = wrl.video_bytes()
+    added = animation_part(item.files["wrl"], "wrl").encode("utf-8")
+    anim = plots.SizeFigures(item.animation.duration, len(added), len(gzip.compress(added, 9, mtime=0)))
+    captions = [{"start": round(c.start, 3), "end": round(c.end, 3), "text": c.text}
+                for c in item.animation.captions]
     html = pages.render(
         "gallery_entry.html.j2", root="../../", title=entry.title, description=entry.description,
         certainty=entry.certainty, category=entry.category, category_heading=CATEGORIES[entry.category],
@@ -159,7 +164,9 @@ def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: 
         duration=item.animation.duration, repeat=entry.repeat, joints=item.joints,
         scene_fragment=item.fragment, viewpoints=item.viewpoints, downloads=downloads,
         video=sorted(video.items()), ratio=min(video.values()) / max(wrl.gzip_bytes, 1),
-        bitrate_svg=plots.bitrate_figure(wrl, ".wrl"), plot=plot,
+        animation_only=anim, animation_ratio=min(video.values()) / max(anim.gzip_bytes, 1),
+        captions_json=json.dumps(captions, ensure_ascii=False),
+        bitrate_svg=plots.bitrate_figure(wrl, ".wrl", animation=anim), plot=plot,
         source_name=_source_name(entry), source_html=pages.highlight_step(item.source),
         warnings=[format_diagnostic(w) for w in item.warnings])
     writer.write(f"{folder}/{item.avatar}.html", html)

@@ -24,6 +24,8 @@ from .manifest import Entry
 DOWNLOAD_FORMATS = ("wrl", "x3d", "x3dv")
 _TIMER = re.compile(r"<TimeSensor DEF='([^']+_Timer)'")
 _VIEWPOINT = re.compile(r"<Viewpoint DEF='([^']+)'(?: description='([^']*)')?")
+_VIEWPOINT_ELEMENT = re.compile(r"<Viewpoint\b[^>]*?(?:/>|>\s*</Viewpoint>)")
+_SIBLING_VIEWPOINTS = re.compile(r"(?:\s*<Viewpoint\b[^>]*?(?:/>|>\s*</Viewpoint>))*\s*")
 
 
 @dataclass
@@ -36,7 +38,7 @@ class Compiled:
     fragment: str  # the X3DOM <Scene> element (emit/x3dom.py)
     timer: str  # DEF (and id) of the clip's TimeSensor in the fragment
     joints: list[str]  # DEF names of the driven joints, in track order
-    viewpoints: list[tuple[str, str]]  # (DEF, description) of the avatar's viewpoints
+    viewpoints: list[tuple[str, str]]  # (DEF, description) of the avatar's viewpoints, the page's first one first
     source: str  # the STEP text shown on the page
     warnings: list[Diagnostic] = field(default_factory=list)
 
@@ -73,6 +75,10 @@ class Workshop:
         warnings = list(animation.warnings)
         files = {fmt: emit(fmt, scene, humanoid, [animation], options, warnings) for fmt in DOWNLOAD_FORMATS}
         fragment = x3dom_scene_fragment(scene, humanoid, [animation], options, [])
+        if entry.viewpoint:
+            fragment, note = start_at_viewpoint(fragment, entry.viewpoint)
+            if note:
+                warnings.append(Diagnostic("warning", note, entry.span))
         timers = [t for t in _TIMER.findall(fragment) if t != "step2vrml_Loader"]
         joints = [(humanoid.joints[n].def_name if n in humanoid.joints else None) or f"hanim_{id_part(n)}"
                   for n in animation.tracks]
@@ -117,6 +123,34 @@ def avatar_label(avatar: str) -> str:
     """A shipped avatar's name, or an avatar file's stem, safe as a file name."""
     stem = Path(avatar).name.split(".")[0] if ("/" in avatar or "." in avatar) else avatar
     return re.sub(r"[^A-Za-z0-9_-]", "_", stem) or "avatar"
+
+
+def start_at_viewpoint(fragment: str, name: str) -> tuple[str, str | None]:
+    """The fragment with the viewpoint `name` (description or DEF) first, so X3DOM binds it at load; and a note when it cannot be.
+
+    X3DOM binds the first viewpoint in document order and ignores a `bind`
+    attribute at load, so the wanted Viewpoint element moves in front of the
+    first one. Only a move among sibling Viewpoints (nothing else between
+    them, as in the avatars' `viewpoints` Group) keeps its coordinate frame.
+    """
+    elements = list(_VIEWPOINT_ELEMENT.finditer(fragment))
+    wanted = next((m for m in elements if _names(m.group(0), name)), None)
+    if wanted is None:
+        have = ", ".join(d for _, d in _viewpoints(fragment)) or "none"
+        return fragment, f"the avatar has no viewpoint '{name}' (it has: {have}); the page starts at its first"
+    first = elements[0]
+    if first is wanted:
+        return fragment, None
+    if not _SIBLING_VIEWPOINTS.fullmatch(fragment, first.start(), wanted.start()):
+        return fragment, f"viewpoint '{name}' is not beside the avatar's first viewpoint; the page starts at the first"
+    text = wanted.group(0)
+    moved = fragment[:wanted.start()].rstrip(" \t") + fragment[wanted.end():].lstrip(" \t").removeprefix("\n")
+    indent = fragment[fragment.rfind("\n", 0, first.start()) + 1:first.start()]
+    return moved[:first.start()] + text + "\n" + indent + moved[first.start():], None
+
+
+def _names(element: str, name: str) -> bool:
+    return f"DEF='{name}'" in element or f"description='{name}'" in element
 
 
 def _viewpoints(fragment: str) -> list[tuple[str, str]]:

@@ -27,9 +27,13 @@ CATEGORIES: dict[str, str] = {
     "fingerspelling": "Fingerspelling",
 }
 CATEGORY_ALIASES = {"alphabet": "fingerspelling"}
+# category -> the viewpoint its pages start at when the entry names none: signing
+# is watched at upper-body framing (the avatars' Best_view: head to waist).
+DEFAULT_VIEWPOINTS: dict[str, str] = {"signs": "Best_view", "phrases": "Best_view",
+                                      "handshapes": "Best_view", "fingerspelling": "Best_view"}
 KINDS = ("step", "sign")
 KEYS = {"id", "title", "category", "description", "script", "kind", "avatars", "repeat", "entry",
-        "tempo", "include", "certainty"}
+        "tempo", "include", "certainty", "viewpoint"}
 REQUIRED = ("title", "category", "description", "script")
 FIRST_MANIFEST = "manifest.toml"
 _ID = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
@@ -52,6 +56,7 @@ class Entry:
     tempo: float | None = None  # beats per minute; None: the evaluator's default (60)
     include: list[Path] = field(default_factory=list)  # extra STEP library folders/files
     certainty: str | None = None
+    viewpoint: str | None = None  # the page's first viewpoint (description or DEF); None: the avatar's first
     raw: dict = field(default_factory=dict)  # the manifest table itself (hashed for rebuilds)
     problem: Diagnostic | None = None  # why this entry cannot be built, if it cannot
 
@@ -109,6 +114,7 @@ def _entry(path: Path, table: dict, span: Span, shared_include) -> Entry:
         entry.entry = table.get("entry")
         entry.tempo = None if table.get("tempo") is None else float(table["tempo"])
         entry.certainty = table.get("certainty")
+        entry.viewpoint = _viewpoint(table.get("viewpoint", DEFAULT_VIEWPOINTS.get(entry.category)), span)
         if not _ID.match(entry.id):
             raise fail(f"entry id '{entry.id}' must be lower-case letters, digits, '_' or '-'", span)
         entry.script = resolve_path(path, str(script), "script", span)
@@ -149,6 +155,14 @@ def _choice(value, choices, what: str, span: Span) -> str:
     if value not in choices:
         raise fail(f"unknown {what} '{value}'{did_you_mean(str(value), choices)}", span,
                    hint=f"{what}: " + ", ".join(choices))
+    return value
+
+
+def _viewpoint(value, span: Span) -> str | None:
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value:
+        raise fail(f"'viewpoint' must be a viewpoint's name, e.g. viewpoint = \"Best_view\", not {value!r}", span)
     return value
 
 

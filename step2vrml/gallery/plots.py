@@ -124,10 +124,12 @@ class SizeFigures:
         return {label: int(kbps * 1000 / 8 * self.duration) for label, kbps in VIDEO_KBPS.items()}
 
 
-def bitrate_figure(figures: SizeFigures, label: str) -> str:
-    """SVG bars (log scale, kbit/s): this file, MPEG-4 BAP streams, and the assumed sign videos."""
-    bars = [(f"{label} (gzip)", figures.kbps, "#2ca02c"),
-            (f"MPEG-4 BAP stream, {BAP_KBPS[0]:g}-{BAP_KBPS[1]:g}", BAP_KBPS[1], "#999")]
+def bitrate_figure(figures: SizeFigures, label: str, animation: SizeFigures | None = None) -> str:
+    """SVG bars (log scale, kbit/s): this file, its animation part, MPEG-4 BAP streams, the assumed sign videos."""
+    bars = [(f"{label} with the avatar (gzip)", figures.kbps, "#2ca02c")]
+    if animation is not None:
+        bars.append(("animation alone (gzip)", animation.kbps, "#1f77b4"))
+    bars.append((f"MPEG-4 BAP stream, {BAP_KBPS[0]:g}-{BAP_KBPS[1]:g}", BAP_KBPS[1], "#999"))
     bars += [(name, kbps, "#d62728") for name, kbps in VIDEO_KBPS.items()]
     width, row, left = 640, 24, 230
     height = row * len(bars) + 30

@@ -56,9 +56,9 @@ class RotationTrack:
 
 @dataclass(frozen=True, eq=False)
 class PositionTrack:
-    """Translation keys (HumanoidRoot within the body frame, or the body in the scene)."""
+    """Translation keys (HumanoidRoot within the body frame, the body in the scene, or a world object)."""
 
-    target: str  # "root" (HumanoidRoot.translation) or "body" (Humanoid.translation)
+    target: str  # "root" (HumanoidRoot.translation), "body" (Humanoid.translation) or an object's name
     times: np.ndarray  # (n,) float seconds, non-decreasing
     positions: np.ndarray  # (n, 3) float metres
 
@@ -95,12 +95,16 @@ class Animation:
     warnings: list[Diagnostic] = field(default_factory=list)
     name: str = "clip"  # clip name (TimeSensor DEF suffix), [A-Za-z0-9_]
     keys_before_reduction: int = 0  # total keys sampled before reduce(), for the figures
+    # World objects: name -> position over the clip, metres, in the frame the body travels in
+    # (the Humanoid node's parent); one key at t=0 for a static object, steps where setPosition moved it.
+    objects: dict[str, PositionTrack] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not (self.duration > 0 and np.isfinite(self.duration)):
             raise ValueError("animation duration must be a positive number of seconds")
-        for name, track in self.tracks.items():
-            if track.target != name:
-                raise ValueError(f"track {name!r} is keyed under another name ({track.target!r})")
-            if track.times[-1] > self.duration + 1e-6:
-                raise ValueError(f"track {name!r} runs past the clip's end")
+        for what, tracks in (("track", self.tracks), ("object", self.objects)):
+            for name, track in tracks.items():
+                if track.target != name:
+                    raise ValueError(f"{what} {name!r} is keyed under another name ({track.target!r})")
+                if track.times[-1] > self.duration + 1e-6:
+                    raise ValueError(f"{what} {name!r} runs past the clip's end")

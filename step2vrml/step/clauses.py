@@ -9,11 +9,21 @@ term, only variables first met elsewhere become fresh `Name#<n>` variables.
 The first calls walk the templates; from the 20th the clause runs as Python
 code written for it (`_CodeGen`), about twice as fast. `Predicate` keeps a
 predicate's clauses with a first-argument index.
+
+All of this depends on the clause alone, never on an evaluation, so it is
+made once per Clause object (`compiled(clause)`, kept on the clause) and
+once per list of clauses (`shared_predicate`, a bounded per-process cache):
+a second Engine over the same library clauses pays only for a dictionary
+lookup per predicate. A shared Predicate is never changed in place; an
+engine that adds a clause to one works on its own `copy()`. Races between
+threads (the authoring server) can at worst make something twice.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass, field
 
 from ..diagnostics import Span
 from .syntax import Atom, Number, Struct, Term, Var
@@ -25,6 +35,10 @@ class Clause:
     head: Term  # Atom or Struct
     body: Term  # Atom('true') for facts
     span: Span
+    # Facts derived from the clause alone, made on first use and reused by every
+    # engine and check that sees this Clause object: "compiled" (clauses.compiled),
+    # and what library.py reads off its terms. Not part of the clause's value.
+    memo: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 def clause_of(term: Term, span: Span) -> Clause:
@@ -56,10 +70,18 @@ class Compiled:
 
     def _warm_up(self, args, b, sfx):
         self.calls += 1
-        if self.calls == _GENERATE_AFTER:
+        if self.calls >= _GENERATE_AFTER:  # >=: engines in two threads may both step past the count
             deep = max((_depth(t) for t in (*self.args, *self.body)), default=0) > _MAX_GENERATED_DEPTH
             self.run = _interpreted(self) if deep else _CodeGen(self).function()
         return interpret(self, args, b, sfx)
+
+
+def compiled(clause: Clause) -> "Compiled":
+    """The clause's templates and resolver, made once per Clause object."""
+    made = clause.memo.get("compiled")
+    if made is None:
+        made = clause.memo["compiled"] = Compiled(clause)
+    return made
 
 
 def conjuncts(body: Term) -> list[Term]:
@@ -253,17 +275,21 @@ class Predicate:
 
     __slots__ = ("clauses", "compiled", "index", "unindexed")
 
-    def __init__(self) -> None:
-        self.clauses: list[Clause] = []
-        self.compiled: list[Compiled] = []
+    def __init__(self, clauses: list[Clause] | None = None) -> None:
+        self.clauses: list[Clause] = list(clauses or ())
+        self.compiled: list[Compiled] = [compiled(c) for c in self.clauses]
         self.index: dict | None = None
         self.unindexed: list[Compiled] = []
 
     def add(self, clause: Clause) -> None:
         """Append a clause; a call already running sees only the clauses there were when it began."""
         self.clauses.append(clause)
-        self.compiled.append(Compiled(clause))
+        self.compiled.append(compiled(clause))
         self.index = None
+
+    def copy(self) -> "Predicate":
+        """The same clauses in a Predicate of one's own (the index is rebuilt when first needed)."""
+        return Predicate(self.clauses)
 
     def candidates(self, first: Term | None) -> list[Compiled]:
         if first is None or type(first) is Var:
@@ -284,3 +310,28 @@ class Predicate:
             else:
                 index.setdefault(c.key, list(unindexed)).append(c)
         self.index, self.unindexed = index, unindexed
+
+
+# Predicates shared between engines, by the identities of their Clause objects.
+# An entry holds its clauses, so their ids cannot be reused while it lives. The
+# standard library has ~400 predicates; the bound keeps a long process (the
+# gallery, a test session) from keeping every user program's clauses forever.
+_SHARED: OrderedDict[tuple[int, ...], Predicate] = OrderedDict()
+_SHARED_MAX = 4_096
+
+
+_SHARED_LOCK = threading.Lock()  # the authoring server evaluates in threads
+
+
+def shared_predicate(clauses: list[Clause]) -> Predicate:
+    """A Predicate of these clauses (in order), the same object for the same Clause objects."""
+    key = tuple(map(id, clauses))
+    with _SHARED_LOCK:
+        pred = _SHARED.get(key)
+        if pred is None:
+            pred = _SHARED[key] = Predicate(clauses)
+            if len(_SHARED) > _SHARED_MAX:
+                _SHARED.popitem(last=False)
+        else:
+            _SHARED.move_to_end(key)
+    return pred

@@ -7,7 +7,11 @@ million levels deep ends in our `max_depth` StepError, never RecursionError.
 Cut removes the choice points made since its clause was called; inside the
 condition of `->`, inside `\\+`, call/N and findall/3 it is local.
 Clauses are compiled to Python once (clauses.py) and indexed on their first
-argument, which keeps deterministic recursions free of choice points.
+argument, which keeps deterministic recursions free of choice points. Both
+are made once per process for the same Clause objects (the standard library's),
+so building a second Engine costs a lookup per predicate; everything an
+evaluation changes (bindings, the fresh-variable counter, steps, clauses
+added) belongs to its Engine.
 Builtins live in builtins.py, lists.py and vectors.py; terms and the
 substitution in terms.py; `is` in arith.py.
 
@@ -28,7 +32,8 @@ from . import lists, vectors  # noqa: F401  (they register their builtins)
 from ..diagnostics import Span, StepError, did_you_mean, fail
 from .arith import eval_arith
 from .builtins import BUILTINS, PROTECTED
-from .clauses import Clause, Compiled, Predicate, build, clause_of
+from .clauses import Clause, Predicate, build, clause_of, shared_predicate
+from .clauses import compiled as compiled_of
 from .syntax import Atom, Struct, Term, Var, make_list
 from .terms import Bindings, describe, plain_name, to_python
 
@@ -90,7 +95,6 @@ class Engine:
     ) -> None:
         self.limits = limits
         self.steps = 0
-        self._preds: dict[tuple[str, int], Predicate] = {}
         self._builtins: dict[tuple[str, int], Callable] = dict(BUILTINS)
         self._fresh = 0
         self._nesting = 0  # solves running right now (suspended ones do not count)
@@ -110,12 +114,25 @@ class Engine:
         for key, fn in (builtins or {}).items():
             self.register(key[0], key[1], fn)
         _ensure_recursion_limit()  # compiling a long list literal recurses along it
+        self._owned: set[tuple[str, int]] = set()  # predicates this engine may change in place
+        grouped: dict[tuple[str, int], list[Clause]] = {}
         for clause in clauses:
-            self.add_clause(clause)
+            grouped.setdefault(self._key(clause), []).append(clause)
+        # the same library Clause objects give the same (already indexed and compiled) Predicates
+        self._preds: dict[tuple[str, int], Predicate] = {k: shared_predicate(cs) for k, cs in grouped.items()}
 
     # ------------------------------------------------------------ the program
 
     def add_clause(self, clause: Clause) -> None:
+        key = self._key(clause)
+        if key not in self._owned:  # a shared Predicate is copied, never changed
+            pred = self._preds.get(key)
+            self._preds[key] = pred.copy() if pred is not None else Predicate()
+            self._owned.add(key)
+        self._preds[key].add(clause)
+
+    def _key(self, clause: Clause) -> tuple[str, int]:
+        """The clause's predicate name/arity, or a StepError for a head that cannot be defined."""
         head = clause.head
         if type(head) is Atom:
             key = (head.name, 0)
@@ -126,7 +143,7 @@ class Engine:
             raise fail(f"a clause head must be an atom or a compound term, not {what}", clause.span)
         if key in self._control or key in PROTECTED:
             raise fail(f"'{key[0]}/{key[1]}' is built in and cannot be redefined", clause.span)
-        self._preds.setdefault(key, Predicate()).add(clause)
+        return key
 
     def register(self, name: str, arity: int, fn: Builtin) -> None:
         """Add or replace a builtin. `fn(engine, args, bindings, span)` returns an iterator
@@ -147,7 +164,7 @@ class Engine:
         return list(pred.clauses) if pred else []
 
     def rename(self, clause: Clause) -> Clause:
-        compiled = Compiled(clause)
+        compiled = compiled_of(clause)
         env = [None] * len(compiled.names)
         suffix = self._suffix()
         head = build(compiled.head, env, compiled.names, suffix)

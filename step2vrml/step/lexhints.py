@@ -17,25 +17,30 @@ from ..diagnostics import Diagnostic, Span, did_you_mean
 TERM_END = frozenset({"ATOM", "VAR", "NUMBER", "STRING", "CUT", "RPAR", "RBRACK"})
 TERM_START = frozenset({"ATOM", "VAR", "NUMBER", "STRING", "CUT", "FUNCTOR", "LPAR", "LBRACK",
                         "NOT"})
-INFIX = frozenset({"NECK", "SEMI", "ARROW", "COMMA", "CMP", "ADD", "MINUS", "MUL", "POW", "BAR"})
+INFIX = frozenset({"NECK", "SEMI", "ARROW", "COMMA", "CMP", "ADD", "MINUS", "MUL", "POW", "CARET",
+                   "BAR"})
 OPERATORS = INFIX | {"NOT"}
 OPEN = {"LPAR": "(", "LBRACK": "["}
 CLOSE = {"RPAR": ")", "RBRACK": "]"}
 CLOSER = {"(": ")", "[": "]"}
 
-# symbol-character operators -> token type (word operators are in parser.py)
+# symbol-character operators -> token type (grammar.lark gives each type its ISO priority and kind)
 SYMBOL_OPS = {
     ":-": "NECK", "->": "ARROW", "\\+": "NOT",
     "=": "CMP", "\\=": "CMP", "=:=": "CMP", "=\\=": "CMP", "<": "CMP", ">": "CMP",
-    "=<": "CMP", ">=": "CMP", "==": "CMP", "\\==": "CMP",
-    "+": "ADD", "-": "MINUS", "*": "MUL", "/": "MUL", "//": "MUL", "**": "POW",
+    "=<": "CMP", ">=": "CMP", "==": "CMP", "\\==": "CMP", "=..": "CMP",
+    "@<": "CMP", "@>": "CMP", "@=<": "CMP", "@>=": "CMP",
+    "+": "ADD", "-": "MINUS", "/\\": "ADD", "\\/": "ADD",
+    "*": "MUL", "/": "MUL", "//": "MUL", "<<": "MUL", ">>": "MUL", "**": "POW", "^": "CARET",
 }
+# word operators -> token type; they are operators only after a term (`foo(is)` is an atom)
+WORD_OPS = {"is": "CMP", "mod": "MUL", "rem": "MUL", "xor": "ADD"}
 PRIORITY = {"NECK": 1200, "SEMI": 1100, "ARROW": 1050, "COMMA": 1000, "NOT": 900,
-            "CMP": 700, "ADD": 500, "MINUS": 500, "MUL": 400, "POW": 200}
+            "CMP": 700, "ADD": 500, "MINUS": 500, "MUL": 400, "POW": 200, "CARET": 200}
 
 # operators people write from other languages -> the Prolog spelling
 OPERATOR_SLIPS = {"<=": "=<", "=>": ">=", "!=": "\\=", "<>": "\\=", "&&": ",", "||": ";",
-                  ":=": "=", "=!=": "=\\=", "^": "**"}
+                  ":=": "=", "=!=": "=\\=", "@<=": "@=<", "@=>": "@>="}
 
 # characters a word processor substitutes for ASCII punctuation, and invisible ones pasted
 # from web pages -> (what it is, what to do)
@@ -109,7 +114,7 @@ def unknown_operator_message(run: str) -> tuple[str, str | None]:
         return "'.' ends a clause and must be followed by a space or a new line", None
     if run in OPERATOR_SLIPS:
         return f"unknown operator '{run}'; did you mean '{OPERATOR_SLIPS[run]}'?", None
-    hint = "STEP's operators are " + " ".join(sorted(SYMBOL_OPS)) + " is mod"
+    hint = "STEP's operators are " + " ".join(sorted(SYMBOL_OPS)) + " " + " ".join(WORD_OPS)
     return f"unknown operator '{run}'" + did_you_mean(run, SYMBOL_OPS), hint
 
 

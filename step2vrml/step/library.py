@@ -17,6 +17,11 @@ the same key in later layers, so a user's `walk_pose(H)` replaces the
 library's instead of being tried before it. Top-level actions of a library
 file are ignored (with a warning). A user fact whose name/arity is close to
 an action's (`walk_forwrd(h, 0.7, 3).`) gets a warning with a did-you-mean.
+
+A library sentence gives the same Clause object in every combine() of the
+process (the engine keeps its compiled form on it), and facts read off a
+clause's terms (`humanoid_atoms`, the names a body mentions) are worked out
+once per Clause.
 """
 
 from __future__ import annotations
@@ -159,10 +164,11 @@ def combine(program: Program, library: Sequence[Program] = ()) -> Combined:
     problems: list[Diagnostic] = []
     hidden: set[tuple] = set()
     facts: list[Clause] = []
+    script_names = {name for name, _ in scripts}
     for index, layer in enumerate(layers):
         own: list[Clause] = []
         for sentence in layer.sentences:
-            kind = classify(sentence, scripts)
+            kind = _library_kind(sentence, scripts, script_names) if index else classify(sentence, scripts)
             if isinstance(kind, Diagnostic):
                 problems.append(kind)
             elif isinstance(kind, TopLevel):
@@ -179,7 +185,7 @@ def combine(program: Program, library: Sequence[Program] = ()) -> Combined:
     counts: dict[tuple, int] = {}
     for fact in facts:
         counts[_clause_key(fact)] = counts.get(_clause_key(fact), 0) + 1
-    used = _mentioned(c.body for c in clauses)
+    used = _mentioned(clauses) if facts else set()
     for fact in facts:
         if script_key(fact.head) in used:  # a helper fact that some rule reads, not a mistyped action
             continue
@@ -192,10 +198,53 @@ def combine(program: Program, library: Sequence[Program] = ()) -> Combined:
     return Combined(clauses, actions, scripts, [f"{n}/{a}" for n, a in user], problems)
 
 
-def _mentioned(terms: Iterable[Term]) -> set[tuple]:
-    """The (name, arity) of every compound or atom written anywhere in `terms`."""
+# Library sentences -> the Clause made for them, so that every combine() hands the
+# engine the same Clause objects, which carry what is derived from them once
+# (compiled code, the first-argument index, the memos below). Keyed by the
+# sentence's identity; an entry holds its sentence, so the id stays that sentence's.
+# The flag says the sentence is a rule or a script whatever the scripts are;
+# a plain fact becomes an action when some script has its name.
+_LIBRARY_CLAUSES: dict[int, tuple[Sentence, Clause, bool]] = {}
+_LIBRARY_CLAUSES_MAX = 50_000  # the standard library has ~400 sentences
+
+
+def _library_kind(sentence: Sentence, scripts: dict[tuple[str, int], Span], script_names: set[str]):
+    """classify() for a library sentence, giving the same Clause object every time."""
+    entry = _LIBRARY_CLAUSES.get(id(sentence))
+    if entry is not None:
+        _, clause, fixed = entry
+        if fixed or not _names_action(sentence.term, script_names):
+            return clause
+    kind = classify(sentence, scripts)
+    if isinstance(kind, Clause):
+        if len(_LIBRARY_CLAUSES) >= _LIBRARY_CLAUSES_MAX:
+            _LIBRARY_CLAUSES.clear()
+        term = sentence.term
+        fixed = isinstance(term, Struct) and (term.functor == ":-" or _script_head(term) is not None)
+        _LIBRARY_CLAUSES[id(sentence)] = (sentence, kind, fixed)
+    return kind
+
+
+def _names_action(term: Term, script_names: set[str]) -> bool:
+    """is_action_term, with the scripts' names in a set."""
+    key = script_key(term)
+    return key is not None and (key[0] in vocabulary.NAMES or key[0] in script_names)
+
+
+def _mentioned(clauses: Iterable[Clause]) -> set[tuple]:
+    """The (name, arity) of every compound or atom written anywhere in the clauses' bodies."""
     seen: set[tuple] = set()
-    stack = list(terms)
+    for clause in clauses:
+        names = clause.memo.get("mentioned")
+        if names is None:
+            names = clause.memo["mentioned"] = frozenset(_names_in(clause.body))
+        seen |= names
+    return seen
+
+
+def _names_in(term: Term) -> set[tuple]:
+    seen: set[tuple] = set()
+    stack = [term]
     while stack:  # iterative: bodies of long action groups nest deeply
         term = stack.pop()
         if isinstance(term, Struct):
@@ -210,17 +259,32 @@ def humanoid_atoms(clauses: Iterable[Clause], groups: Iterable[TopLevel],
                    scripts: dict[tuple[str, int], Span]) -> set[str]:
     """Atoms a program passes as the humanoid: the first argument of a primitive or of a script call."""
     found: set[str] = set()
-    stack = [c.head for c in clauses] + [c.body for c in clauses] + [g.term for g in groups]
+    for clause in clauses:
+        calls = clause.memo.get("atom_calls")
+        if calls is None:
+            calls = clause.memo["atom_calls"] = _atom_calls([clause.head, clause.body])
+        found.update(atom for key, atom in calls if key in scripts or key in _HUMANOID_FORMS)
+    for key, atom in _atom_calls([g.term for g in groups]):
+        if key in scripts or key in _HUMANOID_FORMS:
+            found.add(atom)
+    return found
+
+
+_HUMANOID_FORMS = frozenset(k for k, form in vocabulary.VOCABULARY.items()
+                            if form.roles and form.roles[0] == vocabulary.HUMANOID)
+
+
+def _atom_calls(terms: list[Term]) -> tuple[tuple[tuple[str, int], str], ...]:
+    """(name/arity, first argument) of every compound in the terms whose first argument is an atom."""
+    found: list = []
+    stack = list(terms)
     while stack:
         term = stack.pop()
         if isinstance(term, Struct):
-            key = (term.functor, len(term.args))
-            form = vocabulary.VOCABULARY.get(key)
-            if (key in scripts or (form is not None and form.roles[0] == vocabulary.HUMANOID)) \
-                    and isinstance(term.args[0], Atom):
-                found.add(term.args[0].name)
+            if term.args and isinstance(term.args[0], Atom):
+                found.append(((term.functor, len(term.args)), term.args[0].name))
             stack.extend(term.args)
-    return found
+    return tuple(dict.fromkeys(found))
 
 
 def _parse_file(path: Path) -> Program:

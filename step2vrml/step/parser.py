@@ -6,17 +6,21 @@ top-level actions (`a, b, c.`), each period-terminated item one `Sentence`.
 `parse_term(text)` reads one term (the final period is optional).
 
 Decisions:
-- Operators and priorities are standard Prolog: 1200 xfx `:-`; 1100 xfy `;`;
-  1050 xfy `->`; 1000 xfy `,`; 900 fy `\\+`; 700 xfx `= \\= is =:= =\\= < > =< >=
-  == \\==`; 500 yfx `+ -`; 400 yfx `* / // mod`; 200 xfx `**`; 200 fy `-`.
-  Operators become ordinary `Struct`s (`a - 1` is `-(a, 1)`).
+- Operators and priorities are standard (ISO) Prolog: 1200 xfx `:-`; 1100 xfy
+  `;`; 1050 xfy `->`; 1000 xfy `,`; 900 fy `\\+`; 700 xfx `= \\= is =:= =\\= < >
+  =< >= == \\== =.. @< @> @=< @>=`; 500 yfx `+ - /\\ \\/ xor`; 400 yfx `* / //
+  mod rem << >>`; 200 xfx `**`; 200 xfy `^`; 200 fy `-`. Operators become
+  ordinary `Struct`s (`a - 1` is `-(a, 1)`).
 - A sign written directly before a number where a term starts is part of the
   number: `-1` and `X is -1` give Number(-1) (and `+1` gives Number(1)); after
   a term it is an operator (`a -1` is `a - 1`); `- 1` and `- X` are `-(1)`, `-(X)`.
 - A name directly followed by `(` is a functor (`f(a)`); with a space it is not
   (`f (a)` is an error that says so). An operator directly followed by `(`
-  where a term starts is a functor too: `-(1)`, `=(X, Y)`. `is` and `mod` are
-  operators only after a term, so `foo(is)` is the atom `is`. Quoted atoms are
+  where a term starts is a functor too: `-(1)`, `=(X, Y)`. The word operators
+  `is`, `mod`, `rem` and `xor` are operators only after a term, so `foo(is)`
+  is the atom `is`. A symbol run that is an operator is one token even when a
+  layout character follows: `X =.. L` (only `.` after another symbol
+  character ends a clause, `X = a+.` being `a+` then the end). Quoted atoms are
   never operators: `'-'` is an atom. Bare operators are not atoms (quote them).
 - Arguments and list items are read at priority 999, so `,` separates them;
   `(a, b)` in parentheses is a conjunction term.
@@ -57,11 +61,10 @@ from lark.parsers.lalr_analysis import Shift
 
 from ..diagnostics import SOURCES, Diagnostic, Span, StepError
 from . import lexhints
-from .lexhints import LOOKALIKES, SYMBOL_OPS, TERM_END
+from .lexhints import LOOKALIKES, SYMBOL_OPS, TERM_END, WORD_OPS
 from .syntax import NIL, Atom, Number, Program, Sentence, String, Struct, Term, Var, make_list
 
 MAX_ERRORS = 10
-WORD_OPS = {"is": "CMP", "mod": "MUL"}
 PUNCT = {"(": "LPAR", ")": "RPAR", "[": "LBRACK", "]": "RBRACK", ",": "COMMA", "|": "BAR",
          "!": "CUT", ";": "SEMI"}
 
@@ -250,7 +253,7 @@ class _Tokenizer:
         self._emit(PUNCT[text], text, start, end)
 
     def _symbol(self, run: str, start: int, end: int) -> None:
-        if len(run) > 1 and run[-1] == "." and _ends_clause(self.text, end):
+        if len(run) > 1 and run[-1] == "." and run not in SYMBOL_OPS and _ends_clause(self.text, end):
             self._symbol(run[:-1], start, end - 1)
             self._emit("END", ".", end - 1, end)
             return

@@ -44,6 +44,18 @@
     speedValue: document.getElementById("speed-value"), clock: document.getElementById("clock")
   };
 
+  // captions (speak/say) as text under the player: readable, and announced by screen readers
+  var captionBox = document.getElementById("captions");
+  var captions = captionBox ? JSON.parse(captionBox.dataset.captions || "[]") : [];
+  function showCaption(seconds) {
+    if (!captionBox) return;
+    var text = "";
+    for (var i = 0; i < captions.length; i++) {
+      if (captions[i].start <= seconds && seconds < captions[i].end) text = captions[i].text;
+    }
+    if (captionBox.textContent !== text) captionBox.textContent = text;
+  }
+
   function timer() {
     var el = document.getElementById(x3d.dataset.timer);
     return el && el._x3domNode && el._x3domNode._nameSpace ? el._x3domNode : null;
@@ -54,6 +66,7 @@
     node.postMessage("fraction_changed", player.fraction());
     node._nameSpace.doc.needRender = true;
     ui.clock.textContent = (player.fraction() * player.duration).toFixed(1) + " / " + player.duration.toFixed(1) + " s";
+    showCaption(player.fraction() * player.duration);
   }
   function setPlaying(on) {
     if (on && !player.loop && player.phase >= player.repeat) player.phase = 0;
@@ -92,6 +105,10 @@
     if (!node) { window.requestAnimationFrame(start); return; }
     // the sensor no longer drives the clip: this script does (see the comment at the top)
     document.getElementById(x3d.dataset.timer).setAttribute("enabled", "false");
+    // the page shows captions as text (#captions); X3DOM's 3D Text is hard to read, so hide it
+    Array.prototype.forEach.call(x3d.querySelectorAll("[id]"), function (el) {
+      if (/_Caption\d+$/.test(el.id)) el.setAttribute("render", "false");
+    });
     var still = params.get("still");
     if (still !== null) { player.phase = parseFloat(still) || 0; setPlaying(false); }
     player.ready = true;

@@ -1,0 +1,154 @@
+"""An avatar name (shipped, or a file path on the server) in; the loaded avatar, its joint menu and its X3DOM rest scene out.
+
+The joint menu follows the original platform (thesis ch. 5): the 16 body
+joints of H-Anim LOA 1 (LOA 1 without HumanoidRoot), then the 30 finger
+joints (thumb1-3 and index/middle/ring/pinky 1-3 of each hand), then every
+other joint of the avatar in document order; each by its script name (the
+H-Anim 1.1 name, which scripts use for 1.1 and 2.0 avatars alike). Each joint
+also carries its reset group, the same split the `pose_reset`/`finger_reset`
+primitives make: "finger" (actions.is_finger), "face" (below skullbase, which
+neither reset touches) or "body".
+"""
+
+from __future__ import annotations
+
+import re
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .. import actions
+from ..avatar.loader import shipped_avatars
+from ..avatar.model import Humanoid, Joint
+from ..avatar.scene import Scene
+from ..diagnostics import Diagnostic, fail, warning
+from ..emit.common import id_part
+from ..emit.x3dom import x3dom_scene_fragment
+from ..motion.tracks import Animation
+
+BODY_JOINTS = ("skullbase", "vc4", "vl5", "sacroiliac",
+               "l_shoulder", "l_elbow", "l_wrist", "r_shoulder", "r_elbow", "r_wrist",
+               "l_hip", "l_knee", "l_ankle", "r_hip", "r_knee", "r_ankle")
+FINGER_JOINTS = tuple(f"{side}_{finger}{i}" for side in ("l", "r")
+                      for finger in ("thumb", "index", "middle", "ring", "pinky") for i in (1, 2, 3))
+REST_CLIP = "rest"  # name of the empty clip the rest scene is emitted with
+CACHE_SIZE = 8  # avatars kept loaded (shipped ones and files), least recently used dropped first
+_VIEWPOINT = re.compile(r"<Viewpoint DEF='([^']+)'(?: description='([^']*)')?")
+
+
+@dataclass(frozen=True)
+class JointEntry:
+    """One row of the page's joint menu."""
+
+    name: str  # script name (H-Anim 1.1 canonical name)
+    def_name: str  # DEF (and element id) of the joint's Transform in the X3DOM scene
+    menu: str  # "body" (the 16), "finger" (the 30) or "other"
+    reset: str  # "body", "finger" or "face": which reset button returns it to rest
+
+
+@dataclass
+class LoadedAvatar:
+    """A loaded avatar and what the page needs about it."""
+
+    key: str  # what the page names it by: a shipped name, or the file path as typed
+    scene: Scene
+    humanoid: Humanoid
+    joints: list[JointEntry]
+    fragment: str  # the X3DOM <Scene> at rest (an empty clip), for the page to show
+    viewpoints: list[tuple[str, str]]  # (DEF, description), in document order
+    notes: list[Diagnostic] = field(default_factory=list)  # e.g. "several humanoids: using the first"
+
+
+def shipped_names() -> list[str]:
+    """The shipped avatars, the default first."""
+    names = list(shipped_avatars())
+    return sorted(names, key=lambda n: (n != "default", n))
+
+
+def joint_def(joint: Joint) -> str:
+    """The DEF the emitters give a joint's Transform (the file's own DEF, else hanim_<name>)."""
+    return joint.def_name or f"hanim_{id_part(joint.name)}"
+
+
+def _reset_groups(humanoid: Humanoid) -> dict[str, str]:
+    skull = humanoid.joint("skullbase")
+    face: set[str] = set()
+    stack = list(skull.children) if skull is not None else []
+    while stack:
+        name = stack.pop()
+        face.add(name)
+        stack.extend(humanoid.joints[name].children)
+    return {name: ("finger" if actions.is_finger(j) else "face" if name in face else "body")
+            for name, j in humanoid.joints.items()}
+
+
+def joint_menu(humanoid: Humanoid, fragment: str) -> list[JointEntry]:
+    """The menu rows for every joint whose Transform the fragment holds, in menu order."""
+    groups = _reset_groups(humanoid)
+    rows: list[JointEntry] = []
+    seen: set[str] = set()
+
+    def add(joint: Joint | None, menu: str) -> None:
+        if joint is None or joint.name in seen:
+            return
+        seen.add(joint.name)
+        def_name = joint_def(joint)
+        if f"DEF='{def_name}'" in fragment:
+            rows.append(JointEntry(joint.canonical, def_name, menu, groups[joint.name]))
+
+    for name in BODY_JOINTS:
+        add(humanoid.joint(name), "body")
+    for name in FINGER_JOINTS:
+        add(humanoid.joint(name), "finger")
+    for joint in humanoid.joints.values():
+        add(joint, "other")
+    return rows
+
+
+def load(key: str) -> LoadedAvatar:
+    """Load an avatar (shipped name or path) and build its menu and rest scene; StepError when it cannot be."""
+    from ..commands.compile import load_standalone_avatar
+
+    if not key.strip():
+        raise fail("no avatar given: pick a shipped one or type the path of a .wrl/.x3d/.x3dv file")
+    scene, humanoids = load_standalone_avatar(key)
+    humanoid = humanoids[0]
+    notes = []
+    if len(humanoids) > 1:
+        notes.append(warning(f"the avatar has {len(humanoids)} humanoids; the page uses the first, "
+                             f"'{humanoid.name}'"))
+    fragment = x3dom_scene_fragment(scene, humanoid, [Animation(1.0, {}, name=REST_CLIP)])
+    viewpoints = [(d, desc or d) for d, desc in _VIEWPOINT.findall(fragment)]
+    return LoadedAvatar(key, scene, humanoid, joint_menu(humanoid, fragment), fragment, viewpoints, notes)
+
+
+class AvatarCache:
+    """Loaded avatars by key, least recently used dropped beyond CACHE_SIZE; a file is re-read when it changes."""
+
+    def __init__(self, size: int = CACHE_SIZE) -> None:
+        self._size = size
+        self._items: OrderedDict[tuple[str, float | None], LoadedAvatar] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: str) -> LoadedAvatar:
+        stamp = _stamp(key)
+        with self._lock:  # one load at a time: loading is CPU-bound, and two pages asking alike share it
+            cached = self._items.get((key, stamp))
+            if cached is not None:
+                self._items.move_to_end((key, stamp))
+                return cached
+            loaded = load(key)
+            self._items[(key, stamp)] = loaded
+            while len(self._items) > self._size:
+                self._items.popitem(last=False)
+            return loaded
+
+
+def _stamp(key: str) -> float | None:
+    """The file's modification time (None for a shipped name or a missing file)."""
+    try:
+        path = Path(key)
+        return path.stat().st_mtime if path.is_file() else None
+    except (OSError, ValueError):
+        return None

@@ -1,0 +1,240 @@
+"""A host, a port and a starting avatar in; a threaded local HTTP server for the authoring page (page, static files, X3DOM, JSON API) out.
+
+Routes: GET / (the page), GET /static/<file> (templates/static), GET
+/x3dom/x3dom.js|css (the npm player, as the gallery finds it), GET
+/api/avatar?name=, GET /api/direction?avatar=&joint=&direction=&current=,
+GET /api/examples, GET /api/example?path=, POST /api/compile (JSON). The
+server is for one user on their own machine, so it guards against other
+web pages rather than against that user: while it listens on loopback,
+requests whose Host header is not a loopback name are refused (DNS
+rebinding); POST bodies must be JSON (a cross-site form cannot send that
+without a CORS preflight, which is never granted) of at most MAX_BODY
+bytes. Requests are not logged.
+"""
+
+from __future__ import annotations
+
+import functools
+import http.server
+import json
+import threading
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Callable, Iterator
+from urllib.parse import parse_qs, urlsplit
+
+import jinja2
+
+from ..diagnostics import fail
+from ..resources import data_dir
+from . import api
+from .avatars import AvatarCache
+
+MAX_BODY = 256 * 1024  # bytes of a POST body
+STATIC_TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=utf-8",
+                ".html": "text/html; charset=utf-8", ".json": "application/json"}
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "[::1]", "::1")  # loopback names, as bound and as in a Host header
+
+
+class AuthorServer(http.server.ThreadingHTTPServer):
+    """The HTTP server plus what its requests share: the avatar cache, the page, the X3DOM folder."""
+
+    daemon_threads = True
+
+    def __init__(self, address: tuple[str, int], default_avatar: str, x3dom_dir: Path | None) -> None:
+        super().__init__(address, Handler)
+        self.avatars = AvatarCache()
+        self.default_avatar = default_avatar
+        self.x3dom_dir = x3dom_dir
+        self.static_dir = data_dir("templates") / "static"
+        self.page = _render_page(default_avatar, x3dom_dir is not None)
+
+    @property
+    def url(self) -> str:
+        host, port = self.server_address[:2]
+        return f"http://{host}:{port}/"
+
+
+def _render_page(default_avatar: str, have_x3dom: bool) -> bytes:
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(data_dir("templates"))),
+                             autoescape=True, undefined=jinja2.StrictUndefined)
+    context = api.page_context(default_avatar)
+    text = env.get_template("author.html.j2").render(have_x3dom=have_x3dom, **context)
+    return text.encode("utf-8")
+
+
+def _host_name(header: str) -> str:
+    """The host part of a Host header ('127.0.0.1:8000' -> '127.0.0.1', '[::1]:80' -> '[::1]')."""
+    if header.startswith("["):
+        return header.split("]")[0] + "]"
+    return header.rsplit(":", 1)[0]
+
+
+def _query(url) -> dict[str, str]:
+    return {k: v[-1] for k, v in parse_qs(url.query).items()}
+
+
+class Handler(http.server.BaseHTTPRequestHandler):
+    """Dispatches on (method, path) through the GET/POST route tables."""
+
+    server: AuthorServer
+    protocol_version = "HTTP/1.1"
+
+    def log_message(self, format: str, *args) -> None:  # noqa: A002 - quiet: the page is the log
+        pass
+
+    # ------------------------------------------------------------ plumbing
+
+    def _send(self, status: int, body: bytes, content_type: str) -> None:
+        self.send_response(status)
+        self.send_header("Content-Type", content_type)
+        self.send_header("Content-Length", str(len(body)))
+        self.send_header("Cache-Control", "no-store")
+        self.send_header("X-Content-Type-Options", "nosniff")
+        self.end_headers()
+        if self.command != "HEAD":
+            self.wfile.write(body)
+
+    def _json(self, payload: dict | list, status: int = 200) -> None:
+        body = json.dumps(payload, ensure_ascii=False).encode("utf-8")
+        self._send(status, body, "application/json; charset=utf-8")
+
+    def _error(self, status: int, message: str) -> None:
+        self._json(api.failure(fail(message)), status)
+
+    def _host_ok(self) -> bool:
+        if self.server.server_address[0] not in LOCAL_HOSTS:
+            return True  # an address given with --host: the user opened the page to the network
+        return _host_name(self.headers.get("Host") or "") in LOCAL_HOSTS
+
+    # ------------------------------------------------------------ methods
+
+    def do_GET(self) -> None:  # noqa: N802 - http.server's name
+        self._dispatch(GET_ROUTES)
+
+    def do_HEAD(self) -> None:  # noqa: N802
+        self._dispatch(GET_ROUTES)
+
+    def do_POST(self) -> None:  # noqa: N802
+        self._dispatch(POST_ROUTES)
+
+    def _dispatch(self, routes: dict[str, Callable]) -> None:
+        if not self._host_ok():
+            self._error(403, "this server answers only requests addressed to its own host name")
+            return
+        url = urlsplit(self.path)
+        handler = routes.get(url.path)
+        if handler is None and routes is GET_ROUTES:
+            prefix = url.path.split("/")[1] if url.path.count("/") >= 2 else ""
+            handler = PREFIX_ROUTES.get(prefix)
+        if handler is None:
+            other = GET_ROUTES if routes is POST_ROUTES else POST_ROUTES
+            if url.path in other:
+                self._error(405, f"{url.path} does not take {self.command}")
+            else:
+                self._error(404, f"no such page: {url.path}")
+            return
+        handler(self, url)
+
+    # ------------------------------------------------------------ routes
+
+    def page(self, url) -> None:
+        self._send(200, self.server.page, "text/html; charset=utf-8")
+
+    def static(self, url) -> None:
+        self._file(self.server.static_dir, url.path.removeprefix("/static/"))
+
+    def x3dom(self, url) -> None:
+        if self.server.x3dom_dir is None:
+            self._error(404, "X3DOM is not installed (npm install x3dom), so the page cannot draw the avatar")
+            return
+        self._file(self.server.x3dom_dir, url.path.removeprefix("/x3dom/"))
+
+    def _file(self, folder: Path, name: str) -> None:
+        path = (folder / name).resolve()
+        if "/" in name or "\\" in name or not path.is_file() or path.parent != folder.resolve():
+            self._error(404, f"no such file: {name}")
+            return
+        self._send(200, path.read_bytes(), STATIC_TYPES.get(path.suffix, "application/octet-stream"))
+
+    def avatar(self, url) -> None:
+        name = _query(url).get("name") or self.server.default_avatar
+        self._json(api.avatar_info(self.server.avatars, name))
+
+    def direction(self, url) -> None:
+        q = _query(url)
+        self._json(api.direction_rotation(self.server.avatars, q.get("avatar") or self.server.default_avatar,
+                                          q.get("joint", ""), q.get("direction", ""), q.get("current")))
+
+    def examples(self, url) -> None:
+        self._json({"ok": True, "examples": list(api.examples())})
+
+    def example(self, url) -> None:
+        self._json(api.example_text(_query(url).get("path", "")))
+
+    def compile(self, url) -> None:
+        payload = self._read_json()
+        if payload is not None:
+            self._json(api.compile_request(self.server.avatars, payload))
+
+    def _read_json(self) -> dict | None:
+        """The POST body as a JSON object, or None after answering with the reason it is not one."""
+        kind = (self.headers.get("Content-Type") or "").split(";")[0].strip().lower()
+        try:
+            length = int(self.headers.get("Content-Length") or "")
+        except ValueError:
+            length = -1
+        if length < 0:
+            self.close_connection = True  # where the body ends is unknown
+            self._error(411, "a POST needs a Content-Length")
+            return None
+        if length > MAX_BODY:
+            self.close_connection = True  # the unread body would be taken for the next request
+            self._error(413, f"the request is {length} bytes; the server takes at most {MAX_BODY}")
+            return None
+        body = self.rfile.read(length)
+        if kind != "application/json":
+            self._error(415, "POST bodies must be JSON (Content-Type: application/json)")
+            return None
+        try:
+            payload = json.loads(body.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            self._error(400, f"the request body is not JSON: {exc}")
+            return None
+        if not isinstance(payload, dict):
+            self._error(400, "the request body must be a JSON object")
+            return None
+        return payload
+
+
+GET_ROUTES: dict[str, Callable] = {
+    "/": Handler.page, "/index.html": Handler.page, "/api/avatar": Handler.avatar,
+    "/api/direction": Handler.direction, "/api/examples": Handler.examples, "/api/example": Handler.example,
+}
+POST_ROUTES: dict[str, Callable] = {"/api/compile": Handler.compile}
+PREFIX_ROUTES: dict[str, Callable] = {"static": Handler.static, "x3dom": Handler.x3dom}  # GET /static/<file>, /x3dom/<file>
+
+
+def make_server(host: str = "127.0.0.1", port: int = 0, avatar: str = "default",
+                x3dom_dir: Path | None = None) -> AuthorServer:
+    """A bound (not yet serving) server; port 0 picks a free one. X3DOM is found like the gallery's when not given."""
+    if x3dom_dir is None:
+        from ..gallery.build import default_x3dom_dir
+
+        x3dom_dir = default_x3dom_dir()
+    return AuthorServer((host, port), avatar, x3dom_dir)
+
+
+@contextmanager
+def running(host: str = "127.0.0.1", port: int = 0, avatar: str = "default") -> Iterator[AuthorServer]:
+    """A server answering in a background thread for the `with` block (tests, embedding)."""
+    server = make_server(host, port, avatar)
+    thread = threading.Thread(target=functools.partial(server.serve_forever, poll_interval=0.1),
+                              name="step2vrml-author", daemon=True)
+    thread.start()
+    try:
+        yield server
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join(timeout=10)
