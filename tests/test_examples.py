@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
 
+from animkit import deg as _deg, state_at
 from conftest import GALLERY
 from step2vrml.check import check
 from step2vrml.evaluate import evaluate
@@ -27,26 +27,6 @@ THESIS = ["walk_forward", "run", "run_e", "look_at_ball", "run_to_ball", "touch_
 def compile_example(path, humanoid):
     program = parse(path.read_text(encoding="utf-8"), str(path))
     return evaluate(program, humanoid, library=stdlib_programs(), name=path.stem)
-
-
-def _at(times, values, t, rotation):
-    i = max(0, min(int(np.searchsorted(times, t, side="right")) - 1, len(times) - 2))
-    if len(times) == 1 or times[i + 1] == times[i]:
-        return values[i + 1] if len(times) > 1 and t >= times[i + 1] else values[i]
-    u = min(1.0, max(0.0, (t - times[i]) / (times[i + 1] - times[i])))
-    return quat.slerp(values[i], values[i + 1], u) if rotation else values[i] + (values[i + 1] - values[i]) * u
-
-
-def state_at(anim, t):
-    pose = {n: _at(tr.times, tr.rotations, t, True) for n, tr in anim.tracks.items()}
-    trans = _at(anim.translation.times, anim.translation.positions, t, False) if anim.translation else np.zeros(3)
-    rot = _at(anim.body_rotation.times, anim.body_rotation.rotations, t, True) if anim.body_rotation else None
-    return pose, trans, rot
-
-
-def _deg(u, v) -> float:
-    u, v = np.asarray(u, float), np.asarray(v, float)
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(np.dot(u, v) / np.linalg.norm(u) / np.linalg.norm(v))))))
 
 
 def test_the_gallery_has_every_example():

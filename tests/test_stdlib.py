@@ -7,11 +7,11 @@ degree of unreachable ones; look_at faces the object within 1 degree.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
 
+from animkit import deg as _deg, state_at
 from conftest import CORPUS
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.check import check
@@ -40,30 +40,6 @@ CALLS = ["walk_pose(h)", "walk_forward_step(h)", "walk_forward(h, 0.5, 2)", "bas
 def run(text: str, humanoid, **kw):
     kw.setdefault("objects", {"ball": (1.0, 0.1, 2.0)})
     return evaluate(parse(text, "stdlib_test.step"), humanoid, library=stdlib_programs(), **kw)
-
-
-def _at(times, values, t: float, rotation: bool):
-    i = int(np.searchsorted(times, t, side="right")) - 1
-    if i < 0:
-        return values[0]
-    if i >= len(times) - 1 or times[i + 1] == times[i]:
-        return values[min(i, len(values) - 1)] if i < len(times) - 1 else values[-1]
-    u = (t - times[i]) / (times[i + 1] - times[i])
-    return quat.slerp(values[i], values[i + 1], u) if rotation else values[i] + (values[i + 1] - values[i]) * u
-
-
-def state_at(anim, t: float):
-    """(pose, body translation, body rotation) the tracks give at time t (the player's interpolation)."""
-    pose = {n: _at(tr.times, tr.rotations, t, True) for n, tr in anim.tracks.items()}
-    trans = _at(anim.translation.times, anim.translation.positions, t, False) if anim.translation else np.zeros(3)
-    rot = _at(anim.body_rotation.times, anim.body_rotation.rotations, t, True) if anim.body_rotation else None
-    return pose, trans, rot
-
-
-def _deg(u, v) -> float:
-    u, v = np.asarray(u, float), np.asarray(v, float)
-    c = float(np.dot(u, v) / (np.linalg.norm(u) * np.linalg.norm(v)))
-    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
 
 
 # ---------------------------------------------------------------- loading

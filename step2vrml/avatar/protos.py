@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 from ..diagnostics import did_you_mean, fail
 from .scene import (
-    IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
+    IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values, unique_name,
 )
 from .vrml_reader import resolve_uses
 
@@ -249,12 +249,7 @@ class _Expander:
         return rename
 
     def unique(self, base: str) -> str:
-        name, k = base, 1
-        while name in self.taken:
-            k += 1
-            name = f"{base}_{k}"
-        self.taken.add(name)
-        return name
+        return unique_name(base, self.taken)
 
     # ------------------------------------------------------------ ROUTEs
 

@@ -219,3 +219,13 @@ class Scene:
     def defs(self) -> dict[str, Node]:
         """DEF name -> node over the whole scene graph (the last DEF of a name wins, as in VRML)."""
         return {n.def_name: n for n in self.nodes() if n.def_name}
+
+
+def unique_name(base: str, taken: set[str]) -> str:
+    """`base`, or `base_2`, `base_3`... whichever is not in `taken`; added to `taken`."""
+    name, n = base, 1
+    while name in taken:
+        n += 1
+        name = f"{base}_{n}"
+    taken.add(name)
+    return name

@@ -25,7 +25,7 @@ from typing import Iterable, Literal
 
 import numpy as np
 
-from ..avatar.scene import Scene, Values
+from ..avatar.scene import Scene, Values, unique_name
 
 ROTATION_DECIMALS = 4
 POSITION_DECIMALS = 4
@@ -130,12 +130,7 @@ class Names:
         base = id_part(base)
         if base[0].isdigit():
             base = "_" + base
-        name, n = base, 1
-        while name in self.taken:
-            n += 1
-            name = f"{base}_{n}"
-        self.taken.add(name)
-        return name
+        return unique_name(base, self.taken)
 
 
 def clip_list(animations) -> list:
