@@ -549,3 +549,57 @@ def test_vrml97_to_x3d_makes_hanim_nodes():
     body = next(n for n in out.nodes() if n.type == "HAnimHumanoid")
     assert {"skeleton", "joints", "segments", "viewpoints"} <= set(body.fields)
     assert all(isinstance(u, Use) for u in body.fields["joints"].nodes)
+
+
+# ---------------------------------------------------------------- the private copy (emit/tree.py clone_scene)
+
+COPY_AVATARS = ["default", str(CORPUS / "nancy" / "nancy.wrl"), str(CORPUS / "hier2x3d" / "Humanoid1.x3d")]
+
+
+def _all_items(scene: Scene) -> list:
+    """Every node and USE of the scene graph and of PROTO bodies, in document order."""
+    from step2vrml.avatar.scene import Proto
+    from step2vrml.emit.tree import slots
+
+    items = [item for _, _, item in slots(scene)]
+    for st in scene.statements:
+        if isinstance(st, Proto):
+            items += [n for item in st.body if hasattr(item, "walk") for n in item.walk()]
+    return items
+
+
+@pytest.mark.parametrize("avatar", COPY_AVATARS, ids=lambda a: Path(a).name)
+def test_clone_scene_is_a_deep_copy(avatar):
+    from step2vrml.emit.tree import clone_scene
+
+    scene, _ = loaded(avatar)
+    memo: dict = {}
+    copied = clone_scene(scene, memo)
+    assert copied == scene and copied is not scene
+    originals, copies = _all_items(scene), _all_items(copied)
+    assert len(originals) == len(copies)
+    assert not {id(x) for x in originals} & {id(x) for x in copies}
+    for old, new in zip(originals, copies):
+        assert memo[id(old)] is new
+        if isinstance(old, Use) and old.node is not None:
+            assert new.node is memo[id(old.node)]  # a USE leads to the copy of its node
+    copied.statements[-1:] = []
+    assert copied != scene
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+@pytest.mark.parametrize("avatar", COPY_AVATARS, ids=lambda a: Path(a).name)
+def test_emit_twice_leaves_the_caller_scene_unchanged(avatar, fmt):
+    import copy
+
+    scene, humanoid = loaded(avatar)
+    snapshot = copy.deepcopy((scene, humanoid))
+    joint_defs = {name: j.node.def_name for name, j in humanoid.joints.items() if j.node is not None}
+    animation = wave(names_of(humanoid))
+    first = emit(fmt, scene, humanoid, [animation], EmitOptions(start="click"))
+    second = emit(fmt, scene, humanoid, [animation], EmitOptions(start="click"))
+    assert first == second
+    assert scene == snapshot[0]
+    assert {n: j.node.def_name for n, j in humanoid.joints.items() if j.node is not None} == joint_defs
+    assert humanoid.node.def_name == snapshot[1].node.def_name
+    assert any(humanoid.node is n for n in scene.nodes())  # the model still points into the caller's scene

@@ -1,9 +1,10 @@
 """An avatar scene, its humanoid and the evaluated clips in; the output scene for one encoding (avatar + animation) out.
 
 The steps, the same for every encoding:
-1. copy the avatar (scene and humanoid together, so the humanoid's node
-   references point into the copy): the caller's scene is never changed, and
-   one loaded avatar serves many compiles (the gallery);
+1. copy the avatar scene (`tree.clone_scene`, remembering which copy is whose,
+   so the humanoid model's node references lead to the copies): the caller's
+   scene and humanoid are never changed, and one loaded avatar serves many
+   compiles (the gallery);
 2. give every driven joint, the humanoid and (when offset) the root joint a DEF
    name if it has none (`hanim_<name>`, numbered on a collision), since
    ROUTEs need one; DEF names the avatar has are used as they are (2.0 files,
@@ -24,7 +25,6 @@ cannot carry body travel: the humanoid is then wrapped in a Transform
 
 from __future__ import annotations
 
-import copy
 from typing import Literal
 
 import numpy as np
@@ -37,7 +37,7 @@ from .animation_nodes import Targets, build_parts
 from .common import EmitOptions, Names, id_part
 from .convert import convert
 from .strip import strip_animation
-from .tree import find_def, insert_after, replace
+from .tree import Memo, clone, clone_scene, find_def, insert_after, replace
 from .x3dom_tree import to_x3dom
 
 Target = Literal["vrml97", "x3d", "x3dv", "x3dom"]
@@ -49,9 +49,10 @@ def assemble(scene: Scene, humanoid: Humanoid, animations: list[Animation], opti
     if not animations:
         raise fail("nothing to compile: no clip was given")
     _check_clip_names(animations)
-    scene, humanoid = copy.deepcopy((scene, humanoid))
+    memo: Memo = {}
+    scene = clone_scene(scene, memo)
     names = Names.of(scene)
-    targets, humanoid_def, wrap = _targets(scene, humanoid, animations, names, options, warnings)
+    targets, humanoid_def, wrap = _targets(scene, _Mine(memo), humanoid, animations, names, options, warnings)
     if options.strip_animation:
         strip_animation(scene)
     if target == "x3dom":
@@ -78,9 +79,27 @@ def _check_clip_names(animations: list[Animation]) -> None:
         seen.add(animation.name)
 
 
-def _targets(scene: Scene, humanoid: Humanoid, animations: list[Animation], names: Names,
+class _Mine:
+    """The private copy of a node of the caller's avatar (the humanoid model points into the caller's scene).
+
+    A node the scene does not reach (a model built by hand) is copied on
+    first use, as a deep copy of scene and humanoid together would have.
+    """
+
+    def __init__(self, memo: Memo) -> None:
+        self.memo = memo
+
+    def __call__(self, node: Node | None) -> Node | None:
+        return clone(node, self.memo)
+
+
+def _targets(scene: Scene, mine: _Mine, humanoid: Humanoid, animations: list[Animation], names: Names,
              options: EmitOptions, warnings: list[Diagnostic]) -> tuple[Targets, str, str | None]:
-    """What the ROUTEs drive, the humanoid's DEF name, and the DEF of a Transform to add around it (or None)."""
+    """What the ROUTEs drive, the humanoid's DEF name, and the DEF of a Transform to add around it (or None).
+
+    `humanoid` is the caller's model, read only; the nodes given DEF names are
+    their private copies (`mine`).
+    """
     interfaces = {name: {d.name for d in p.interface} for name, p in scene.protos().items()}
 
     def has(node: Node, field: str) -> bool:
@@ -96,15 +115,15 @@ def _targets(scene: Scene, humanoid: Humanoid, animations: list[Animation], name
             warnings.append(warning(f"joint '{name}' ({joint.node.type}) has no rotation field to "
                                     "drive: its track is left out", joint.span))
         else:
-            joints[name] = _ensure_def(joint.node, f"hanim_{name}", names)
+            joints[name] = _ensure_def(mine(joint.node), f"hanim_{name}", names)
     if humanoid.node is None:
         raise fail("the avatar's humanoid has no node to animate")
-    humanoid_def = _ensure_def(humanoid.node, f"hanim_{humanoid.name or 'Humanoid'}", names)
+    humanoid_def = _ensure_def(mine(humanoid.node), f"hanim_{humanoid.name or 'Humanoid'}", names)
     wrap = None
     moves = any(a.translation is not None or a.body_rotation is not None for a in animations)
     if moves and not (has(humanoid.node, "translation") and has(humanoid.node, "rotation")):
         wrap = names.fresh("step2vrml_Body")
-    root = _root_target(humanoid, animations, names, has, warnings)
+    root = _root_target(humanoid, mine, animations, names, has, warnings)
     position, size = _caption_place(humanoid, options)
     return Targets(joints, wrap or humanoid_def, root, position, size), humanoid_def, wrap
 
@@ -117,7 +136,7 @@ def _driven(animations: list[Animation]) -> list[str]:
     return list(seen)
 
 
-def _root_target(humanoid: Humanoid, animations: list[Animation], names: Names, has,
+def _root_target(humanoid: Humanoid, mine: _Mine, animations: list[Animation], names: Names, has,
                  warnings: list[Diagnostic]) -> str | None:
     if not any(a.root_translation is not None for a in animations):
         return None
@@ -126,7 +145,7 @@ def _root_target(humanoid: Humanoid, animations: list[Animation], names: Names, 
         warnings.append(warning("the avatar's root joint cannot be translated: "
                                 "the HumanoidRoot offsets are left out"))
         return None
-    return _ensure_def(root.node, f"hanim_{root.name}", names)
+    return _ensure_def(mine(root.node), f"hanim_{root.name}", names)
 
 
 def _ensure_def(node: Node, wanted: str, names: Names) -> str:

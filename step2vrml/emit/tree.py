@@ -1,10 +1,71 @@
-"""Scene-tree edits the emitters share: a scene in, found or replaced nodes and consistent DEF/USE order out."""
+"""Scene-tree edits the emitters share: a scene in, a private copy, found or replaced nodes and consistent DEF/USE order out."""
 
 from __future__ import annotations
 
+import copy
 from typing import Iterator
 
-from ..avatar.scene import Node, NodeList, Scene, Use
+from ..avatar.scene import IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values
+
+Memo = dict[int, object]  # id(original) -> its copy, as copy.deepcopy keeps it
+
+
+def clone_scene(scene: Scene, memo: Memo) -> Scene:
+    """A copy of `scene` that shares nothing mutable with it; `memo` maps each copied object's id to its copy.
+
+    The same result as `copy.deepcopy` (a node reached twice, by a USE or from
+    two places, is copied once), several times faster because it knows the
+    tree's types: spans are frozen and scalars immutable, so they are shared.
+    """
+    out = copy.copy(scene)
+    out.statements = [clone(st, memo) for st in scene.statements]
+    out.components = list(scene.components)
+    out.meta = list(scene.meta)
+    return out
+
+
+def clone(item, memo: Memo):
+    """A private copy of one tree item (node, value, statement); None stays None."""
+    if item is None:
+        return None
+    done = memo.get(id(item))
+    if done is not None:
+        return done
+    copier = _COPIERS.get(type(item))
+    if copier is None:  # a type the tree does not normally hold: the generic copy, same memo
+        return copy.deepcopy(item, memo)
+    return copier(item, memo)
+
+
+def _node(node: Node, memo: Memo) -> Node:
+    out = Node(node.type, {}, node.def_name, node.span, node.container_field)
+    memo[id(node)] = out  # before the fields: a USE below may lead back here
+    out.fields = {name: clone(value, memo) for name, value in node.fields.items()}
+    out.interface = [clone(d, memo) for d in node.interface]
+    out.inner = [clone(st, memo) for st in node.inner]
+    return out
+
+
+def _remember(memo: Memo, original, made):
+    memo[id(original)] = made
+    return made
+
+
+_COPIERS = {
+    Node: _node,
+    Values: lambda v, memo: _remember(memo, v, Values(list(v.items), v.bracketed)),
+    NodeList: lambda v, memo: _remember(memo, v, NodeList([clone(n, memo) for n in v.nodes], v.bracketed)),
+    Use: lambda u, memo: _remember(memo, u, Use(u.name, u.span, clone(u.node, memo))),
+    IS: lambda v, memo: _remember(memo, v, IS(v.name, v.span)),
+    FieldDecl: lambda d, memo: _remember(memo, d, FieldDecl(d.access, d.type, d.name,
+                                                            clone(d.default, memo), d.span)),
+    Proto: lambda p, memo: _remember(memo, p, Proto(p.name, [clone(d, memo) for d in p.interface],
+                                                    [clone(st, memo) for st in p.body], p.span)),
+    ExternProto: lambda p, memo: _remember(memo, p, ExternProto(p.name, [clone(d, memo) for d in p.interface],
+                                                                list(p.urls), p.span)),
+    Route: lambda r, memo: _remember(memo, r, Route(r.from_node, r.from_field, r.to_node, r.to_field, r.span)),
+    Import: lambda i, memo: _remember(memo, i, Import(i.keyword, i.text, i.span)),
+}
 
 
 def slots(scene: Scene) -> Iterator[tuple[list | dict, int | str, Node | Use]]:

@@ -26,7 +26,11 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run
                   "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 STILL_PHASE = 0.4  # fraction of the first cycle shown in the still
 LOAD_TIMEOUT_MS = 60_000
-PARALLEL = 2  # pages loading at once in the one browser
+# Pages loading at once in the one browser. One is fastest here: with no GPU every
+# page is drawn in software, so on 2 shared cores two or three tabs only take
+# turns on the CPU and each batch waits for its slowest page (15 pages: 33-40 s
+# with one tab, 58-61 s with two, 52 s with three).
+PARALLEL = 1
 
 
 def chromium_path() -> str | None:
@@ -78,7 +82,7 @@ def take_stills(site: Path, pages: list[str], size: tuple[int, int], progress=No
                 tabs = [context.new_page() for _ in range(PARALLEL)]
                 for start in range(0, len(pages), PARALLEL):
                     batch = list(zip(tabs, pages[start:start + PARALLEL]))
-                    for tab, rel in batch:  # both tabs load at once; X3DOM's setup is mostly waiting
+                    for tab, rel in batch:  # the batch's tabs load at once
                         _open(tab, f"{base}{rel}{query}")
                     for tab, rel in batch:
                         results[rel] = _still(tab)
