@@ -12,7 +12,7 @@ import pytest
 from conftest import CORPUS
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.motion import quat
-from step2vrml.motion.kinematics import world_positions
+from step2vrml.motion.kinematics import site_position, world_positions
 from step2vrml.sign import GSL_DIR, run_program
 
 FINGERS = ("index", "middle", "ring", "pinky")
@@ -168,3 +168,54 @@ def test_fingerspelling_holds_each_letter_longer_than_its_transition():
     assert 4 * (step + hold) + hold + 0.25 <= anim.duration + 1e-3 <= 4 * (step + hold) + hold + 0.8 + 2e-3
     track = anim.tracks[h.joint("r_index1").name]
     assert len(track.times) >= 5
+
+
+def _fitted_target(shape: str, pts: dict) -> np.ndarray:
+    """Where handshapes.step's comment says the fitted thumb tip goes (default avatar, right hand)."""
+    unit = lambda v: v / np.linalg.norm(v)
+    if shape == "k":  # `side`: 30% along the draped middle's proximal phalanx, between it and the index
+        return (pts["r_index1"] + pts["r_middle1"]) / 2 + 0.3 * (pts["r_middle2"] - pts["r_middle1"])
+    # `tucked`: 40% along the middle and ring's proximal phalanges, 1.2 cm toward the wrist
+    m1 = pts["r_middle1"]
+    return (m1 + pts["r_ring1"]) / 2 + 0.4 * (pts["r_middle2"] - m1) + 0.012 * unit(pts["r_wrist"] - m1)
+
+
+@pytest.mark.parametrize("shape", ["k", "draped3", "draped2", "index_tucked"])
+def test_fitted_thumb_tips_reach_their_targets_within_15_mm(shape):
+    h = humanoid("default")
+    anim = run_program(f"seq([handshape(h, right, {shape}, 0.3), wait(0.3)]).\n", h)
+    pose = pose_at(anim, 0.45)
+    tip = site_position(h, pose, "r_thumb_distal_tip", np.zeros(3), quat.identity(), np.zeros(3))
+    target = _fitted_target(shape, points(h, pose))
+    assert np.linalg.norm(tip - target) < 0.015, (shape, tip, target)
+    # the earlier values left the tip 5-9 cm away, sticking out of the hand
+    assert np.linalg.norm(tip - points(h, pose)["r_middle1"]) < 0.035
+
+
+def test_the_l_of_gamma_holds_the_thumb_near_a_right_angle_to_the_index():
+    h = humanoid("default")
+    pose = pose_at(run_program("seq([handshape(h, right, l, 0.3), wait(0.3)]).\n", h), 0.45)
+    pts = points(h, pose)
+    tip = site_position(h, pose, "r_thumb_distal_tip", np.zeros(3), quat.identity(), np.zeros(3))
+    index, thumb = pts["r_index3"] - pts["r_index1"], tip - pts["r_thumb1"]
+    angle = math.degrees(math.acos(np.dot(index, thumb) / np.linalg.norm(index) / np.linalg.norm(thumb)))
+    assert 70 < angle < 100, angle
+
+
+@pytest.mark.parametrize("avatar", HAND_AVATARS)
+def test_hanging_letters_hang_in_front_of_the_chest_and_kappa_turns_its_middle_finger_sideways(avatar):
+    h, anim = letter_run(avatar)
+    starts = {c.text: c.start for c in anim.captions}
+    j = {n: h.joint(n).name for n in ("r_shoulder", "l_shoulder", "r_wrist", "r_middle1", "r_middle2")}
+    hanging = [name for name, _, _, palm in LETTERS if palm == "down_back"]
+    assert {"gamma", "lambda", "pi", "tau"} <= set(hanging)
+    for name in hanging:
+        pts = points(h, pose_at(anim, starts[name] + 0.45))
+        half = np.linalg.norm(pts[j["l_shoulder"]] - pts[j["r_shoulder"]]) / 2
+        # nearer the midline than the shoulder (the forearm crosses the body instead of pointing at the viewer)
+        assert abs(pts[j["r_wrist"]][0]) < 0.5 * half, (name, pts[j["r_wrist"]])
+    kappa = points(h, pose_at(anim, starts["kappa"] + 0.45))
+    middle = kappa[j["r_middle2"]] - kappa[j["r_middle1"]]
+    middle /= np.linalg.norm(middle)
+    # draped middle: forward and toward the other hand's side, not straight at the viewer
+    assert middle[0] > 0.5 and middle[2] > 0.3, middle
