@@ -11,14 +11,11 @@ build goes on and each entry gets the note NO_BROWSER instead.
 from __future__ import annotations
 
 import base64
-import functools
-import http.server
 import shutil
 import tempfile
-import threading
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+
+from ..httpserve import serve_folder
 
 NO_BROWSER = "thumbnail skipped: no headless browser"
 CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome")
@@ -42,25 +39,6 @@ def chromium_path() -> str | None:
     return next((c for c in CHROMIUM_CANDIDATES if Path(c).exists()), None)
 
 
-class _Quiet(http.server.SimpleHTTPRequestHandler):
-    def log_message(self, format: str, *args) -> None:  # noqa: A002 - the base class's name
-        pass
-
-
-@contextmanager
-def _serve(folder: Path) -> Iterator[str]:
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0),
-                                             functools.partial(_Quiet, directory=str(folder)))
-    server.daemon_threads = True
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    try:
-        yield f"http://127.0.0.1:{server.server_address[1]}/"
-    finally:
-        server.shutdown()
-        server.server_close()
-
-
 def take_stills(site: Path, pages: list[str], size: tuple[int, int], progress=None) -> dict[str, bytes | str]:
     """Page path (relative to `site`) -> PNG bytes of its canvas, or a note saying why there is none."""
     if not pages:
@@ -74,7 +52,7 @@ def take_stills(site: Path, pages: list[str], size: tuple[int, int], progress=No
     profile = tempfile.mkdtemp(prefix="step2vrml-thumbs-")
     query = f"?still={STILL_PHASE}&size={size[0]}x{size[1]}"
     try:
-        with _serve(site) as base, sync_playwright() as p:
+        with serve_folder(site) as base, sync_playwright() as p:
             context = p.chromium.launch_persistent_context(
                 profile, executable_path=chromium, headless=True, args=CHROMIUM_FLAGS,
                 viewport={"width": 800, "height": 600}, device_scale_factor=1)
