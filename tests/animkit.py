@@ -31,3 +31,12 @@ def deg(u, v) -> float:
     u, v = np.asarray(u, float), np.asarray(v, float)
     c = float(np.dot(u, v) / (np.linalg.norm(u) * np.linalg.norm(v)))
     return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def held_pose_at(anim, t: float) -> dict:
+    """Each track's last key at or before t (for clips that hold their poses, that is the held value)."""
+    pose = {}
+    for name, track in anim.tracks.items():
+        i = int(np.searchsorted(track.times, t + 1e-6, side="right")) - 1
+        pose[name] = track.rotations[max(0, i)]
+    return pose

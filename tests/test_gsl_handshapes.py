@@ -14,6 +14,7 @@ from step2vrml.avatar.loader import load_avatar
 from step2vrml.motion import quat
 from step2vrml.motion.kinematics import site_position, world_positions
 from step2vrml.sign import GSL_DIR, run_program
+from animkit import held_pose_at as pose_at
 
 FINGERS = ("index", "middle", "ring", "pinky")
 HAND_AVATARS = ["default", "second", str(CORPUS / "hier2x3d" / "Humanoid4.x3d")]
@@ -26,13 +27,6 @@ def humanoid(name: str):
     return load_avatar(name)[1][0]
 
 
-def pose_at(anim, t: float) -> dict:
-    """Each track's last key at or before t (the tests sample holds, where that is the held value)."""
-    pose = {}
-    for name, track in anim.tracks.items():
-        i = int(np.searchsorted(track.times, t + 1e-6, side="right")) - 1
-        pose[name] = track.rotations[max(0, i)]
-    return pose
 
 
 def points(h, pose) -> dict:

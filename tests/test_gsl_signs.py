@@ -17,6 +17,7 @@ from step2vrml.motion.kinematics import world_positions
 from step2vrml.sign import GSL_DIR, run_program
 from step2vrml.step.parser import parse
 from step2vrml.step.syntax import Atom, Number, Struct, list_items
+from animkit import held_pose_at as pose_at
 
 HAND_AVATARS = ["default", "second", str(CORPUS / "hier2x3d" / "Humanoid4.x3d")]
 TOLERANCE_M = 0.03
@@ -83,12 +84,6 @@ def expected_wrist(h, hand: str, location: str, offset) -> np.ndarray:
     return base + np.array([(fx * width + dx * length) * out, (fy + dy) * length, (fz + dz) * length])
 
 
-def pose_at(anim, t: float) -> dict:
-    pose = {}
-    for name, track in anim.tracks.items():
-        i = int(np.searchsorted(track.times, t + 1e-6, side="right")) - 1
-        pose[name] = track.rotations[max(0, i)]
-    return pose
 
 
 def test_the_lexicon_has_at_least_30_signs_with_the_thesis_example():
