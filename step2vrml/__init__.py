@@ -14,7 +14,8 @@ from pathlib import Path
 
 __all__ = ["compile_script"]
 
-_EMIT_OPTIONS = {"loop", "start", "strip_animation", "title", "x3dom", "width", "height", "caption_size"}
+_EMIT_OPTIONS = {"loop", "start", "strip_animation", "title", "x3dom", "width", "height", "caption_size",
+                 "fps"}
 
 
 def compile_script(script_path_or_text, avatar, *, format: str = "wrl", **options) -> str:

@@ -4,7 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 -m pip install --quiet --disable-pip-version-check -e '.[test]'
-if [ ! -d node_modules/x3dom ] || [ ! -d node_modules/x_ite ]; then
+if [ ! -d node_modules/x3dom ] || [ ! -d node_modules/x_ite ] || [ ! -d node_modules/three ] \
+   || [ ! -d node_modules/gltf-validator ]; then
   npm ci --no-audit --no-fund --loglevel=error
 fi
 if ! command -v chromium >/dev/null 2>&1; then

@@ -65,6 +65,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="html: link X3DOM from URL, or copy x3dom.js/x3dom.css from DIR "
                              "beside the page (default: expect them beside the page)")
     parser.add_argument("--title", help="html: the page title (default: the clip names)")
+    parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
+                        help="bvh: frames per second sampled from the tracks (default: 30)")
 
 
 @dataclass
@@ -93,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     for animation in animations:
         notes.extend(animation.warnings)
     options = EmitOptions(loop=args.loop, start=args.start, strip_animation=args.strip_animation,
-                          title=args.title, x3dom=args.x3dom)
+                          title=args.title, x3dom=args.x3dom, fps=args.fps)
     from ..emit import emit
 
     text = emit(fmt, scene, humanoid, animations, options, notes)
@@ -104,6 +106,17 @@ def run(args: argparse.Namespace) -> int:
         _copy_x3dom(args)
     write_output(text, args.output)
     return 0
+
+
+def _fps(text: str) -> float:
+    """--fps: a frame rate from 1 to 1000 frames per second."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 1.0 <= value <= 1000.0:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a frame rate from 1 to 1000")
+    return value
 
 
 def _positionals(args: argparse.Namespace) -> tuple[str, list[str]]:

@@ -19,6 +19,7 @@ import sys
 from ..diagnostics import fail, warning
 from ..emit import FORMATS, format_for_path
 from ..emit.common import EmitOptions
+from .compile import _fps
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,6 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--loop", action=argparse.BooleanOptionalAction, default=True,
                         help="loop the animation (default: --loop)")
     parser.add_argument("--title", help="html: the page title")
+    parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
+                        help="bvh: frames per second sampled from the tracks (default: 30)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -68,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
 
     title = args.title or "GSL: " + (args.text or args.srt)
     text = emit(fmt, scene, humanoids[0], [result.animation],
-                EmitOptions(loop=args.loop, title=title), notes)
+                EmitOptions(loop=args.loop, title=title, fps=args.fps), notes)
     print_diagnostics(notes)
     _report(result, lexicon)
     if args.script:

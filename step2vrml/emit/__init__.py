@@ -1,9 +1,11 @@
 """Emit stage: an avatar scene, its humanoid and evaluated clips in; the text of one output file out.
 
 `emit(fmt, scene, humanoid, animations, options, warnings)` dispatches on the
-format name (`wrl`, `x3d`, `x3dv`, `html`, `json`); `format_for_path` picks
-the format from an output file's extension. Each format is one module with
-`emit(...)` and its `SUFFIX`.
+format name (`wrl`, `x3d`, `x3dv`, `html`, `json`, `glb`, `gltf`, `bvh`);
+`format_for_path` picks the format from an output file's extension. Each
+format is one module with `emit(...)` and its `SUFFIX` (`module:function`
+when one module writes two formats: glTF's binary and JSON forms). Binary
+formats return bytes, the others text.
 """
 
 from __future__ import annotations
@@ -16,24 +18,27 @@ from ..diagnostics import Diagnostic, did_you_mean, fail
 from .common import EmitOptions
 
 FORMATS: dict[str, str] = {"wrl": "vrml97", "x3d": "x3d", "x3dv": "x3dv", "html": "x3dom",
-                           "json": "json"}
+                           "json": "json", "glb": "gltf", "gltf": "gltf:emit_json", "bvh": "bvh"}
 EXTENSIONS: dict[str, str] = {".wrl": "wrl", ".x3d": "x3d", ".x3dv": "x3dv", ".html": "html",
-                              ".htm": "html", ".json": "json"}
+                              ".htm": "html", ".json": "json", ".glb": "glb", ".gltf": "gltf",
+                              ".bvh": "bvh"}
+BINARY_FORMATS = frozenset({"glb"})
 
 
 def emitter(fmt: str):
-    """The module that writes `fmt`."""
-    module = FORMATS.get(fmt)
-    if module is None:
+    """The function that writes `fmt`: emit(scene, humanoid, animations, options, warnings)."""
+    where = FORMATS.get(fmt)
+    if where is None:
         raise fail(f"unknown output format '{fmt}'{did_you_mean(fmt, FORMATS)}",
                    hint="formats: " + ", ".join(FORMATS))
-    return importlib.import_module(f".{module}", __name__)
+    module, _, function = where.partition(":")
+    return getattr(importlib.import_module(f".{module}", __name__), function or "emit")
 
 
 def emit(fmt: str, scene, humanoid, animations, options: EmitOptions = EmitOptions(),
-         warnings: list[Diagnostic] | None = None) -> str:
-    """The output file's text in format `fmt`; conversion losses go to `warnings`."""
-    return emitter(fmt).emit(scene, humanoid, animations, options, warnings)
+         warnings: list[Diagnostic] | None = None) -> str | bytes:
+    """The output file in format `fmt` (bytes for BINARY_FORMATS); conversion losses go to `warnings`."""
+    return emitter(fmt)(scene, humanoid, animations, options, warnings)
 
 
 def format_for_path(path: str | Path | None, default: str = "wrl") -> str:
