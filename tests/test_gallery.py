@@ -212,7 +212,7 @@ def test_entry_page_has_player_controls_source_and_figures(built):
     assert [a.text for a in doc.get_element_by_id("avatars").iter("a")] == ["second"]
     assert len(doc.find_class("highlight")) == 1 and doc.find_class("linenos")
     assert {a.get("href").rsplit(".", 1)[1] for a in doc.iter("a") if a.get("download") is not None} \
-        == {"wrl", "x3d", "x3dv"}
+        == {"wrl", "x3d", "x3dv", "glb", "bvh"}
     assert "kbit/s" in text and "assumption" in text.lower()
     assert 'id="avatars"' not in (site / "entries" / "nod" / "default.html").read_text("utf-8")
 
@@ -223,6 +223,8 @@ def test_downloads_are_the_compiled_files(built):
     assert (folder / "walk-default.wrl").read_text("utf-8").startswith("#VRML V2.0 utf8")
     assert (folder / "walk-second.x3dv").read_text("utf-8").startswith("#X3D")
     etree.parse(str(folder / "walk-default.x3d"))
+    assert (folder / "walk-default.glb").read_bytes()[:4] == b"glTF"
+    assert (folder / "walk-default.bvh").read_text("utf-8").startswith("HIERARCHY\n")
 
 
 def test_plot_is_svg_with_one_line_per_driven_joint(built):

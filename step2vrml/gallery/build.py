@@ -140,7 +140,7 @@ def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: 
     written, downloads = [], []
     for fmt, text in item.files.items():
         name = f"{entry.id}-{item.avatar}.{fmt}"
-        data = text.encode("utf-8")
+        data = text if isinstance(text, bytes) else text.encode("utf-8")
         figures = plots.SizeFigures(item.animation.duration, len(data), len(gzip.compress(data, 9, mtime=0)))
         writer.write(f"{folder}/{name}", data)
         written.append(f"{folder}/{name}")

@@ -1,4 +1,4 @@
-"""One manifest entry and one avatar in; the compiled files (.wrl, .x3d, .x3dv), the X3DOM scene fragment and the Animation out.
+"""One manifest entry and one avatar in; the compiled files (.wrl, .x3d, .x3dv, .glb, .bvh), the X3DOM scene fragment and the Animation out.
 
 Avatars and STEP libraries are loaded once per build (`Workshop` caches
 them), so an entry compiled for three avatars reads each avatar once and
@@ -21,7 +21,7 @@ from ..emit.x3dom import x3dom_scene_fragment
 from ..motion.tracks import Animation
 from .manifest import Entry
 
-DOWNLOAD_FORMATS = ("wrl", "x3d", "x3dv")
+DOWNLOAD_FORMATS = ("wrl", "x3d", "x3dv", "glb", "bvh")
 _TIMER = re.compile(r"<TimeSensor DEF='([^']+_Timer)'")
 _VIEWPOINT = re.compile(r"<Viewpoint DEF='([^']+)'(?: description='([^']*)')?")
 _VIEWPOINT_ELEMENT = re.compile(r"<Viewpoint\b[^>]*?(?:/>|>\s*</Viewpoint>)")
@@ -34,7 +34,7 @@ class Compiled:
 
     avatar: str  # the avatar's label (shipped name or file stem), [A-Za-z0-9_-]
     animation: Animation
-    files: dict[str, str]  # format ("wrl", "x3d", "x3dv") -> file text
+    files: dict[str, str | bytes]  # format (DOWNLOAD_FORMATS) -> file text (bytes for .glb)
     fragment: str  # the X3DOM <Scene> element (emit/x3dom.py)
     timer: str  # DEF (and id) of the clip's TimeSensor in the fragment
     joints: list[str]  # DEF names of the driven joints, in track order
