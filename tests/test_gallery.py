@@ -176,7 +176,7 @@ def test_index_lists_every_entry_and_the_failed_one(built):
     assert "failed" in cards["broken"].get("class")
     assert re.search(r"broken\.step:2:\d+: error:", cards["broken"].text_content())
     assert set(report.built) == {"nod", "walk"} and set(report.failed) == {"broken"}
-    assert "thumbnail not taken" in cards["nod"].text_content()
+    assert cards["nod"].find_class("no-thumb") and not list(cards["nod"].iter("img"))
     assert "Walk <two avatars>" in cards["walk"].text_content()  # escaped, not markup
 
 

@@ -30,6 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="do not take stills in a headless browser")
     parser.add_argument("--force", action="store_true",
                         help="rebuild every entry (the rebuild check does not see compiler source edits)")
+    parser.add_argument("--lang", choices=("el", "en"),
+                        help="the language of every page (default: Greek on the index and the sign-language "
+                             "pages, English on the body-movement and thesis pages)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
@@ -45,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         raise fail(f"cannot build into '{site}': it is a file")
     report = build_site(src, site, x3dom=args.x3dom, avatars=args.avatar, manifests=args.manifest,
                         thumbnails_on=not args.no_thumbnails, progress=not args.quiet,
-                        force=args.force)
+                        force=args.force, lang=args.lang)
     total = len(report.built) + len(report.skipped) + len(report.failed)
     print(f"gallery: {total} entries in {site}: {len(report.built)} built, {len(report.skipped)} unchanged, "
           f"{len(report.failed)} failed; {len(report.written)} files written", file=sys.stderr)

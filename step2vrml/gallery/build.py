@@ -29,11 +29,12 @@ from ..output import write_output
 from ..resources import PACKAGE_DIR, data_dir
 from . import pages, plots, thumbnails
 from .compiler import Compiled, Workshop, avatar_label
+from .i18n import catalogue, page_language, search_key
 from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
 
 STATE_FILE = ".build-state.json"
 STATE_VERSION = 1
-STATIC_FILES = ("gallery.css", "gallery.js")
+STATIC_FILES = ("gallery.css", "gallery.js", "index.js")
 X3DOM_FILES = ("x3dom.js", "x3dom.css")
 
 
@@ -66,8 +67,11 @@ class _Writer:
 
 def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list[str] | None = None,
                manifests: list[Path] | None = None, thumbnails_on: bool = True,
-               progress: bool = True, force: bool = False) -> BuildReport:
-    """Build (or bring up to date) the site in `site` from the gallery folder `src`."""
+               progress: bool = True, force: bool = False, lang: str | None = None) -> BuildReport:
+    """Build (or bring up to date) the site in `site` from the gallery folder `src`.
+
+    `lang` ("el" or "en") is the language of every page; None: Greek on the
+    index and the sign-language pages, English on the others (i18n.page_language)."""
     entries = load_manifests(list(manifests) if manifests else manifest_files(Path(src)))
     site = Path(site)
     site.mkdir(parents=True, exist_ok=True)
@@ -76,7 +80,7 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     x3dom_js, x3dom_css = _install_x3dom(x3dom, writer)
     _install_static(writer)
     old = _load_state(site)
-    build_key = _build_key(x3dom_js, thumbnails_on)
+    build_key = _build_key(x3dom_js, thumbnails_on, lang)
     shop, metas, queued = Workshop(), {}, []
     from tqdm import tqdm
 
@@ -94,22 +98,24 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
                     report.failed[entry.id] = previous["error"]
                     bar.write(previous["error"], file=sys.stderr)
             else:
-                metas[entry.id] = _build_entry(entry, key, shop, writer, (x3dom_js, x3dom_css), report, bar)
+                metas[entry.id] = _build_entry(entry, key, shop, writer, (x3dom_js, x3dom_css), report, bar,
+                                               page_language(entry.category, lang))
                 if metas[entry.id]["ok"]:
                     queued.append(entry.id)
             bar.update(1)
     _thumbnails(site, queued, metas, writer, report, thumbnails_on, progress)
     _remove_stale(site, old, metas)
-    writer.write("index.html", _index_html(entries, metas))
+    writer.write("index.html", _index_html(entries, metas, page_language(None, lang)))
     writer.write(STATE_FILE, json.dumps({"version": STATE_VERSION, "entries": metas}, indent=1,
                                         sort_keys=True) + "\n")
     return report
 
 
 def _build_entry(entry: Entry, key: str, shop: Workshop, writer: _Writer, x3dom_urls, report: BuildReport,
-                 bar) -> dict:
+                 bar, lang: str) -> dict:
     meta = {"key": key, "id": entry.id, "title": entry.title, "category": entry.category,
-            "repeat": entry.repeat, "ok": False, "error": None, "outputs": []}
+            "repeat": entry.repeat, "ok": False, "error": None, "outputs": [],
+            "search": search_key(" ".join((entry.title, entry.greek, entry.english, entry.handshape)))}
     try:
         if entry.problem is not None:
             raise StepError(entry.problem)
@@ -125,7 +131,7 @@ def _build_entry(entry: Entry, key: str, shop: Workshop, writer: _Writer, x3dom_
     labels = [c.avatar for c in compiled]
     folder = f"entries/{entry.id}"
     for item in compiled:
-        meta["outputs"] += _write_entry_files(entry, item, labels, folder, writer, x3dom_urls)
+        meta["outputs"] += _write_entry_files(entry, item, labels, folder, writer, x3dom_urls, lang)
     duration = compiled[0].animation.duration
     meta.update(ok=True, duration=round(duration, 3), length=round(duration * entry.repeat, 3),
                 avatars=labels, href=f"{folder}/{labels[0]}.html", thumbnail=None,
@@ -135,7 +141,7 @@ def _build_entry(entry: Entry, key: str, shop: Workshop, writer: _Writer, x3dom_
 
 
 def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: str, writer: _Writer,
-                       x3dom_urls) -> list[str]:
+                       x3dom_urls, lang: str) -> list[str]:
     """Downloads, plot and page of one avatar's compile; returns their site-relative paths."""
     written, downloads = [], []
     for fmt, text in item.files.items():
@@ -155,15 +161,20 @@ def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: 
     anim = plots.SizeFigures(item.animation.duration, len(added), len(gzip.compress(added, 9, mtime=0)))
     captions = [{"start": round(c.start, 3), "end": round(c.end, 3), "text": c.text}
                 for c in item.animation.captions]
+    t = catalogue(lang)
+    video_text = t.video_or.join(t.video_as.format(b=b, label=label) for label, b in sorted(video.items()))
+    description, made_by = _description_parts(entry.description)
     html = pages.render(
-        "gallery_entry.html.j2", root="../../", title=entry.title, description=entry.description,
-        certainty=entry.certainty, category=entry.category, category_heading=CATEGORIES[entry.category],
+        "gallery_entry.html.j2", lang, root="../../", title=entry.title, description=description,
+        made_by=made_by, certainty=entry.certainty, category=entry.category,
+        category_heading=t.categories.get(entry.category, entry.category),
+        source_words=source_words(entry, t), hamnosys=None, credit_detail=None,
         avatar=item.avatar, avatars=[{"name": a, "href": f"{a}.html"} for a in labels],
         x3dom_js=_from_entry(x3dom_urls[0]), x3dom_css=_from_entry(x3dom_urls[1]),
-        width=pages.PLAYER_SIZE[0], height=pages.PLAYER_SIZE[1], timer=item.timer,
+        timer=item.timer,
         duration=item.animation.duration, repeat=entry.repeat, joints=item.joints,
         scene_fragment=item.fragment, viewpoints=item.viewpoints, downloads=downloads,
-        video=sorted(video.items()), ratio=min(video.values()) / max(wrl.gzip_bytes, 1),
+        video_text=video_text, ratio=min(video.values()) / max(wrl.gzip_bytes, 1),
         animation_only=anim, animation_ratio=min(video.values()) / max(anim.gzip_bytes, 1),
         captions_json=json.dumps(captions, ensure_ascii=False),
         bitrate_svg=plots.bitrate_figure(wrl, ".wrl", animation=anim), plot=plot,
@@ -172,6 +183,29 @@ def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: 
     writer.write(f"{folder}/{item.avatar}.html", html)
     written.append(f"{folder}/{item.avatar}.html")
     return written
+
+
+def _description_parts(description: str) -> tuple[str, str | None]:
+    """(what a viewer reads, the command it was made with): "made by: CMD; rest" puts CMD aside."""
+    if not description.startswith("made by:"):
+        return description, None
+    command, _, rest = description[len("made by:"):].partition(";")
+    return rest.strip(), command.strip()
+
+
+# The words a viewer reads about where a sign comes from (the author's certainty labels map onto them).
+_CERTAINTY_WORDS = {"verified": "source_verified", "partial": "source_partial", "unverified": "source_own",
+                    "mixed": "source_mixed"}
+
+
+def source_words(entry: Entry, t) -> str | None:
+    """Where the entry's sign comes from, in words a viewer understands (None for body movements)."""
+    if entry.category == "fingerspelling":
+        return t.source_letter.format(c=entry.certainty or "?")
+    if entry.category == "handshapes":
+        return t.source_engineering
+    key = _CERTAINTY_WORDS.get(entry.certainty or "")
+    return t[key] if key else None
 
 
 def _source_name(entry: Entry) -> str:
@@ -206,18 +240,24 @@ def _thumbnails(site: Path, queued: list[str], metas: dict, writer: _Writer, rep
             report.thumbnail_notes[entry_id] = still
 
 
-def _index_html(entries: list[Entry], metas: dict) -> str:
+def _index_html(entries: list[Entry], metas: dict, lang: str) -> str:
+    t = catalogue(lang)
     groups = []
-    for key, heading in CATEGORIES.items():
+    for key in CATEGORIES:
         members = [metas[e.id] for e in entries if metas[e.id]["category"] == key]
         if members:
-            groups.append({"key": key, "heading": heading, "entries": members})
+            groups.append({"key": key, "heading": t.categories.get(key, key), "entries": members})
     unknown = [metas[e.id] for e in entries if metas[e.id]["category"] not in CATEGORIES]
     if unknown:
-        groups.append({"key": "unsorted", "heading": "Entries with a bad category", "entries": unknown})
+        groups.append({"key": "unsorted", "heading": t.categories.unsorted, "entries": unknown})
     failed = sum(1 for m in metas.values() if not m["ok"])
-    return pages.render("gallery_index.html.j2", root="", categories=groups, entries=entries,
-                        failed=failed, thumb_width=pages.THUMB_SIZE[0], thumb_height=pages.THUMB_SIZE[1])
+    index = [{"id": m["id"], "category": m["category"], "search": m.get("search", search_key(m["title"]))}
+             for m in metas.values()]
+    # inline, so the search needs no request (and works from file://); '</' cannot close the script
+    search_json = json.dumps(index, ensure_ascii=False, separators=(",", ":")).replace("</", "<\\/")
+    return pages.render("gallery_index.html.j2", lang, root="", categories=groups, entries=entries,
+                        failed=failed, search_json=search_json,
+                        thumb_width=pages.THUMB_SIZE[0], thumb_height=pages.THUMB_SIZE[1])
 
 
 def _install_static(writer: _Writer) -> None:
@@ -275,13 +315,13 @@ def _load_state(site: Path) -> dict:
     return data.get("entries", {}) if data.get("version") == STATE_VERSION else {}
 
 
-def _build_key(x3dom_js: str, thumbnails_on: bool) -> str:
+def _build_key(x3dom_js: str, thumbnails_on: bool, lang: str | None = None) -> str:
     """Hash of what every entry depends on: step2vrml's version, its STEP library, the templates and
     the X3DOM mode. The compiler's Python source is covered by the version only (so a build does not
     redo everything on every edit of a checkout); `force=True` rebuilds regardless."""
     from .. import gallery
 
-    h = hashlib.sha256(f"{gallery.version()}\0{x3dom_js}\0{thumbnails_on}".encode())
+    h = hashlib.sha256(f"{gallery.version()}\0{x3dom_js}\0{thumbnails_on}\0{lang}".encode())
     for folder, patterns in ((PACKAGE_DIR / "stdlib", ("*.step",)), (data_dir("templates"), ("*",))):
         for path in sorted(p for pat in patterns for p in folder.rglob(pat) if p.is_file()):
             if "__pycache__" not in path.parts:

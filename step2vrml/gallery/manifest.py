@@ -33,7 +33,7 @@ DEFAULT_VIEWPOINTS: dict[str, str] = {"signs": "Best_view", "phrases": "Best_vie
                                       "handshapes": "Best_view", "fingerspelling": "Best_view"}
 KINDS = ("step", "sign")
 KEYS = {"id", "title", "category", "description", "script", "kind", "avatars", "repeat", "entry",
-        "tempo", "include", "certainty", "viewpoint"}
+        "tempo", "include", "certainty", "viewpoint", "greek", "english", "handshape"}
 REQUIRED = ("title", "category", "description", "script")
 FIRST_MANIFEST = "manifest.toml"
 _ID = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
@@ -57,6 +57,9 @@ class Entry:
     include: list[Path] = field(default_factory=list)  # extra STEP library folders/files
     certainty: str | None = None
     viewpoint: str | None = None  # the page's first viewpoint (description or DEF); None: the avatar's first
+    greek: str = ""  # the Greek word(s) the index's search finds the entry by
+    english: str = ""  # the English gloss the search finds it by
+    handshape: str = ""  # the handshape(s) it uses, for the search
     raw: dict = field(default_factory=dict)  # the manifest table itself (hashed for rebuilds)
     problem: Diagnostic | None = None  # why this entry cannot be built, if it cannot
 
@@ -114,6 +117,8 @@ def _entry(path: Path, table: dict, span: Span, shared_include) -> Entry:
         entry.entry = table.get("entry")
         entry.tempo = None if table.get("tempo") is None else float(table["tempo"])
         entry.certainty = table.get("certainty")
+        entry.greek, entry.english, entry.handshape = (
+            _text(table.get(key, ""), key, span) for key in ("greek", "english", "handshape"))
         entry.viewpoint = _viewpoint(table.get("viewpoint", DEFAULT_VIEWPOINTS.get(entry.category)), span)
         if not _ID.match(entry.id):
             raise fail(f"entry id '{entry.id}' must be lower-case letters, digits, '_' or '-'", span)
@@ -124,6 +129,12 @@ def _entry(path: Path, table: dict, span: Span, shared_include) -> Entry:
     except Exception as exc:  # noqa: BLE001 - any bad value makes this entry (only) fail
         entry.problem = _diagnostic(exc, span)
     return entry
+
+
+def _text(value, key: str, span: Span) -> str:
+    if not isinstance(value, str):
+        raise fail(f"'{key}' must be a string", span)
+    return value
 
 
 def _diagnostic(exc: Exception, span: Span) -> Diagnostic:

@@ -18,25 +18,27 @@ from pygments.formatters import HtmlFormatter
 from pygments.lexers import PrologLexer
 
 from ..resources import data_dir
+from .i18n import catalogue, greek_caps
 
-SITE_TITLE = "step2vrml gallery"
 THUMB_SIZE = (240, 270)  # CSS px of the thumbnail canvas (the entry page's ?still= view)
-PLAYER_SIZE = (480, 540)  # CSS px of the entry page's canvas
+PLAYER_SIZE = (480, 540)  # CSS px of the canvas a thumbnail still is taken from (the page's ?size=)
 _FORMATTER = HtmlFormatter(linenos="table", cssclass="highlight", wrapcode=True)
 
 
 @lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
-    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(data_dir("templates"))),
-                              autoescape=True, keep_trailing_newline=True,
-                              undefined=jinja2.StrictUndefined)
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(data_dir("templates"))),
+                             autoescape=True, keep_trailing_newline=True,
+                             undefined=jinja2.StrictUndefined)
+    env.filters["greekcaps"] = greek_caps
+    return env
 
 
-def render(template: str, **context) -> str:
+def render(template: str, lang: str = "en", **context) -> str:
+    """A template rendered in `lang`: its strings come from that catalogue (`t`, i18n.py)."""
     from .. import gallery
 
-    context.setdefault("lang", "en")
-    context.setdefault("site_title", SITE_TITLE)
+    context["t"] = catalogue(lang)
     context.setdefault("version", gallery.version())
     return environment().get_template(template).render(**context)
 
