@@ -19,3 +19,15 @@ def data_dir(name: str) -> Path:
         if candidate.is_dir():
             return candidate
     raise FileNotFoundError(f"step2vrml data folder {name!r} is missing from this installation")
+
+
+X3DOM_FILES = ("x3dom.js", "x3dom.css")
+
+
+def default_x3dom_dir() -> Path | None:
+    """The pinned X3DOM player (node_modules/x3dom) under the working folder, else beside the checkout."""
+    for base in (Path.cwd(), PACKAGE_DIR.parent):
+        folder = base / "node_modules" / "x3dom"
+        if all((folder / n).is_file() for n in X3DOM_FILES):
+            return folder
+    return None

@@ -116,6 +116,20 @@ def test_x3dom_player_is_copied_or_linked(capsys, scripts, tmp_path):
     assert code == 0 and 'src="https://cdn.example.org/x3dom/x3dom.js"' in stdout
 
 
+def test_a_page_never_links_a_player_that_is_not_there(capsys, scripts, tmp_path):
+    out = tmp_path / "page" / "hand.html"
+    out.parent.mkdir()
+    code, _, _ = run(capsys, scripts["hand"], "default", "-o", out)  # the pinned npm X3DOM, copied
+    assert code == 0 and files_in(out.parent) == {"hand.html", "x3dom.js", "x3dom.css"}
+    assert 'src="x3dom.js"' in out.read_text(encoding="utf-8")
+    code, stdout, err = run(capsys, scripts["hand"], "default", "--format", "html")
+    assert code == 2 and stdout == "" and "--x3dom URL" in err
+    signed = tmp_path / "signed" / "s.html"
+    signed.parent.mkdir()
+    assert main(["sign", "καλημέρα", "-a", "default", "-o", str(signed)]) == 0
+    assert files_in(signed.parent) == {"s.html", "x3dom.js", "x3dom.css"}
+
+
 def test_a_joint_the_avatar_lacks_is_a_warning(capsys, scripts, tmp_path):
     out = tmp_path / "lacks.wrl"
     code, _, err = run(capsys, scripts["lacks"], "loa1", "-o", out)

@@ -219,7 +219,7 @@ def make_server(host: str = "127.0.0.1", port: int = 0, avatar: str = "default",
                 x3dom_dir: Path | None = None) -> AuthorServer:
     """A bound (not yet serving) server; port 0 picks a free one. X3DOM is found like the gallery's when not given."""
     if x3dom_dir is None:
-        from ..gallery.build import default_x3dom_dir
+        from ..resources import default_x3dom_dir
 
         x3dom_dir = default_x3dom_dir()
     return AuthorServer((host, port), avatar, x3dom_dir)

@@ -62,8 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--strict", action="store_true",
                         help="make warnings about the script (unknown joints...) errors")
     parser.add_argument("--x3dom", metavar="URL|DIR",
-                        help="html: link X3DOM from URL, or copy x3dom.js/x3dom.css from DIR "
-                             "beside the page (default: expect them beside the page)")
+                        help="html: link X3DOM from URL, or copy x3dom.js/x3dom.css from DIR beside the "
+                             "page (default: copy the pinned node_modules/x3dom beside the page; a page "
+                             "written to stdout needs a URL)")
     parser.add_argument("--title", help="html: the page title (default: the clip names)")
     parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
                         help="bvh: frames per second sampled from the tracks (default: 30)")
@@ -103,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     from ..output import write_output
 
     if fmt == "html":
-        _copy_x3dom(args)
+        copy_player(args)
     write_output(text, args.output)
     return 0
 
@@ -236,7 +237,31 @@ def _check_destination(args: argparse.Namespace, fmt: str) -> None:
         if args.format and suffix in EXTENSIONS and EXTENSIONS[suffix] != args.format:
             raise fail(f"--format {args.format} does not match the output's extension '{suffix}'",
                        hint=f"write to a .{args.format} file, or leave --format out")
-    if fmt == "html" and args.x3dom and not _is_url(args.x3dom):
+    check_player(args, fmt)
+
+
+def check_player(args: argparse.Namespace, fmt: str) -> None:
+    """An HTML page gets a player that works: --x3dom URL, --x3dom DIR, or the pinned npm X3DOM.
+
+    Never a page that links an x3dom.js nobody put beside it: without
+    --x3dom the pinned player is copied beside the page, and where there is
+    none (or the page goes to stdout) that is an error saying what to give.
+    """
+    if fmt != "html" or (args.x3dom and _is_url(args.x3dom)):
+        return
+    if not args.x3dom:
+        from ..resources import default_x3dom_dir
+
+        if not args.output or args.output == "-":
+            raise fail("an HTML page written to stdout cannot carry its X3DOM player",
+                       hint="give --x3dom URL (where the page finds x3dom.js), or -o PAGE.html")
+        found = default_x3dom_dir()
+        if found is None:
+            raise fail("no X3DOM player to put beside the page: node_modules/x3dom is missing",
+                       hint="give --x3dom URL or --x3dom DIR (the x3dom npm package's folder), "
+                            "or run `npm ci` in the step2vrml checkout")
+        args.x3dom = str(found)
+    if not _is_url(args.x3dom):
         folder = Path(args.x3dom)
         missing = [n for n in ("x3dom.js", "x3dom.css") if not (folder / n).is_file()]
         if missing:
@@ -252,7 +277,7 @@ def _is_url(text: str) -> bool:
     return is_url(text)
 
 
-def _copy_x3dom(args: argparse.Namespace) -> None:
+def copy_player(args: argparse.Namespace) -> None:
     """Copy x3dom.js and x3dom.css from --x3dom DIR beside the page (atomically, like the page)."""
     if not args.x3dom or _is_url(args.x3dom):
         return

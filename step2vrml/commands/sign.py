@@ -19,7 +19,7 @@ import sys
 from ..diagnostics import fail, warning
 from ..emit import FORMATS, format_for_path
 from ..emit.common import EmitOptions
-from .compile import _fps
+from .compile import _fps, check_player, copy_player
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,6 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--loop", action=argparse.BooleanOptionalAction, default=True,
                         help="loop the animation (default: --loop)")
     parser.add_argument("--title", help="html: the page title")
+    parser.add_argument("--x3dom", metavar="URL|DIR",
+                        help="html: link X3DOM from URL, or copy it from DIR beside the page "
+                             "(default: copy the pinned node_modules/x3dom beside the page)")
     parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
                         help="bvh: frames per second sampled from the tracks (default: 30)")
 
@@ -52,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.speed > 0:
         raise fail(f"--speed must be a positive number, not {args.speed:g}")
     fmt = args.format or format_for_path(args.output)
+    check_player(args, fmt)
     scene, humanoids = load_standalone_avatar(args.avatar)
     lexicon = Lexicon.load()
     if args.srt:
@@ -71,11 +75,13 @@ def run(args: argparse.Namespace) -> int:
 
     title = args.title or "GSL: " + (args.text or args.srt)
     text = emit(fmt, scene, humanoids[0], [result.animation],
-                EmitOptions(loop=args.loop, title=title, fps=args.fps), notes)
+                EmitOptions(loop=args.loop, title=title, fps=args.fps, x3dom=args.x3dom), notes)
     print_diagnostics(notes)
     _report(result, lexicon)
     if args.script:
         write_output(result.program, args.script)
+    if fmt == "html":
+        copy_player(args)
     write_output(text, args.output)
     return 0
 

@@ -26,7 +26,7 @@ from pathlib import Path
 from ..diagnostics import StepError, fail, format_diagnostic
 from ..emit import animation_part
 from ..output import write_output
-from ..resources import PACKAGE_DIR, data_dir
+from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir
 from . import pages, plots, thumbnails
 from .compiler import Compiled, Workshop, avatar_label
 from .i18n import catalogue, page_language, search_key
@@ -35,7 +35,6 @@ from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
 STATE_FILE = ".build-state.json"
 STATE_VERSION = 1
 STATIC_FILES = ("gallery.css", "gallery.js", "index.js")
-X3DOM_FILES = ("x3dom.js", "x3dom.css")
 
 
 @dataclass
@@ -265,15 +264,6 @@ def _install_static(writer: _Writer) -> None:
     for name in STATIC_FILES:
         writer.write(f"static/{name}", (static / name).read_bytes())
     writer.write("static/pygments.css", pages.pygments_css())
-
-
-def default_x3dom_dir() -> Path | None:
-    """node_modules/x3dom under the working folder, else beside the step2vrml checkout."""
-    for base in (Path.cwd(), PACKAGE_DIR.parent):
-        folder = base / "node_modules" / "x3dom"
-        if all((folder / n).is_file() for n in X3DOM_FILES):
-            return folder
-    return None
 
 
 def _install_x3dom(x3dom: str | None, writer: _Writer) -> tuple[str, str]:
