@@ -116,26 +116,40 @@ def ring(center, e1, e2, r1: float, r2: float, sides: int) -> np.ndarray:
             + np.outer(r1 * np.cos(t), e1) + np.outer(r2 * np.sin(t), e2))
 
 
-def loft(rings: list[np.ndarray], material: str, cap_start: bool = True, cap_end: bool = True) -> Mesh:
+def loft(rings: list[np.ndarray], material: str, cap_start: bool = True, cap_end: bool = True,
+         own_cap_vertices: bool = False) -> Mesh:
     """A closed tube through equal-sized rings; caps are polygons over the first and last ring.
 
     Faces point outward when each ring is drawn with e2 = e1 x (direction of
-    travel), as `limb` and `torso_slice` do.
+    travel), as `limb` and `torso_slice` do. With `own_cap_vertices` (limbs)
+    a cap has its own copy of its ring's vertices: X3DOM smooths every edge
+    when creaseAngle > 0 (it reads the field as on/off), and a cap sharing
+    the tube's vertices tilted the rim's normals along the bone, which drew
+    a dark crescent where a bent joint shows the end of a tube. The torso's
+    slices keep shared rims (their caps are inside the body), which keeps
+    the files small.
     """
     sides = len(rings[0])
-    vertices = np.vstack(rings)
+    vertices = [*rings]
     faces: list[tuple[int, ...]] = []
     for i in range(len(rings) - 1):
         lo, hi = i * sides, (i + 1) * sides
         for k in range(sides):
             k1 = (k + 1) % sides
             faces.append((lo + k, hi + k, hi + k1, lo + k1))
+    count = len(rings) * sides
     if cap_start:
-        faces.append(tuple(range(sides)))
+        start = count if own_cap_vertices else 0
+        if own_cap_vertices:
+            vertices.append(rings[0])
+            count += sides
+        faces.append(tuple(range(start, start + sides)))
     if cap_end:
-        last = (len(rings) - 1) * sides
-        faces.append(tuple(last + k for k in reversed(range(sides))))
-    return Mesh(vertices, faces, material)
+        start = count if own_cap_vertices else (len(rings) - 1) * sides
+        if own_cap_vertices:
+            vertices.append(rings[-1])
+        faces.append(tuple(start + k for k in reversed(range(sides))))
+    return Mesh(np.vstack(vertices), faces, material)
 
 
 def limb(a, b, profile: list[tuple[float, float, float]], material: str, sides: int = 12,
@@ -145,7 +159,7 @@ def limb(a, b, profile: list[tuple[float, float, float]], material: str, sides: 
     frame = frame_along(b - a, reference)
     e1, e2 = frame[:, 0], frame[:, 2]  # frame_along gives e2 = e1 x direction, as loft() wants
     rings = [ring(a + t * (b - a), e1, e2, r1, r2, sides) for t, r1, r2 in profile]
-    return loft(rings, material)
+    return loft(rings, material, own_cap_vertices=True)
 
 
 Row = tuple[float, float, float, float]  # (y, half width, front z, back z), metres

@@ -111,7 +111,8 @@ def forearm(c: Centers, side: str) -> list[Part]:
     a, b = c[f"{side}_elbow"], c[f"{side}_wrist"]
     sleeve = [(0.0, 0.038, 0.04), (0.25, 0.039, 0.043), (0.75, 0.031, 0.034), (0.93, 0.029, 0.032)]
     wrist = [(0.9, 0.021, 0.028), (1.0, 0.02, 0.027), (1.06, 0.019, 0.026)]
-    return [sphere(a, 0.038, "shirt"), limb(a, b, sleeve, "shirt"), limb(a, b, wrist, "skin")]
+    # the elbow ball as wide as the sleeve's widest end, so a bent elbow shows no gap (nor the tube's end)
+    return [sphere(a, 0.041, "shirt"), limb(a, b, sleeve, "shirt"), limb(a, b, wrist, "skin")]
 
 
 def thigh(c: Centers, side: str) -> list[Part]:
@@ -124,7 +125,7 @@ def thigh(c: Centers, side: str) -> list[Part]:
 def calf(c: Centers, side: str) -> list[Part]:
     a, b = c[f"{side}_knee"], c[f"{side}_ankle"]
     profile = [(0.0, 0.052, 0.055), (0.3, 0.054, 0.06), (0.8, 0.037, 0.04), (1.05, 0.035, 0.036)]
-    return [sphere(a, 0.053, "trousers"), limb(a, b, profile, "trousers")]
+    return [sphere(a, 0.056, "trousers"), limb(a, b, profile, "trousers")]  # the knee ball covers both tubes' ends
 
 
 # Shoe sections along the foot (z, half width, height), heel to toe, split at the foot joints.
