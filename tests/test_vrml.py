@@ -16,6 +16,7 @@ from step2vrml.avatar.protos import expand_protos
 from step2vrml.avatar.scene import (
     IS, ExternProto, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
 )
+from step2vrml.avatar import vrml_reader
 from step2vrml.avatar.vrml_reader import load_vrml, parse_vrml, read_text
 from step2vrml.avatar.vrml_writer import format_scalar, format_values, write_node, write_vrml
 from step2vrml.diagnostics import StepError, format_diagnostic
@@ -415,6 +416,8 @@ MALFORMED = [
     ("field twice", b"#VRML V2.0 utf8\nTransform { scale 1 1 1 scale 2 2 2 }\n", "given twice", 2),
     ("X3D statement", b"#VRML V2.0 utf8\nPROFILE Immersive\n", "X3D statement", 2),
     ("huge number", b"#VRML V2.0 utf8\nTransform { scale 1e999 1 1 }\n", "out of range", 2),
+    ("310-digit integer", b"#VRML V2.0 utf8\nTransform {\n scale " + b"1" * 310 + b" 1 1 }\n",
+     "out of range", 3),
     ("IS outside a PROTO", b"#VRML V2.0 utf8\nTransform { scale IS s }\n", "outside a PROTO", 2),
     ("bad COMPONENT", b"#X3D V4.0 utf8\nPROFILE Full\nCOMPONENT HAnim\n", "name:level", 3),
     ("unclosed interface", b"#VRML V2.0 utf8\nPROTO A [ field SFFloat x 1\n{ Group { } }\n",
@@ -433,6 +436,16 @@ def test_malformed_file_is_a_step_error_with_a_span(tmp_path, data, words, line)
     assert words in diag.message
     assert diag.span is not None and diag.span.file == str(path) and diag.span.line == line
     assert format_diagnostic(diag).startswith(f"{path}:{line}:")
+
+
+def test_a_long_number_run_reads_in_slices_like_a_short_one():
+    values = [i * 0.25 - 7 for i in range(60_000)] + [12, -3]
+    text = " ".join(map(repr, values[:-2])) + ",\n12 -3"
+    assert len(text) > 4 * (1 << 16)  # several slices, cut at separators
+    assert vrml_reader.numbers(text) == values
+    big = "0 " * 40_000 + "1" * 310
+    with pytest.raises(ValueError, match="out of range"):
+        vrml_reader.numbers(big)
 
 
 def test_missing_file_names_the_file(tmp_path):

@@ -279,7 +279,9 @@ def test_parse_value(ftype, text, items):
 
 
 @pytest.mark.parametrize("ftype, text", [("SFVec3f", "0 x 0"), ("SFBool", "yes"), ("MFInt32", "1 2.5"),
-                                         ("SFFloat", "1.2.3")])
+                                         ("SFFloat", "1.2.3"), ("SFVec3f", "0 inf 0"), ("MFFloat", "NaN"),
+                                         ("SFFloat", "-Infinity"), ("SFFloat", "1e999"),
+                                         ("SFFloat", "1" * 310), ("SFInt32", "inf")])
 def test_parse_value_rejects_bad_tokens(ftype, text):
     with pytest.raises(StepError) as info:
         parse_value(ftype, text)

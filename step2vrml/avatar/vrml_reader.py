@@ -13,7 +13,6 @@ parse is explained (found, expected, open bracket) by vrml_errors.py.
 
 from __future__ import annotations
 
-import math
 import re
 import threading
 from pathlib import Path
@@ -142,19 +141,49 @@ def _header_statement(scene: Scene, item: tuple) -> None:
 
 # ---------------------------------------------------------------- numbers and strings
 
+_CHUNK = 1 << 16  # characters of a number run converted at a time
+
+
 def numbers(run: str) -> list[int | float]:
-    """'0 1.5, -2 0x1F' -> [0, 1.5, -2, 31]: ints stay ints, hex is read as int."""
+    """'0 1.5, -2 0x1F' -> [0, 1.5, -2, 31]: ints stay ints, hex is read as int.
+
+    A long run (a coordinate array of megabytes is one token) is converted in
+    slices cut at a separator, so the temporary list of number strings stays
+    small: the floats are all that is kept.
+    """
+    if len(run) <= _CHUNK:
+        return _convert(run)
+    out: list[int | float] = []
+    start = 0
+    while start < len(run):
+        end = start + _CHUNK
+        if end < len(run):
+            end = max(run.rfind(" ", start, end), run.rfind(",", start, end),
+                      run.rfind("\n", start, end), run.rfind("\t", start, end))
+            if end <= start:  # no separator in the slice: one enormous number
+                end = len(run)
+        out += _convert(run[start:end])
+        start = end
+    return out
+
+
+def _convert(run: str) -> list[int | float]:
     parts = run.replace(",", " ").split() if "," in run else run.split()
     if "x" in run or "X" in run:
         values = [int(p, 16) if "x" in p or "X" in p else float(p) if "." in p or "e" in p or "E" in p
                   else int(p) for p in parts]
     elif "." not in run and "e" not in run and "E" not in run:
-        return list(map(int, parts))
+        values = list(map(int, parts))
     else:
         values = [float(p) if "." in p or "e" in p or "E" in p else int(p) for p in parts]
-    if ("e" in run or "E" in run) and any(map(math.isinf, values)):
+    # 1e999 reads as inf, and a 310-digit integer overflows every later float(): neither is a number
+    # a player can use. max/min run in C; both bounds hold for ints and floats alike.
+    if values and (max(values) > _FLOAT_MAX or min(values) < -_FLOAT_MAX):
         raise ValueError("number out of range")
     return values
+
+
+_FLOAT_MAX = 1.7976931348623157e308
 
 
 def unescape(token: str) -> str:

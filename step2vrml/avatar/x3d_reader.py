@@ -47,16 +47,34 @@ def parse_mfstring(text: str) -> list[str]:
     return [text] if text.strip() else []
 
 
+class _OutOfRange(ValueError):
+    """A number Python reads but no player can: inf, NaN, or beyond the double range."""
+
+
+_FLOAT_MAX = 1.7976931348623157e308
+
+
 def _number(token: str, ftype: str) -> int | float:
     if ftype in _INT_TYPES:
         try:
-            return int(token, 0)  # SFImage pixels may be hex
+            value = int(token, 0)  # SFImage pixels may be hex
         except ValueError:
-            value = float(token)  # '1e3' matches the XSD's SFInt32 pattern
+            value = _finite(float(token))  # '1e3' matches the XSD's SFInt32 pattern
             if not value.is_integer():
                 raise
-            return int(value)
-    return int(token) if _INT.fullmatch(token) else float(token)
+            value = int(value)
+    else:
+        value = int(token) if _INT.fullmatch(token) else _finite(float(token))
+    if type(value) is int and not -_FLOAT_MAX <= value <= _FLOAT_MAX:
+        raise _OutOfRange(token)  # a 310-digit integer: every later float() of it would overflow
+    return value
+
+
+def _finite(value: float) -> float:
+    # 'inf', 'NaN', '1e999': Python's float() takes them; the X3D XSD and the players do not.
+    if value != value or value in (float("inf"), float("-inf")):
+        raise _OutOfRange(value)
+    return value
 
 
 def _bool(token: str) -> bool:
@@ -79,6 +97,9 @@ def parse_value(ftype: str | None, text: str, span: Span | None = None, what: st
             continue
         try:
             items.append(_bool(token) if is_bool else _number(token, ftype))
+        except _OutOfRange:
+            raise fail(f"invalid {ftype} {what}: '{token}' is not a finite number in the double range",
+                       span) from None
         except ValueError:
             kind = "true or false" if is_bool else "a number"
             raise fail(f"invalid {ftype} {what}: '{token}' is not {kind}", span) from None
