@@ -46,10 +46,23 @@ def _position_errors(times, positions, i, j) -> np.ndarray:
     return np.linalg.norm(interp - positions[i + 1 : j], axis=1)
 
 
+# Errors are compared on a grid of 1e-9 of the tolerance. A symmetric ease gives two samples
+# exactly equal errors, and another machine's SIMD sin/arccos may differ in the last bit: on
+# the grid both round to the same step, so argmax's first-index rule picks the same sample
+# everywhere (and the tolerance test gets the same margin), instead of a 1-ulp coin toss.
+_GRID = 1e-9
+
+
+def _quantised(err: np.ndarray, tol: float) -> np.ndarray:
+    """Errors as whole steps of _GRID * tol (unchanged when tol is 0)."""
+    return np.round(err / (_GRID * tol)) if tol > 0 else err
+
+
 def _douglas_peucker(n: int, errors, tol: float) -> np.ndarray:
-    """Sorted kept indices (0 and n-1 always) so that errors(i, j) <= tol on every kept span."""
+    """Sorted kept indices (0 and n-1 always) so that errors(i, j) <= tol (to 1e-9 tol) on every kept span."""
     if n <= 2:
         return np.arange(n)
+    limit = _quantised(np.array([tol]), tol)[0]
     keep = np.zeros(n, dtype=bool)
     keep[0] = keep[n - 1] = True
     stack = [(0, n - 1)]
@@ -57,9 +70,9 @@ def _douglas_peucker(n: int, errors, tol: float) -> np.ndarray:
         i, j = stack.pop()
         if j - i < 2:
             continue
-        err = errors(i, j)
-        worst = int(np.argmax(err))
-        if err[worst] > tol:
+        err = _quantised(errors(i, j), tol)
+        worst = int(np.argmax(err))  # on a tie, the first (lowest index): a fixed rule
+        if err[worst] > limit:
             k = i + 1 + worst
             keep[k] = True
             stack.append((k, j))
