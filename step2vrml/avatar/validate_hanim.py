@@ -433,18 +433,26 @@ def expected_parent(name: str, flavour: str) -> str | None:
     return in_flavour(parent, flavour) if parent else None
 
 
+# The chain is checked in the 2.0 hierarchy whatever the humanoid's flavour: it refines 1.1's
+# (each 1.1 parent link is a 2.0 chain through 2.0-only joints such as l_midcarpal_1; a test
+# checks it), so a 1.1 humanoid converted from a 2.0 model, carrying those joints, passes as
+# its 2.0 original does, and a plain 1.1 humanoid gets the same verdicts as under 1.1's table.
+_CHAIN_FLAVOUR = "2.0"
+
+
 def _check_chain(body: Body, out: Findings) -> None:
     """Each standard joint's nearest standard ancestor is its nearest standard ancestor present."""
-    joints = [(p, in_flavour(p.name, body.flavour)) for p in body.of_kind("joint")]
+    flavour = _CHAIN_FLAVOUR
+    joints = [(p, in_flavour(p.name, flavour)) for p in body.of_kind("joint")]
     written = {std: p.name for p, std in reversed(joints) if std}  # flavour spelling -> the file's name
     present = set(written)
     for part, std in joints:
         if std is None:
             continue  # x_ and non-standard joints may sit anywhere
-        actual = _standard_ancestor(part, body.flavour)
-        expected = expected_parent(std, body.flavour)
+        actual = _standard_ancestor(part, flavour)
+        expected = expected_parent(std, flavour)
         while expected is not None and expected not in present:
-            expected = expected_parent(expected, body.flavour)
+            expected = expected_parent(expected, flavour)
         if actual == expected:
             continue
         actual, expected = written.get(actual, actual), written.get(expected, expected)

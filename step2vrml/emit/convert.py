@@ -36,6 +36,7 @@ from ..avatar.scene import (
     ExternProto, FieldDecl, Import, Node, NodeList, Proto, Scene, Use, Values,
 )
 from ..diagnostics import Diagnostic, warning
+from .adopt import adopt_inlined_parts
 from .common import Names, id_part
 from .hanim11 import HANIM11_NAMES, hanim11_protos, proto_fields
 from .strip import remove_nodes
@@ -55,9 +56,10 @@ _VRML_HEADER = "#VRML V2.0 utf8"
 def convert(scene: Scene, target: Target, names: Names, warnings: list[Diagnostic]) -> Scene:
     """`scene` (already a private copy) rewritten for `target`; notes what was lost in `warnings`."""
     source = "vrml97" if scene.encoding == "vrml97" else "x3d"
+    adopt_inlined_parts(scene, names)  # in every target: Inline-held segments become the joint's own
     if target == "vrml97":
         if source == "x3d":
-            to_vrml97(scene, warnings)
+            to_vrml97(scene, warnings, names)
     elif source == "vrml97":
         to_x3d(scene, names)
     _header(scene, target)
@@ -156,7 +158,14 @@ _HANIM_TO_X3D = {"Humanoid": _humanoid_to_x3d, "Joint": _joint_to_x3d,
 
 # ---------------------------------------------------------------- X3D -> VRML97
 
-def to_vrml97(scene: Scene, warnings: list[Diagnostic]) -> None:
+def to_vrml97(scene: Scene, warnings: list[Diagnostic], names: Names | None = None) -> None:
+    names = names or Names.of(scene)
+    used = {c.name for n in scene.nodes() for c in n.child_nodes() if isinstance(c, Use)}
+    used |= {name for r in scene.routes() for name in (r.from_node, r.to_node)}
+    for node in scene.nodes():
+        if node.type == "HAnimHumanoid" and isinstance(node.fields.get("viewpoints"), NodeList):
+            views = node.fields["viewpoints"]
+            views.nodes = [_as_viewpoint(v, names, used) for v in views.nodes]
     lost_fields: Counter = Counter()
     skin: Counter = Counter()
     user_protos = set(scene.protos())
@@ -175,6 +184,42 @@ def to_vrml97(scene: Scene, warnings: list[Diagnostic]) -> None:
     _meta_to_worldinfo(scene)
     scene.statements[:0] = hanim11_protos(used)
     _report(warnings, dropped, lost_fields, skin, imports)
+
+
+_IDENTITY = {"translation": [0, 0, 0], "scale": [1, 1, 1]}
+
+
+def _as_viewpoint(entry: Node | Use, names: Names, used: set[str]) -> Node | Use:
+    """A 2.0 viewpoint site (an HAnimSite holding one Viewpoint) as the Viewpoint 1.1 lists there.
+
+    The reverse of `_as_view_site`. A site that moves its Viewpoint (a translation,
+    rotation or scale of its own) stays a site: the validator then says so.
+    """
+    site = entry.node if isinstance(entry, Use) else entry
+    if site is None or site.type != "HAnimSite":
+        return entry
+    kids = site.fields.get("children")
+    views = [k for k in kids.nodes if getattr(k.node if isinstance(k, Use) else k, "type", None) == "Viewpoint"] \
+        if isinstance(kids, NodeList) else []
+    if len(views) != 1 or not all(_is_identity(site, f) for f in ("translation", "rotation", "scale")):
+        return entry
+    view = views[0]
+    if isinstance(entry, Node) and len(kids.nodes) == 1 and site.def_name not in used:
+        return view  # the site lived in the list only: its Viewpoint takes its place
+    target = view.node if isinstance(view, Use) else view
+    if not target.def_name:
+        target.def_name = names.fresh(f"{site.def_name or 'hanim_view'}_viewpoint")
+    return Use(target.def_name, node=target)
+
+
+def _is_identity(node: Node, field: str) -> bool:
+    value = node.fields.get(field)
+    if not isinstance(value, Values):
+        return value is None
+    numbers = [float(v) for v in value.items]
+    if field == "rotation":
+        return len(numbers) == 4 and numbers[3] == 0
+    return numbers == _IDENTITY[field]
 
 
 def _lacks(node: Node, user_protos: set[str]) -> bool:
