@@ -17,8 +17,9 @@ Errors (structure: a conforming browser or our compiler can trip on them)
   directly in its Joint's children, a Site inside a Segment (2.0 also allows a
   Joint: X3D's HAnimJoint children include HAnimSite); a node placed twice;
 - DEF names: every Joint, Segment and Site (2.0 viewpoint sites too) has
-  DEF = prefix + name, the prefix `hanim_` with one humanoid, else the prefix
-  most of its joints share (which no other humanoid may use);
+  DEF = prefix + name, the prefix most of its joints share (which no other
+  humanoid may use; H-Anim 2.0 allows any, a 1.1 humanoid not using `hanim_`
+  gets a warning), `hanim_` when no joint has one;
 - two joints (segments, sites) of one humanoid with the same name, or none;
 - every joint listed exactly once in the humanoid's `joints`, and nothing
   listed there that is not in the body;

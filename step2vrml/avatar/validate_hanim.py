@@ -311,14 +311,23 @@ def _check_placement(body: Body, out: Findings) -> None:
 
 
 def check_def_names(body: Body, humanoids: int, out: Findings) -> None:
-    """DEF = common prefix + name for joints, segments and sites; the prefix is hanim_ with one humanoid."""
+    """DEF = common prefix + name for joints, segments and sites; the prefix is the one most joints use."""
     named = [p for p in body.parts if p.kind in LIST_FIELDS and p.name]
     prefixes = Counter(p.node.def_name[: -len(p.name)] for p in named
                        if p.node.def_name and p.node.def_name.endswith(p.name) and p.kind == "joint")
-    if humanoids == 1 or not prefixes:
-        body.prefix = "hanim_" if humanoids == 1 else f"{body.name}_"
-    else:
+    # ISO/IEC 19774-1:2019 (H-Anim 2.0) Annex C, HAnimHumanoid: the humanoid's name "shall also be
+    # used as the DEF name ... with a distinguishing prefix in front of it. That prefix can be
+    # anything." The parts follow the same pattern, so the prefix is the one most joints share,
+    # whatever it is (Toddler_ as well as hanim_); parts that stray from it are the errors.
+    # H-Anim 1.1's examples and tools use hanim_, so a 1.1 humanoid with another one gets a warning.
+    if prefixes:
         body.prefix = max(prefixes.items(), key=lambda kv: kv[1])[0]  # ties: the first one met
+    else:
+        body.prefix = "hanim_" if humanoids == 1 else f"{body.name}_"
+    if humanoids == 1 and body.flavour == "1.1" and body.prefix != "hanim_":
+        out.warning(f"humanoid '{body.name}' uses the DEF prefix '{body.prefix}' for its joints; "
+                    "H-Anim 1.1 humanoids use 'hanim_' (H-Anim 2.0 allows any consistent prefix)",
+                    body.node.span)
     for part in named:
         expected = body.prefix + part.name
         if part.node.def_name == expected:
