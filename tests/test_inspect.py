@@ -128,3 +128,10 @@ def test_unusable_avatars_exit_2(capsys, tmp_path):
     assert status == 2 and "has no H-Anim humanoid" in err
     status, _, err = inspect(capsys, str(tmp_path / "missing.wrl"))
     assert status == 2 and "no such file" in err
+
+
+def test_version_left_to_the_proto_default_is_read_from_the_declaration(capsys):
+    """castle's tovrmlx3d writes 1.1 PROTOs as ProtoDeclares and omits version in the instance."""
+    status, out, _ = inspect(capsys, "--json", str(ROOT / "tests" / "cases" / "convert" / "castle_protos.x3d"))
+    assert status == 0
+    assert json.loads(out)["humanoids"][0]["version"] == "1.1"

@@ -55,7 +55,21 @@ MIN_SEGMENT = 0.005  # metres: a target nearer than this gives no usable directi
 
 def find_humanoids(scene: Scene) -> list[Humanoid]:
     """Every Humanoid / HAnimHumanoid in the scene graph, in document order (several in a HumanoidGroup too)."""
-    return [_Extractor(node).humanoid() for node in scene.nodes() if node.type in HUMANOID_TYPES]
+    protos = scene.protos()
+    return [_Extractor(node, _decl_default(protos.get(node.type), "version")).humanoid()
+            for node in scene.nodes() if node.type in HUMANOID_TYPES]
+
+
+def _decl_default(proto, field: str) -> str:
+    """The default a PROTO / ProtoDeclare gives an SFString field ("" without one).
+
+    A 1.1 file converted to X3D by castle's tovrmlx3d keeps `PROTO Humanoid` as a
+    ProtoDeclare whose `version` field defaults to "1.1", and instances that omit it.
+    """
+    for decl in getattr(proto, "interface", ()):
+        if decl.name == field and isinstance(decl.default, Values) and decl.default.items:
+            return str(decl.default.items[0])
+    return ""
 
 
 # ------------------------------------------------------------------ field access
@@ -141,8 +155,9 @@ def _apply(matrix: np.ndarray, point) -> np.ndarray:
 class _Extractor:
     """Walks one humanoid node; collects joints, segments, sites and displacers."""
 
-    def __init__(self, node: Node):
+    def __init__(self, node: Node, default_version: str = ""):
         self.node = node
+        self.default_version = default_version  # the humanoid PROTO's default, for instances without one
         self.joints: dict[str, Joint] = {}
         self.segments: dict[str, Segment] = {}
         self.sites: dict[str, Site] = {}
@@ -159,7 +174,7 @@ class _Extractor:
             for item in _nodes(node.fields.get(field)):
                 self.walk(item, np.eye(4), None, None)
         h = Humanoid(
-            name=_string(node, "name"), version=_string(node, "version"), info=self.info(),
+            name=_string(node, "name"), version=_string(node, "version", self.default_version), info=self.info(),
             def_name=node.def_name, joints=self.joints, segments=self.segments, sites=self.sites,
             viewpoints=self.viewpoints(), displacers=self.displacers,
             translation=_floats(node, "translation", (0.0, 0.0, 0.0)),
