@@ -249,7 +249,7 @@ DEF Body Humanoid { name "v" info "copyright=me" humanoidBody [
   joints [ USE hanim_HumanoidRoot USE hanim_vl5 ] }
 """
     (h,) = find_humanoids(parse_vrml(text, "v.wrl"))
-    assert (h.name, h.version, h.info) == ("v", "", {"copyright": "me"})
+    assert (h.name, h.version, h.info) == ("v", "1.1", {"copyright": "me"})  # version: the PROTO default
     assert list(h.joints) == ["HumanoidRoot", "vl5"] and h.joints["vl5"].parent == "HumanoidRoot"
     assert np.allclose(h.joint("root").rest_direction, [0, 1, 0])
     assert h.joint("spine").name == "vl5"
