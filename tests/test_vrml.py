@@ -413,8 +413,6 @@ MALFORMED = [
     ("XML", b"<?xml version='1.0'?>\n<X3D/>\n", "XML file", 1),
     ("unterminated string", b'#VRML V2.0 utf8\nWorldInfo { title "abc }\n', "unterminated string", 2),
     ("mixed list", b"#VRML V2.0 utf8\nGroup { children [ Box { } 1 ] }\n", "mixes nodes and values", 2),
-    ("field twice", b"#VRML V2.0 utf8\nTransform { scale 1 1 1 scale 2 2 2 }\n", "given twice", 2),
-    ("X3D statement", b"#VRML V2.0 utf8\nPROFILE Immersive\n", "X3D statement", 2),
     ("huge number", b"#VRML V2.0 utf8\nTransform { scale 1e999 1 1 }\n", "out of range", 2),
     ("310-digit integer", b"#VRML V2.0 utf8\nTransform {\n scale " + b"1" * 310 + b" 1 1 }\n",
      "out of range", 3),

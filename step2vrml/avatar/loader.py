@@ -51,7 +51,9 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
     if any(node.type == "Inline" for node in scene.nodes()):
         from .inline import resolve_inlines  # noqa: PLC0415 - lazy, like the readers it uses
 
+        warnings = scene.warnings
         scene = resolve_inlines(scene, path.parent)
+        scene.warnings[:0] = warnings  # the reader's warnings about the file itself
     humanoids = find_humanoids(scene)
     if not humanoids:
         raise fail(f"'{path}' has no H-Anim humanoid (no Humanoid or HAnimHumanoid node)",

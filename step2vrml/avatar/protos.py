@@ -75,7 +75,7 @@ class _Expander:
         _Finisher(self).statements(statements)
         out = Scene(self.scene.encoding, statements + self.body_routes, self.scene.filename,
                     self.scene.header, self.scene.version, self.scene.profile,
-                    list(self.scene.components), list(self.scene.meta))
+                    list(self.scene.components), list(self.scene.meta), list(self.scene.warnings))
         return resolve_uses(out)
 
     # ------------------------------------------------------------ copying

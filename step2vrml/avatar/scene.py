@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Iterator, Literal, Union
 
-from ..diagnostics import Span
+from ..diagnostics import Diagnostic, Span
 
 Scalar = Union[bool, int, float, str]
 
@@ -192,6 +192,8 @@ class Scene:
     profile: str | None = None
     components: list[tuple[str, int]] = field(default_factory=list)
     meta: list[tuple[str, str]] = field(default_factory=list)
+    # what the reader read past, as browsers do (a field given twice, a misplaced statement), located
+    warnings: list[Diagnostic] = field(default_factory=list)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Scene):

@@ -77,6 +77,7 @@ STANDARD_VIEWS = ("Front_view", "Side_view", "Top_view", "Inclined_view", "Best_
 def validate_scene(scene: Scene) -> list[Diagnostic]:
     """Every H-Anim conformance finding about the scene, sorted by position."""
     out = Findings()
+    out.items.extend(scene.warnings)  # what the reader read past: a validator should say so too
     fields = Fields(scene)
     bodies = humanoid_bodies(scene, fields, out)
     if bodies:

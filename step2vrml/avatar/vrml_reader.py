@@ -20,7 +20,7 @@ from pathlib import Path
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedInput
 
-from ..diagnostics import SOURCES, Span, did_you_mean, fail
+from ..diagnostics import SOURCES, Span, did_you_mean, fail, warning
 from .files import read_file_bytes
 from .scene import (
     IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
@@ -51,19 +51,23 @@ def parse_vrml(text: str, filename: str = "<memory>") -> Scene:
     try:
         with _LOCK:
             _BUILDER.file = filename
+            _BUILDER.warnings = warnings = []
             items = _parser().parse(text)
     except UnexpectedInput as exc:
         raise syntax_error(exc, text, filename, encoding, _parser()) from None
     except RecursionError:
         raise fail("the file nests nodes too deeply to read", Span(filename, 1, 1)) from None
-    scene = Scene(encoding, filename=filename, header=header, version=version)
+    scene = Scene(encoding, filename=filename, header=header, version=version, warnings=warnings)
     for item in items:
         if type(item) is tuple:
             _header_statement(scene, item)
+        elif encoding == "vrml97" and isinstance(item, Import):
+            # castle's and X_ITE's readers warn and go on: the statement means nothing in VRML97
+            scene.warnings.append(warning(f"{item.keyword} is an X3D statement, not VRML97: ignored",
+                                          item.span))
         else:
-            if encoding == "vrml97" and isinstance(item, Import):
-                raise fail(f"{item.keyword} is an X3D statement, not allowed in a VRML97 file", item.span)
             scene.statements.append(item)
+    scene.warnings.sort(key=lambda d: (d.span.line, d.span.column) if d.span else (0, 0))
     try:
         return resolve_uses(scene)
     except RecursionError:
@@ -78,7 +82,9 @@ def load_vrml(path: str | Path, *, inline: bool = False) -> Scene:
     if inline:
         from .inline import resolve_inlines  # inline.py loads files through this module
 
-        scene = resolve_inlines(scene, path.parent)
+        resolved = resolve_inlines(scene, path.parent)
+        resolved.warnings[:0] = scene.warnings
+        return resolved
     return scene
 
 
@@ -130,7 +136,8 @@ def _read_header(text: str, filename: str) -> tuple[str, str, str | None]:
 def _header_statement(scene: Scene, item: tuple) -> None:
     keyword, value, span = item
     if scene.encoding == "vrml97":
-        raise fail(f"{keyword} is an X3D statement, not allowed in a VRML97 file", span)
+        scene.warnings.append(warning(f"{keyword} is an X3D statement, not VRML97: ignored", span))
+        return
     if keyword == "PROFILE":
         scene.profile = value
     elif keyword == "COMPONENT":
@@ -203,6 +210,7 @@ class _Builder(Transformer):
     """Parser callbacks: each grammar rule's children straight into scene objects."""
 
     file = "<memory>"
+    warnings: list = []  # the parse in progress's warnings (parse_vrml sets a fresh list)
 
     def start(self, *items):
         return list(items)
@@ -215,9 +223,11 @@ class _Builder(Transformer):
             if kind is tuple:
                 name, value = item
                 key = str(name)
-                if key in fields:
-                    raise fail(f"field '{key}' given twice in this {node.type}",
-                               _span(self.file, name, name))
+                if key in fields:  # browsers take the last value; say so, and where
+                    self.warnings.append(warning(
+                        f"field '{key}' given twice in this {node.type}: the second value is used",
+                        _span(self.file, name, name)))
+                    del fields[key]
                 fields[key] = value
             elif kind is FieldDecl:
                 node.interface.append(item)
@@ -338,8 +348,10 @@ def _parser() -> Lark:
 class _Scope:
     """One DEF name space: the file, or one PROTO body."""
 
-    def __init__(self, in_proto: bool = False) -> None:
+    def __init__(self, in_proto: bool = False, proto: str | None = None, outer: "_Scope | None" = None) -> None:
         self.in_proto = in_proto  # IS is only meaningful inside a PROTO body
+        self.proto = proto  # the PROTO whose body this is (None: the file)
+        self.outer = outer  # the scope the PROTO is declared in: its names are NOT visible here
         self.defs: dict[str, Node] = {}
         self.open: set[str] = set()  # DEF names of the nodes being walked (a USE of one is a cycle)
 
@@ -363,7 +375,7 @@ class _Linker:
                 self.use(st, scope)
             elif kind is Proto:
                 protos[st.name] = {d.name: d.type for d in st.interface}
-                body_scope = _Scope(in_proto=True)
+                body_scope = _Scope(in_proto=True, proto=st.name, outer=scope)
                 self.decls(st.interface, body_scope, protos)
                 self.statements(st.body, body_scope, dict(protos))
             elif kind is ExternProto:
@@ -416,8 +428,25 @@ class _Linker:
             return
         if use.name in scope.open:
             raise fail(f"USE '{use.name}' inside the node it names would make a cycle", use.span)
+        if scope.proto is not None:
+            raise self._unknown_in_proto(use, scope)
         later = next((n for n in self.scene.nodes() if n.def_name == use.name), None)
         if later is not None and later.span is not None:
             raise fail(f"USE '{use.name}' comes before its DEF (line {later.span.line})", use.span)
         raise fail(f"USE of unknown node name '{use.name}'{did_you_mean(use.name, scope.defs)}",
                    use.span)
+
+    def _unknown_in_proto(self, use: Use, scope: _Scope):
+        """A failed USE in a PROTO body: the body is its own DEF/USE name space (VRML97 and X3D alike)."""
+        outside = scope.outer
+        while outside is not None and use.name not in outside.defs:
+            outside = outside.outer
+        where = f"in the body of PROTO '{scope.proto}'"
+        if outside is not None:
+            node = outside.defs[use.name]
+            line = f" (line {node.span.line})" if node.span is not None else ""
+            return fail(f"USE '{use.name}' {where}: '{use.name}' is DEF'd outside it{line}, and a "
+                        "PROTO body has its own DEF/USE names", use.span,
+                        hint="DEF the node inside the PROTO body, or pass it in through an SFNode field")
+        return fail(f"USE of unknown node name '{use.name}' {where} (its own DEF/USE name space)"
+                    f"{did_you_mean(use.name, scope.defs)}", use.span)

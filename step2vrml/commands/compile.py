@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     clips = _clip_sources(scripts, args)
     scene, humanoids = load_standalone_avatar(avatar)
     humanoid = humanoids[0]
-    notes: list[Diagnostic] = []
+    notes: list[Diagnostic] = list(scene.warnings)  # what the avatar reader read past
     if len(humanoids) > 1:
         notes.append(warning(f"the avatar has {len(humanoids)} humanoids; animating the first, "
                              f"'{humanoid.name}'"))

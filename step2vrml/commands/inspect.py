@@ -35,8 +35,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..avatar.loader import load_avatar, resolve_avatar  # noqa: PLC0415 - readers load lazily
 
+    from ..cli import print_diagnostics  # noqa: PLC0415
+
     path = resolve_avatar(args.avatar)
-    _scene, humanoids = load_avatar(str(path))
+    scene, humanoids = load_avatar(str(path))
+    print_diagnostics(scene.warnings)  # what the reader read past, on stderr
     if args.json:
         data = {"file": str(path), "humanoids": [describe(h) for h in humanoids]}
         print(json.dumps(data, indent=2, ensure_ascii=False))
