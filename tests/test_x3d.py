@@ -333,6 +333,7 @@ ERROR_CASES = {
     "unclosed_tag.x3d": ("Opening and ending tag mismatch", 6, None),
     "bad_attribute_quote.x3d": ("malformed X3D XML", 5, None),
     "bad_number.x3d": ("invalid SFVec3f value of 'translation': 'one' is not a number", 5, 26),
+    "bad_nan.x3d": ("invalid SFVec3f value of 'center': 'NaN' is not a finite number in the double range", 5, 66),
     "bad_bool.x3d": ("invalid SFBool value of 'loop'", 4, 29),
     "unknown_use.x3d": ("USE of unknown node name 'BalShape'; did you mean 'BallShape'?", 6, 7),
     "not_x3d_root.x3d": ("the root element is <html>", 2, 1),
