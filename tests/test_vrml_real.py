@@ -1,4 +1,4 @@
-"""Small real-world-shaped VRML97 / ClassicVRML files (tests/cases/vrml-real) read as the browsers read them: golden findings per file.
+"""Small real-world-shaped VRML97 / ClassicVRML (and X3D XML) files (tests/cases/vrml-real) read as the browsers read them: golden findings per file.
 
 Each file is written from the VRML97 / X3D specifications to cover one
 corner: PROTO/EXTERNPROTO, Script and ROUTE, IMPORT/EXPORT, Inline, DEF/USE,
@@ -17,18 +17,18 @@ from pathlib import Path
 import pytest
 
 from conftest import ROOT
-from step2vrml.avatar.vrml_reader import load_vrml
+from step2vrml.avatar.loader import load_scene
 from step2vrml.avatar.vrml_writer import write_vrml
 from step2vrml.diagnostics import StepError, format_diagnostic
 
 CASES = ROOT / "tests" / "cases" / "vrml-real"
-FILES = sorted(p for p in CASES.iterdir() if p.suffix in (".wrl", ".x3dv"))
+FILES = sorted(p for p in CASES.iterdir() if p.suffix in (".wrl", ".x3dv", ".x3d"))
 UPDATE = os.environ.get("STEP2VRML_UPDATE_GOLDEN") == "1"
 
 
 def _read(path: Path) -> tuple[str, object]:
     try:
-        scene = load_vrml(path.relative_to(ROOT))
+        scene = load_scene(path.relative_to(ROOT))
     except StepError as err:
         return "\n".join(format_diagnostic(d) for d in err.diagnostics) + "\n", None
     return "".join(format_diagnostic(w) + "\n" for w in scene.warnings) or "ok\n", scene
@@ -44,7 +44,7 @@ def test_case_reads_as_its_golden_says(path: Path, monkeypatch):
         return
     expected = golden.read_text(encoding="utf-8")
     assert got == expected, "".join(difflib.unified_diff(expected.splitlines(True), got.splitlines(True)))
-    if scene is not None:  # what was read writes back and reads the same (warnings fixed up)
+    if scene is not None and path.suffix != ".x3d":  # read, written, read again: the same, no warnings
         again = load_vrml_text(write_vrml(scene), path.suffix)
         assert again == scene and again.warnings == []
 

@@ -158,6 +158,7 @@ class _Reader:
         self.lines = text.splitlines()
         self.spans: dict = {}  # element -> Span of its start tag
         self.scopes: list[dict[str, Node]] = [{}]
+        self.scope_protos: list[str] = []  # the ProtoDeclare of each scope after the document's
         self.protos: dict[str, dict[str, FieldDecl]] = {}
 
     # ------------------------------------------------------------------ positions
@@ -277,10 +278,12 @@ class _Reader:
                 self.protos[name] = {d.name: d for d in interface}
             elif kind == "ProtoBody":
                 self.scopes.append({})
+                self.scope_protos.append(name)
                 try:
                     body = self.statements(child)
                 finally:
                     self.scopes.pop()
+                    self.scope_protos.pop()
         self.protos.setdefault(name, {})
         return Proto(name, interface, body, span=span)
 
@@ -351,8 +354,20 @@ class _Reader:
         name = el.get("USE")
         target = self.scopes[-1].get(name)
         if target is None:
-            raise fail(f"USE of unknown node name '{name}'{did_you_mean(name, self.scopes[-1])}", span)
+            raise self.unknown_use(name, span)
         return Use(name, span=span, node=target)
+
+    def unknown_use(self, name: str, span: Span) -> StepError:
+        """A failed USE; inside a ProtoBody, which is its own DEF/USE name space, the message says so."""
+        if not self.scope_protos:
+            return fail(f"USE of unknown node name '{name}'{did_you_mean(name, self.scopes[-1])}", span)
+        where = f"in the ProtoBody of '{self.scope_protos[-1]}'"
+        if any(name in scope for scope in self.scopes[:-1]):
+            return fail(f"USE '{name}' {where}: '{name}' is DEF'd outside it, and a ProtoBody has its "
+                        "own DEF/USE names", span,
+                        hint="DEF the node inside the ProtoBody, or pass it in through an SFNode field")
+        return fail(f"USE of unknown node name '{name}' {where} (its own DEF/USE name space)"
+                    f"{did_you_mean(name, self.scopes[-1])}", span)
 
     def field_type_of(self, node: Node, name: str) -> str | None:
         decl = self.protos.get(node.type, {}).get(name)
