@@ -279,7 +279,9 @@ def test_parse_value(ftype, text, items):
 
 
 @pytest.mark.parametrize("ftype, text", [("SFVec3f", "0 x 0"), ("SFBool", "yes"), ("MFInt32", "1 2.5"),
-                                         ("SFFloat", "1.2.3")])
+                                         ("SFFloat", "1.2.3"), ("SFVec3f", "0 inf 0"), ("MFFloat", "NaN"),
+                                         ("SFFloat", "-Infinity"), ("SFFloat", "1e999"),
+                                         ("SFFloat", "1" * 310), ("SFInt32", "inf")])
 def test_parse_value_rejects_bad_tokens(ftype, text):
     with pytest.raises(StepError) as info:
         parse_value(ftype, text)
@@ -331,6 +333,7 @@ ERROR_CASES = {
     "unclosed_tag.x3d": ("Opening and ending tag mismatch", 6, None),
     "bad_attribute_quote.x3d": ("malformed X3D XML", 5, None),
     "bad_number.x3d": ("invalid SFVec3f value of 'translation': 'one' is not a number", 5, 26),
+    "bad_nan.x3d": ("invalid SFVec3f value of 'center': 'NaN' is not a finite number in the double range", 5, 66),
     "bad_bool.x3d": ("invalid SFBool value of 'loop'", 4, 29),
     "unknown_use.x3d": ("USE of unknown node name 'BalShape'; did you mean 'BallShape'?", 6, 7),
     "not_x3d_root.x3d": ("the root element is <html>", 2, 1),

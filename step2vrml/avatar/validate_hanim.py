@@ -311,14 +311,23 @@ def _check_placement(body: Body, out: Findings) -> None:
 
 
 def check_def_names(body: Body, humanoids: int, out: Findings) -> None:
-    """DEF = common prefix + name for joints, segments and sites; the prefix is hanim_ with one humanoid."""
+    """DEF = common prefix + name for joints, segments and sites; the prefix is the one most joints use."""
     named = [p for p in body.parts if p.kind in LIST_FIELDS and p.name]
     prefixes = Counter(p.node.def_name[: -len(p.name)] for p in named
                        if p.node.def_name and p.node.def_name.endswith(p.name) and p.kind == "joint")
-    if humanoids == 1 or not prefixes:
-        body.prefix = "hanim_" if humanoids == 1 else f"{body.name}_"
-    else:
+    # ISO/IEC 19774-1:2019 (H-Anim 2.0) Annex C, HAnimHumanoid: the humanoid's name "shall also be
+    # used as the DEF name ... with a distinguishing prefix in front of it. That prefix can be
+    # anything." The parts follow the same pattern, so the prefix is the one most joints share,
+    # whatever it is (Toddler_ as well as hanim_); parts that stray from it are the errors.
+    # H-Anim 1.1's examples and tools use hanim_, so a 1.1 humanoid with another one gets a warning.
+    if prefixes:
         body.prefix = max(prefixes.items(), key=lambda kv: kv[1])[0]  # ties: the first one met
+    else:
+        body.prefix = "hanim_" if humanoids == 1 else f"{body.name}_"
+    if humanoids == 1 and body.flavour == "1.1" and body.prefix != "hanim_":
+        out.warning(f"humanoid '{body.name}' uses the DEF prefix '{body.prefix}' for its joints; "
+                    "H-Anim 1.1 humanoids use 'hanim_' (H-Anim 2.0 allows any consistent prefix)",
+                    body.node.span)
     for part in named:
         expected = body.prefix + part.name
         if part.node.def_name == expected:
@@ -433,18 +442,26 @@ def expected_parent(name: str, flavour: str) -> str | None:
     return in_flavour(parent, flavour) if parent else None
 
 
+# The chain is checked in the 2.0 hierarchy whatever the humanoid's flavour: it refines 1.1's
+# (each 1.1 parent link is a 2.0 chain through 2.0-only joints such as l_midcarpal_1; a test
+# checks it), so a 1.1 humanoid converted from a 2.0 model, carrying those joints, passes as
+# its 2.0 original does, and a plain 1.1 humanoid gets the same verdicts as under 1.1's table.
+_CHAIN_FLAVOUR = "2.0"
+
+
 def _check_chain(body: Body, out: Findings) -> None:
     """Each standard joint's nearest standard ancestor is its nearest standard ancestor present."""
-    joints = [(p, in_flavour(p.name, body.flavour)) for p in body.of_kind("joint")]
+    flavour = _CHAIN_FLAVOUR
+    joints = [(p, in_flavour(p.name, flavour)) for p in body.of_kind("joint")]
     written = {std: p.name for p, std in reversed(joints) if std}  # flavour spelling -> the file's name
     present = set(written)
     for part, std in joints:
         if std is None:
             continue  # x_ and non-standard joints may sit anywhere
-        actual = _standard_ancestor(part, body.flavour)
-        expected = expected_parent(std, body.flavour)
+        actual = _standard_ancestor(part, flavour)
+        expected = expected_parent(std, flavour)
         while expected is not None and expected not in present:
-            expected = expected_parent(expected, body.flavour)
+            expected = expected_parent(expected, flavour)
         if actual == expected:
             continue
         actual, expected = written.get(actual, actual), written.get(expected, expected)

@@ -13,7 +13,6 @@ parse is explained (found, expected, open bracket) by vrml_errors.py.
 
 from __future__ import annotations
 
-import math
 import re
 import threading
 from pathlib import Path
@@ -21,7 +20,7 @@ from pathlib import Path
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedInput
 
-from ..diagnostics import SOURCES, Span, did_you_mean, fail
+from ..diagnostics import SOURCES, Span, did_you_mean, fail, warning
 from .files import read_file_bytes
 from .scene import (
     IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
@@ -52,19 +51,23 @@ def parse_vrml(text: str, filename: str = "<memory>") -> Scene:
     try:
         with _LOCK:
             _BUILDER.file = filename
+            _BUILDER.warnings = warnings = []
             items = _parser().parse(text)
     except UnexpectedInput as exc:
         raise syntax_error(exc, text, filename, encoding, _parser()) from None
     except RecursionError:
         raise fail("the file nests nodes too deeply to read", Span(filename, 1, 1)) from None
-    scene = Scene(encoding, filename=filename, header=header, version=version)
+    scene = Scene(encoding, filename=filename, header=header, version=version, warnings=warnings)
     for item in items:
         if type(item) is tuple:
             _header_statement(scene, item)
+        elif encoding == "vrml97" and isinstance(item, Import):
+            # castle's and X_ITE's readers warn and go on: the statement means nothing in VRML97
+            scene.warnings.append(warning(f"{item.keyword} is an X3D statement, not VRML97: ignored",
+                                          item.span))
         else:
-            if encoding == "vrml97" and isinstance(item, Import):
-                raise fail(f"{item.keyword} is an X3D statement, not allowed in a VRML97 file", item.span)
             scene.statements.append(item)
+    scene.warnings.sort(key=lambda d: (d.span.line, d.span.column) if d.span else (0, 0))
     try:
         return resolve_uses(scene)
     except RecursionError:
@@ -79,7 +82,9 @@ def load_vrml(path: str | Path, *, inline: bool = False) -> Scene:
     if inline:
         from .inline import resolve_inlines  # inline.py loads files through this module
 
-        scene = resolve_inlines(scene, path.parent)
+        resolved = resolve_inlines(scene, path.parent)
+        resolved.warnings[:0] = scene.warnings
+        return resolved
     return scene
 
 
@@ -131,7 +136,8 @@ def _read_header(text: str, filename: str) -> tuple[str, str, str | None]:
 def _header_statement(scene: Scene, item: tuple) -> None:
     keyword, value, span = item
     if scene.encoding == "vrml97":
-        raise fail(f"{keyword} is an X3D statement, not allowed in a VRML97 file", span)
+        scene.warnings.append(warning(f"{keyword} is an X3D statement, not VRML97: ignored", span))
+        return
     if keyword == "PROFILE":
         scene.profile = value
     elif keyword == "COMPONENT":
@@ -142,19 +148,49 @@ def _header_statement(scene: Scene, item: tuple) -> None:
 
 # ---------------------------------------------------------------- numbers and strings
 
+_CHUNK = 1 << 16  # characters of a number run converted at a time
+
+
 def numbers(run: str) -> list[int | float]:
-    """'0 1.5, -2 0x1F' -> [0, 1.5, -2, 31]: ints stay ints, hex is read as int."""
+    """'0 1.5, -2 0x1F' -> [0, 1.5, -2, 31]: ints stay ints, hex is read as int.
+
+    A long run (a coordinate array of megabytes is one token) is converted in
+    slices cut at a separator, so the temporary list of number strings stays
+    small: the floats are all that is kept.
+    """
+    if len(run) <= _CHUNK:
+        return _convert(run)
+    out: list[int | float] = []
+    start = 0
+    while start < len(run):
+        end = start + _CHUNK
+        if end < len(run):
+            end = max(run.rfind(" ", start, end), run.rfind(",", start, end),
+                      run.rfind("\n", start, end), run.rfind("\t", start, end))
+            if end <= start:  # no separator in the slice: one enormous number
+                end = len(run)
+        out += _convert(run[start:end])
+        start = end
+    return out
+
+
+def _convert(run: str) -> list[int | float]:
     parts = run.replace(",", " ").split() if "," in run else run.split()
     if "x" in run or "X" in run:
         values = [int(p, 16) if "x" in p or "X" in p else float(p) if "." in p or "e" in p or "E" in p
                   else int(p) for p in parts]
     elif "." not in run and "e" not in run and "E" not in run:
-        return list(map(int, parts))
+        values = list(map(int, parts))
     else:
         values = [float(p) if "." in p or "e" in p or "E" in p else int(p) for p in parts]
-    if ("e" in run or "E" in run) and any(map(math.isinf, values)):
+    # 1e999 reads as inf, and a 310-digit integer overflows every later float(): neither is a number
+    # a player can use. max/min run in C; both bounds hold for ints and floats alike.
+    if values and (max(values) > _FLOAT_MAX or min(values) < -_FLOAT_MAX):
         raise ValueError("number out of range")
     return values
+
+
+_FLOAT_MAX = 1.7976931348623157e308
 
 
 def unescape(token: str) -> str:
@@ -174,6 +210,7 @@ class _Builder(Transformer):
     """Parser callbacks: each grammar rule's children straight into scene objects."""
 
     file = "<memory>"
+    warnings: list = []  # the parse in progress's warnings (parse_vrml sets a fresh list)
 
     def start(self, *items):
         return list(items)
@@ -186,9 +223,11 @@ class _Builder(Transformer):
             if kind is tuple:
                 name, value = item
                 key = str(name)
-                if key in fields:
-                    raise fail(f"field '{key}' given twice in this {node.type}",
-                               _span(self.file, name, name))
+                if key in fields:  # browsers take the last value; say so, and where
+                    self.warnings.append(warning(
+                        f"field '{key}' given twice in this {node.type}: the second value is used",
+                        _span(self.file, name, name)))
+                    del fields[key]
                 fields[key] = value
             elif kind is FieldDecl:
                 node.interface.append(item)
@@ -309,8 +348,10 @@ def _parser() -> Lark:
 class _Scope:
     """One DEF name space: the file, or one PROTO body."""
 
-    def __init__(self, in_proto: bool = False) -> None:
+    def __init__(self, in_proto: bool = False, proto: str | None = None, outer: "_Scope | None" = None) -> None:
         self.in_proto = in_proto  # IS is only meaningful inside a PROTO body
+        self.proto = proto  # the PROTO whose body this is (None: the file)
+        self.outer = outer  # the scope the PROTO is declared in: its names are NOT visible here
         self.defs: dict[str, Node] = {}
         self.open: set[str] = set()  # DEF names of the nodes being walked (a USE of one is a cycle)
 
@@ -334,7 +375,7 @@ class _Linker:
                 self.use(st, scope)
             elif kind is Proto:
                 protos[st.name] = {d.name: d.type for d in st.interface}
-                body_scope = _Scope(in_proto=True)
+                body_scope = _Scope(in_proto=True, proto=st.name, outer=scope)
                 self.decls(st.interface, body_scope, protos)
                 self.statements(st.body, body_scope, dict(protos))
             elif kind is ExternProto:
@@ -387,8 +428,25 @@ class _Linker:
             return
         if use.name in scope.open:
             raise fail(f"USE '{use.name}' inside the node it names would make a cycle", use.span)
+        if scope.proto is not None:
+            raise self._unknown_in_proto(use, scope)
         later = next((n for n in self.scene.nodes() if n.def_name == use.name), None)
         if later is not None and later.span is not None:
             raise fail(f"USE '{use.name}' comes before its DEF (line {later.span.line})", use.span)
         raise fail(f"USE of unknown node name '{use.name}'{did_you_mean(use.name, scope.defs)}",
                    use.span)
+
+    def _unknown_in_proto(self, use: Use, scope: _Scope):
+        """A failed USE in a PROTO body: the body is its own DEF/USE name space (VRML97 and X3D alike)."""
+        outside = scope.outer
+        while outside is not None and use.name not in outside.defs:
+            outside = outside.outer
+        where = f"in the body of PROTO '{scope.proto}'"
+        if outside is not None:
+            node = outside.defs[use.name]
+            line = f" (line {node.span.line})" if node.span is not None else ""
+            return fail(f"USE '{use.name}' {where}: '{use.name}' is DEF'd outside it{line}, and a "
+                        "PROTO body has its own DEF/USE names", use.span,
+                        hint="DEF the node inside the PROTO body, or pass it in through an SFNode field")
+        return fail(f"USE of unknown node name '{use.name}' {where} (its own DEF/USE name space)"
+                    f"{did_you_mean(use.name, scope.defs)}", use.span)
