@@ -3,7 +3,8 @@
 The scene is written inline as `<x3d><Scene>...</Scene></x3d>` with explicit
 end tags (`<Box></Box>`: X3DOM's HTML parser breaks on self-closing tags),
 the humanoid as Transform/Group nodes with the avatar's DEF names
-(`x3dom_tree.py`), and every DEF'd element also carries `id` = its DEF name
+(`x3dom_tree.py`), only node types and fields X3DOM knows (`x3dom_safe.py`:
+the page is HTML, where an unknown element or an `on*` attribute is script), and every DEF'd element also carries `id` = its DEF name
 so page scripts (and the tests) find it with `document.getElementById`.
 `x3dom_scene_fragment` gives just that `<Scene>` element, for the gallery's
 own templates. The X3DOM script and style sheet are `x3dom.js`/`x3dom.css`
@@ -25,6 +26,7 @@ from ..motion.tracks import Animation
 from ..resources import data_dir
 from .assemble import assemble
 from .common import EmitOptions, clip_list
+from .x3dom_safe import filter_element
 
 SUFFIX = ".html"
 TEMPLATE = "x3dom_page.html.j2"
@@ -35,9 +37,10 @@ def x3dom_scene_fragment(scene: Scene, humanoid: Humanoid, animations: Animation
                          options: EmitOptions = EmitOptions(),
                          warnings: list[Diagnostic] | None = None) -> str:
     """The `<Scene>` element (avatar and animation) as X3DOM-ready XML text with end tags."""
-    out = assemble(scene, humanoid, clip_list(animations), options, "x3dom",
-                   [] if warnings is None else warnings)
+    warnings = [] if warnings is None else warnings
+    out = assemble(scene, humanoid, clip_list(animations), options, "x3dom", warnings)
     element = scene_element(out)
+    filter_element(element, warnings)
     for el in element.iter():
         name = el.get("DEF")
         if name:

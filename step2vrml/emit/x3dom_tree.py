@@ -13,7 +13,9 @@ DEF names (which is what the ROUTEs use):
 
 Not drawable in X3DOM and left out with a warning: an X3D skin (no
 skinning), HAnimDisplacer and HAnimMotion, Script nodes (X3DOM runs no
-Script), and instances of EXTERNPROTOs.
+Script), and instances of EXTERNPROTOs; then every node type and field
+X3DOM does not know (`x3dom_safe.py`: the page is HTML, so unknown
+elements and `on*` attributes would be script).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from .common import Names
 from .convert import SKIN_FIELDS, convert, set_access
 from .strip import remove_nodes
 from .tree import relink
+from .x3dom_safe import filter_scene
 
 _TRANSFORM_FIELDS = ("translation", "rotation", "scale", "scaleOrientation", "center",
                      "bboxCenter", "bboxSize", "children")
@@ -48,10 +51,11 @@ def to_x3dom(scene: Scene, names: Names, warnings: list[Diagnostic]) -> Scene:
     dropped = remove_nodes(scene, lambda n: n.type in _UNDRAWN or n.type in externs)
     dropped.pop("ROUTE", None)
     scene.statements = [st for st in scene.statements if not isinstance(st, ExternProto)]
+    _report(warnings, lost, dropped)
+    filter_scene(scene, warnings)  # the allow-list: only what X3DOM knows reaches an HTML page
     relink(scene)
     set_access(scene, X3D_ACCESS)
     scene.encoding = "x3d"
-    _report(warnings, lost, dropped)
     return scene
 
 
