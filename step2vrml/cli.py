@@ -26,6 +26,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+# Commands that read avatars, and so take --allow-path (avatar/inline.py confines urls).
+AVATAR_COMMANDS = frozenset({"compile", "inspect", "validate", "check", "gallery", "sign", "author"})
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's usage errors: one line, exit 2
         self.print_usage(sys.stderr)
@@ -54,6 +58,10 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
         if name in wanted:
             mod = importlib.import_module(qualified)
             mod.add_arguments(sub)
+            if name in AVATAR_COMMANDS:
+                sub.add_argument("--allow-path", action="append", default=[], metavar="DIR",
+                                 help="let the avatar's Inline, texture, Script and EXTERNPROTO urls name files "
+                                      "under DIR too (default: only inside the avatar's own folder); repeatable")
             sub.set_defaults(run=mod.run)
     return parser
 
@@ -82,7 +90,10 @@ def main(argv: list[str] | None = None) -> int:
         if not getattr(args, "run", None):
             parser.print_help(sys.stderr)
             return 2
-        return int(args.run(args) or 0)
+        from .avatar.inline import allowed_paths
+
+        with allowed_paths(getattr(args, "allow_path", None) or ()):
+            return int(args.run(args) or 0)
     except StepError as err:
         for diag in err.diagnostics:
             print(format_diagnostic(diag), file=sys.stderr)

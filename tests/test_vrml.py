@@ -367,17 +367,20 @@ def test_inline_import_export_become_def_names():
     assert scene.routes()[-1] == Route("Thing", "children_changed", "hanim_root", "set_children")
 
 
-@pytest.mark.parametrize("case, words, line", [
-    ("inline_missing.wrl", "Inline file not found", 4),
-    ("cycle_a.wrl", "Inline cycle: cycle_a.wrl -> cycle_b.wrl -> cycle_a.wrl", 2),
-])
-def test_inline_errors_point_at_the_inline(case, words, line):
+def test_inline_cycle_is_an_error_at_the_inline():
     with pytest.raises(StepError) as info:
-        load_vrml(CASES / case, inline=True)
+        load_vrml(CASES / "cycle_a.wrl", inline=True)
     diag = info.value.diagnostics[0]
-    assert words in diag.message and diag.span.line == line
-    # the missing file's Inline is in the file itself; the cycle closes at cycle_b's Inline
-    assert Path(diag.span.file).name == ("inline_missing.wrl" if "missing" in case else "cycle_b.wrl")
+    assert "Inline cycle: cycle_a.wrl -> cycle_b.wrl -> cycle_a.wrl" in diag.message and diag.span.line == 2
+    assert Path(diag.span.file).name == "cycle_b.wrl"  # the cycle closes at cycle_b's Inline
+
+
+def test_missing_inline_is_a_located_warning():
+    scene = load_vrml(CASES / "inline_missing.wrl", inline=True)  # X3D browsers skip it and go on
+    (note,) = scene.notes
+    assert note.severity == "warning" and note.span.line == 4 and Path(note.span.file).name == "inline_missing.wrl"
+    assert "'no_such_file.wrl' (no such file)" in note.message and "remote, not fetched" in note.message
+    assert [n.type for n in scene.nodes()] == ["Group", "Group"]
 
 
 def test_error_inside_an_inlined_file_says_who_inlined_it(tmp_path):

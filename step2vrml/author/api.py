@@ -213,5 +213,8 @@ def page_context(default_avatar: str) -> dict:
     avatars = shipped_names()
     if default_avatar not in avatars:
         avatars.append(default_avatar)  # a path given with -a
+    from ..emit.x3dom_safe import allow_list  # noqa: PLC0415
+
     return {"avatars": avatars, "default_avatar": default_avatar, "directions": direction_names(),
+            "x3dom_allow_list": allow_list(),
             "speeds": ["fast", "very_fast", "intermedium", "slow", "very_slow"]}

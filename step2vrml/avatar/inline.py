@@ -9,39 +9,100 @@ become the Group's children. Its PROTO, EXTERNPROTO and ROUTE statements go
 into the Group's body (`Node.inner`), where they stay in scope for its
 nodes. DEF names of the inlined file that collide with names already in the
 scene get the file's stem as a prefix (`l_thigh_Skin`), with USEs and
-ROUTEs following, so the merged file has one meaning. A missing file or an
-Inline cycle is a StepError at the Inline.
+ROUTEs following, so the merged file has one meaning. The relative urls of
+an inlined file (textures, Scripts, EXTERNPROTOs, Anchors) are rewritten to
+stay right from the top file's folder.
+
+Urls are confined (`resolve_url`): a file is read only when it lies, after
+resolving symlinks, inside the avatar's folder or a folder given with
+`--allow-path` (`allowed_paths`). A refused, remote or missing Inline, or
+one naming a file that is not VRML or X3D, is a located warning (X3D
+browsers skip it too), kept in `Scene.notes`, and the Inline becomes an empty
+Group; no diagnostic quotes a file that is not a scene file. Each file is
+read and parsed once per load; the merged scene may hold at most
+MAX_INLINED_NODES nodes (a chain of files that each inline the next twice
+doubles at every level). An Inline cycle or the bound is a StepError at the
+Inline.
 """
 
 from __future__ import annotations
 
+import contextvars
+import copy
+import os
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
-from urllib.parse import unquote, urlparse
+from typing import Iterable, Iterator
+from urllib.parse import quote, unquote, urlparse
 
-from ..diagnostics import StepError, fail
+from ..diagnostics import Diagnostic, Span, StepError, fail, warning
+from .files import read_file_bytes
 from .scene import (
     IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
 )
-from .vrml_reader import load_vrml, resolve_uses
+from .vrml_reader import parse_vrml, resolve_uses
+
+MAX_INLINED_NODES = 200_000  # nodes the Inlines of one avatar may add, all files together
+# Folders besides the avatar's own that urls may name (--allow-path); resolved paths.
+_ALLOWED: contextvars.ContextVar[tuple[Path, ...]] = contextvars.ContextVar("allowed_paths", default=())
+_URL_FIELDS = ("url", "backUrl", "bottomUrl", "frontUrl", "leftUrl", "rightUrl", "topUrl")
 
 
-def resolve_inlines(scene: Scene, base_dir: Path) -> Scene:
-    """A new scene with each Inline (nested ones too) replaced by a Group of the file's nodes."""
+@contextmanager
+def allowed_paths(folders: Iterable[str | Path]) -> Iterator[tuple[Path, ...]]:
+    """Within the block, avatar urls may also name files under `folders` (the --allow-path option)."""
+    roots = tuple(Path(f).resolve() for f in folders)
+    token = _ALLOWED.set(_ALLOWED.get() + roots)
+    try:
+        yield roots
+    finally:
+        _ALLOWED.reset(token)
+
+
+def roots_for(avatar_dir: Path) -> tuple[Path, ...]:
+    """The folders an avatar in `avatar_dir` may read from: its own and the allowed ones."""
+    return (Path(avatar_dir).resolve(),) + _ALLOWED.get()
+
+
+def resolve_url(url: str, base: Path, roots: tuple[Path, ...]) -> tuple[Path | None, str]:
+    """(the local file `url` names, "") or (None, why not): "remote", "outside" or "missing"."""
+    path = _local_path(url, base)
+    if path is None:
+        return None, "remote"
+    try:
+        real = path.resolve()
+    except (OSError, RuntimeError):  # a symlink loop
+        return None, "missing"
+    if not any(real.is_relative_to(root) for root in roots):
+        return None, "outside"
+    if not real.is_file():
+        return None, "missing"
+    return real, ""
+
+
+def resolve_inlines(scene: Scene, base_dir: Path, roots: tuple[Path, ...] | None = None) -> Scene:
+    """A new scene with each Inline (nested ones too) replaced by a Group of the file's nodes; warnings in `.notes`."""
     own = Path(scene.filename)
     stack = (own.resolve(),) if own.is_file() else ()
-    inliner = _Inliner(_def_names(scene.statements))
+    inliner = _Inliner(_def_names(scene.statements), roots or roots_for(base_dir), Path(base_dir))
     statements = inliner.file_statements(scene.statements, Path(base_dir), stack)
     out = Scene(scene.encoding, statements, scene.filename, scene.header, scene.version,
                 scene.profile, list(scene.components), list(scene.meta))
+    out.notes = list(getattr(scene, "notes", [])) + inliner.notes
     return resolve_uses(out)
 
 
 class _Inliner:
-    def __init__(self, taken: set[str]) -> None:
+    def __init__(self, taken: set[str], roots: tuple[Path, ...], top: Path) -> None:
         self.taken = taken  # DEF names in the merged scene so far
         # DEF name of an inlined Group -> {name its file EXPORTs -> DEF name of the node}
         self.exports: dict[str, dict[str, str]] = {}
+        self.roots = roots
+        self.top = top  # the top file's folder: inlined relative urls are rewritten against it
+        self.files: dict[Path, Scene | None] = {}  # resolved path -> parsed file (None: not a scene file)
+        self.added = 0  # nodes the Inlines have added so far
+        self.notes: list[Diagnostic] = []
 
     def file_statements(self, stmts: list, base: Path, stack: tuple[Path, ...]) -> list:
         """A file's top-level statements with its Inlines resolved and its IMPORTs of them linked."""
@@ -107,24 +168,58 @@ class _Inliner:
         return value
 
     def inline(self, node: Node, base: Path, stack: tuple[Path, ...]) -> Node:
-        path = _find(node, base)
-        key = path.resolve()
-        if key in stack:
-            chain = " -> ".join(p.name for p in stack[stack.index(key):] + (key,))
-            raise fail(f"Inline cycle: {chain}", node.span)
-        child = _load(path, node)
-        self.rename(child, path.stem)
-        statements = self.file_statements(child.statements, path.parent, stack + (key,))
         group = Node("Group", def_name=node.def_name, span=node.span,
                      container_field=node.container_field)
         for box in ("bboxCenter", "bboxSize"):
             if box in node.fields:
                 group.fields[box] = self.value(node.fields[box], base, stack)
+        key = self.find(node, base)
+        if key is None:
+            return group
+        if key in stack:
+            chain = " -> ".join(p.name for p in stack[stack.index(key):] + (key,))
+            raise fail(f"Inline cycle: {chain}", node.span)
+        child = self.read(key, node)
+        if child is None:
+            return group
+        self.count(child, node)
+        self.rename(child, key.stem)
+        _rebase_urls(child.statements, key.parent, self.top)
+        statements = self.file_statements(child.statements, key.parent, stack + (key,))
         group.fields["children"] = NodeList([st for st in statements if type(st) in (Node, Use)])
         group.inner = [st for st in statements if type(st) in (Proto, ExternProto, Route)]
         if node.def_name:  # the including file's IMPORTs of this Inline become plain DEF names
             self.exports[node.def_name] = _exports(statements)
         return group
+
+    def find(self, node: Node, base: Path) -> Path | None:
+        """The first url of the Inline naming a readable file inside the allowed folders; else a warning."""
+        urls = node.get("url")
+        names = [u for u in urls.items if isinstance(u, str)] if isinstance(urls, Values) else []
+        tried = []
+        for url in names:
+            path, why = resolve_url(url, base, self.roots)
+            if path is not None:
+                return path
+            tried.append(f"'{url}' ({_WHY[why]})")
+        what = "; ".join(tried) if tried else "no url"
+        self.notes.append(warning(f"Inline skipped: {what}", node.span,
+                                  hint="only files inside the avatar's folder are read; "
+                                       "--allow-path DIR allows another folder"))
+        return None
+
+    def read(self, path: Path, node: Node) -> Scene | None:
+        """A private copy of the file's scene, parsed once per load; None (and a warning) if it is not a scene file."""
+        if path not in self.files:
+            self.files[path] = _load(path, node, self.notes)
+        scene = self.files[path]
+        return copy.deepcopy(scene) if scene is not None else None
+
+    def count(self, child: Scene, node: Node) -> None:
+        self.added += sum(1 for _ in _nodes_and_uses(child.statements))
+        if self.added > MAX_INLINED_NODES:
+            raise fail(f"the avatar's Inlines expand to more than {MAX_INLINED_NODES} nodes", node.span,
+                       hint="files that inline each other several times multiply; is this a real avatar?")
 
     def rename(self, child: Scene, stem: str) -> None:
         """Give the child's DEFs that collide with the scene's a '<stem>_' prefix; USEs and ROUTEs follow."""
@@ -159,22 +254,8 @@ class _Inliner:
         return name
 
 
-def _find(node: Node, base: Path) -> Path:
-    """The first url of the Inline that names an existing local file."""
-    urls = node.get("url")
-    names = [u for u in urls.items if isinstance(u, str)] if isinstance(urls, Values) else []
-    if not names:
-        raise fail("Inline without a url", node.span)
-    tried = []
-    for url in names:
-        path = _local_path(url, base)
-        if path is None:
-            tried.append(f"{url} (remote, not fetched)")
-            continue
-        if path.is_file():
-            return path
-        tried.append(str(path))
-    raise fail(f"Inline file not found: {'; '.join(tried)}", node.span)
+_WHY = {"remote": "remote, not fetched", "outside": "outside the avatar's folder, refused",
+        "missing": "no such file"}
 
 
 def _local_path(url: str, base: Path) -> Path | None:
@@ -189,12 +270,26 @@ def _local_path(url: str, base: Path) -> Path | None:
     return path if path.is_absolute() else base / path
 
 
-def _load(path: Path, node: Node) -> Scene:
+def looks_like_scene(data: bytes) -> bool:
+    """Does the (gunzipped) content start like VRML, ClassicVRML or XML?"""
+    start = data.lstrip(b"\xef\xbb\xbf \t\r\n")[:5]
+    return start.startswith((b"#VRML", b"#X3D", b"<"))
+
+
+def _load(path: Path, node: Node, notes: list[Diagnostic]) -> Scene | None:
     """The inlined file's scene; an error inside it also says which Inline asked for it."""
     try:
-        if path.suffix.lower() in (".x3d", ".xml"):
-            return _load_x3d(path, node)
-        return load_vrml(path)
+        data = read_file_bytes(path)
+        if not looks_like_scene(data):  # never quoted: it may be any file on the machine
+            notes.append(warning(f"Inline skipped: '{path.name}' is not a VRML or X3D file", node.span))
+            return None
+        if data.lstrip(b"\xef\xbb\xbf \t\r\n").startswith(b"<"):
+            return _load_x3d(data, path, node)
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise fail(f"'{path}' is not valid UTF-8 (at offset {exc.start})", Span(str(path), 1, 1)) from None
+        return parse_vrml(text, str(path))
     except StepError as err:
         where = f" (inlined at {node.span})" if node.span else ""
         first = err.diagnostics[0]
@@ -203,13 +298,110 @@ def _load(path: Path, node: Node) -> Scene:
         raise
 
 
-def _load_x3d(path: Path, node: Node) -> Scene:
+def _load_x3d(data: bytes, path: Path, node: Node) -> Scene:
     try:
-        from .x3d_reader import load_x3d  # the X3D XML reader, a separate module
+        from .x3d_reader import parse_x3d  # the X3D XML reader, a separate module
     except ImportError:
         raise fail(f"cannot inline the X3D XML file '{path}': no X3D reader available",
                    node.span) from None
-    return load_x3d(path)
+    return parse_x3d(data, str(path))
+
+
+def _rebase_urls(stmts: list, old: Path, new: Path) -> None:
+    """Rewrite the relative urls written in folder `old` (nodes, PROTO bodies, EXTERNPROTOs) to mean the same from `new`.
+
+    Inline urls stay: they are resolved against their own file's folder.
+    """
+    for item in _everything(stmts):
+        if type(item) is ExternProto:
+            item.urls = [rebase_url(u, old, new) for u in item.urls]
+        elif type(item) is Node and item.type != "Inline":
+            for name in _URL_FIELDS:
+                value = item.fields.get(name)
+                if type(value) is Values:
+                    value.items = [rebase_url(u, old, new) if isinstance(u, str) else u for u in value.items]
+
+
+def _everything(stmts: list):
+    """Every Node, Proto and ExternProto of the statements, PROTO bodies and node bodies included."""
+    for st in stmts:
+        kind = type(st)
+        if kind is Proto:
+            yield st
+            for d in st.interface:
+                yield from _value_nodes(d.default)
+            yield from _everything(st.body)
+        elif kind is ExternProto:
+            yield st
+        elif kind is Node:
+            yield from _value_nodes(st)
+
+
+def _value_nodes(value):
+    if type(value) is Node:
+        yield value
+        for d in value.interface:
+            yield from _value_nodes(d.default)
+        for v in value.fields.values():
+            yield from _value_nodes(v)
+        yield from _everything(value.inner)
+    elif type(value) is NodeList:
+        for n in value.nodes:
+            yield from _value_nodes(n)
+
+
+def relocate_urls(scene: Scene, avatar_dir: Path, out_dir: Path) -> list[Diagnostic]:
+    """Rewrite (in place) the scene's relative urls, written from `avatar_dir`, to resolve from `out_dir`.
+
+    This is what keeps nancy's `nancy.js` and an avatar's textures working
+    when the output is written somewhere else: urls are rewritten, nothing is
+    copied. A relative url naming a place outside the avatar's folder (and the
+    --allow-path folders) is dropped with a located warning; Anchor urls are
+    links to follow, not files to read, and are only rewritten.
+    """
+    roots, notes = roots_for(avatar_dir), []
+    same = Path(avatar_dir).resolve() == Path(out_dir).resolve()
+
+    def fix(urls: list, owner: str, span) -> list:
+        kept = []
+        for url in urls:
+            if not isinstance(url, str) or _is_absolute_url(url):
+                kept.append(url)
+                continue
+            target = (Path(avatar_dir) / unquote(url.strip().split("#", 1)[0])).resolve()
+            if owner != "Anchor" and not any(target.is_relative_to(r) for r in roots):
+                notes.append(warning(f"{owner} url '{url}' is outside the avatar's folder: left out", span,
+                                     hint="--allow-path DIR allows another folder"))
+                continue
+            kept.append(url if same else rebase_url(url, avatar_dir, out_dir))
+        return kept
+
+    for item in _everything(scene.statements):
+        if type(item) is ExternProto:
+            item.urls = fix(item.urls, "EXTERNPROTO", item.span)
+        elif type(item) is Node:
+            for name in _URL_FIELDS:
+                value = item.fields.get(name)
+                if type(value) is Values:
+                    value.items = fix(value.items, item.type, item.span)
+    return notes
+
+
+def _is_absolute_url(url: str) -> bool:
+    text = url.strip()
+    parsed = urlparse(text)
+    return bool(parsed.scheme and len(parsed.scheme) > 1) or bool(parsed.netloc) or text.startswith("#") or not text
+
+
+def rebase_url(url: str, old: Path, new: Path) -> str:
+    """A relative url written in folder `old`, as written in folder `new` (other urls unchanged)."""
+    text = url.strip()
+    if _is_absolute_url(text) or text.startswith("/"):
+        return url
+    path, sep, frag = text.partition("#")
+    target = Path(os.path.normpath(Path(old).resolve() / unquote(path)))
+    rel = os.path.relpath(target, Path(new).resolve())
+    return quote(Path(rel).as_posix()) + sep + frag
 
 
 def _exports(stmts: list) -> dict[str, str]:

@@ -45,7 +45,11 @@ def shipped_avatars() -> dict[str, Path]:
 
 
 def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
-    """Read an avatar (a file, or a shipped avatar's short name), resolve its Inlines, find its humanoids."""
+    """Read an avatar (a file, or a shipped avatar's short name), resolve its Inlines, find its humanoids.
+
+    Inlines are read only inside the avatar's folder and the `allowed_paths`
+    ones (inline.py); the Inlines skipped are warnings in `scene.notes`.
+    """
     path = resolve_avatar(path_or_name)
     scene = load_scene(path)
     if any(node.type == "Inline" for node in scene.nodes()):

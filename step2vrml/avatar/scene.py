@@ -192,6 +192,8 @@ class Scene:
     profile: str | None = None
     components: list[tuple[str, int]] = field(default_factory=list)
     meta: list[tuple[str, str]] = field(default_factory=list)
+    # Warnings from loading (Inlines skipped: avatar/inline.py); not part of the scene's meaning
+    notes: list = field(default_factory=list)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Scene):

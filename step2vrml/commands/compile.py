@@ -37,7 +37,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="avatar: a .wrl/.x3d/.x3dv file or a shipped avatar's short name")
     parser.add_argument("-a", "--avatar", dest="avatar_opt", metavar="NAME",
                         help="the avatar, instead of the positional AVATAR")
-    parser.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    parser.add_argument("-o", "--output", metavar="OUT",
+                        help="output file (default: stdout). The avatar's relative urls (textures, Script "
+                             "files such as nancy.js, EXTERNPROTOs) are rewritten to resolve from OUT's folder "
+                             "(the working folder for stdout); nothing is copied")
     parser.add_argument("--format", choices=FORMAT_NAMES,
                         help="output format (default: from -o's extension, else wrl)")
     parser.add_argument("--loop", action=argparse.BooleanOptionalAction, default=True,
@@ -85,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     clips = _clip_sources(scripts, args)
     scene, humanoids = load_standalone_avatar(avatar)
     humanoid = humanoids[0]
-    notes: list[Diagnostic] = []
+    notes: list[Diagnostic] = list(scene.notes) + relocate(scene, avatar, args.output)
     if len(humanoids) > 1:
         notes.append(warning(f"the avatar has {len(humanoids)} humanoids; animating the first, "
                              f"'{humanoid.name}'"))
@@ -154,6 +157,15 @@ def _entry_name(entry: str) -> str:
 def _clip_name(text: str) -> str:
     name = id_part(text)
     return f"c{name}" if name[0].isdigit() else name
+
+
+def relocate(scene, avatar: str, output: str | None) -> list[Diagnostic]:
+    """Rewrite the avatar's relative urls to resolve from the output's folder (the working folder for stdout)."""
+    from ..avatar.inline import relocate_urls
+    from ..avatar.loader import resolve_avatar
+
+    out_dir = Path(output).parent if output and output != "-" else Path.cwd()
+    return relocate_urls(scene, resolve_avatar(avatar).parent, out_dir)
 
 
 def load_standalone_avatar(avatar: str):

@@ -25,7 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("text", nargs="?", metavar="TEXT", help="Greek text to sign (not with --srt)")
     parser.add_argument("-a", "--avatar", default="default", metavar="AVATAR",
                         help="avatar: a shipped avatar's short name or a .wrl/.x3d/.x3dv file (default: default)")
-    parser.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    parser.add_argument("-o", "--output", metavar="OUT",
+                        help="output file (default: stdout); the avatar's relative urls are rewritten to "
+                             "resolve from OUT's folder (nothing is copied)")
     parser.add_argument("--format", choices=tuple(FORMATS), help="output format (default: from -o, else wrl)")
     parser.add_argument("--speed", type=float, default=1.0, metavar="X",
                         help="re-time the whole utterance: 2 signs twice as fast (default 1)")
@@ -42,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cli import print_diagnostics
     from ..output import write_output
     from ..sign import MAX_COMPRESSION, Lexicon, sign_cues, sign_text
-    from .compile import load_standalone_avatar
+    from .compile import load_standalone_avatar, relocate
 
     if (args.text is None) == (args.srt is None):
         raise fail("give either a TEXT to sign or --srt FILE (not both)")
@@ -61,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
                            max_compression=limit)
     else:
         result = sign_text(args.text, humanoids[0], speed=args.speed, lexicon=lexicon)
-    notes = list(result.animation.warnings)
+    notes = list(scene.notes) + relocate(scene, args.avatar, args.output) + list(result.animation.warnings)
     if len(humanoids) > 1:
         notes.append(warning(f"the avatar has {len(humanoids)} humanoids; signing with the first"))
     from ..emit import emit

@@ -38,6 +38,11 @@ def is_safe_url(url: str) -> bool:
     return m is None or m.group(1).lower() in _SAFE_SCHEMES
 
 
+def allow_list() -> dict[str, list[str]]:
+    """{element name: [attribute names]} for pages that build the scene with DOM calls (the author page)."""
+    return {tag: sorted(fields | COMMON | {"id"}) for tag, fields in FIELDS.items()}
+
+
 def filter_scene(scene: Scene, warnings: list[Diagnostic]) -> None:
     """Remove (in place) nodes X3DOM does not know, with their USEs and ROUTEs, fields it does not know, and unsafe urls."""
     lost: Counter = Counter()

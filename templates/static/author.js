@@ -3,7 +3,8 @@
    The avatar is an X3DOM scene from /api/avatar (at rest) or /api/compile
    (a tested script). A new scene replaces the whole <x3d> element (the old
    runtime is shut down first) and x3dom.reload() builds it. Joints are the
-   DEF'd Transforms (each has id = DEF); Apply sets a Transform's rotation
+   DEF'd Transforms (each has id = DEF); the scene is built with DOM calls from
+   the XML, allow-listed (importScene), never with innerHTML; Apply sets a Transform's rotation
    attribute. A named direction's rotation is computed on the server
    (/api/direction, motion.kinematics.local_rotation_for_direction), so the
    page and the compiler agree exactly. Playback works like the gallery's:
@@ -67,7 +68,7 @@
     fresh.setAttribute("showLog", "false");
     fresh.setAttribute("showStat", "false");
     fresh.setAttribute("showProgress", "false");
-    fresh.innerHTML = fragment;
+    importScene(fresh, fragment);
     if (old) { shutdown(old); old.parentNode.replaceChild(fresh, old); } else { $("stage").appendChild(fresh); }
     state.ready = false;
     state.sceneVersion += 1;
@@ -84,6 +85,28 @@
       if (timer) { $(timer).setAttribute("enabled", "false"); p.playing = true; }
       state.ready = true;
     });
+  }
+
+  // The scene arrives as X3D XML text. It is parsed as XML (no HTML parser, so no
+  // script), and only element and attribute names on the server's X3DOM
+  // allow-list are copied into the page; text, comments and on* never are.
+  var ALLOW = JSON.parse($("x3dom-allow-list").textContent);
+  function importScene(parent, fragment) {
+    var doc = new DOMParser().parseFromString(fragment, "application/xml");
+    var root = doc.documentElement;
+    if (!root || doc.getElementsByTagName("parsererror").length) return;
+    (function copy(src, dest) {
+      var names = Object.prototype.hasOwnProperty.call(ALLOW, src.localName) && !src.namespaceURI
+        ? ALLOW[src.localName] : null;
+      if (!names) return;
+      var el = document.createElement(src.localName);
+      for (var i = 0; i < src.attributes.length; i++) {
+        var a = src.attributes[i];
+        if (!a.namespaceURI && names.indexOf(a.name) >= 0 && !/^on/i.test(a.name)) el.setAttribute(a.name, a.value);
+      }
+      for (var c = src.firstElementChild; c; c = c.nextElementSibling) copy(c, el);
+      dest.appendChild(el);
+    })(root, parent);
   }
 
   function whenBuilt(version, then) {
@@ -309,15 +332,21 @@
     return m ? body.slice(m.index + 1) : body;
   }
 
-  function escapeHTML(s) { return s.replace(/&/g, "&amp;").replace(/</g, "&lt;").replace(/>/g, "&gt;"); }
   function highlight(diags) {
     var bad = {};
     diags.forEach(function (d) { if (d.in_script && d.line) bad[d.line] = bad[d.line] === "error" ? "error" : d.severity; });
-    var html = $("script").value.split("\n").map(function (l, i) {
-      var sev = bad[i + 1], text = escapeHTML(l) || " ";
-      return sev ? '<mark class="' + (sev === "error" ? "err" : "warn") + '">' + text + "</mark>" : text;
-    }).join("\n");
-    $("backdrop").innerHTML = html + "\n ";
+    var box = $("backdrop");
+    box.textContent = "";
+    $("script").value.split("\n").forEach(function (l, i) {  // text nodes, never markup: the script is the user's
+      var sev = bad[i + 1], text = document.createTextNode(l || " "), mark;
+      if (i) box.appendChild(document.createTextNode("\n"));
+      if (!sev) { box.appendChild(text); return; }
+      mark = document.createElement("mark");
+      mark.className = sev === "error" ? "err" : "warn";
+      mark.appendChild(text);
+      box.appendChild(mark);
+    });
+    box.appendChild(document.createTextNode("\n "));
     syncScroll();
   }
   function syncScroll() {
