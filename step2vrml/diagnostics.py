@@ -14,6 +14,7 @@ Only `StepError` may escape a stage: the CLI turns it into exit status 2.
 from __future__ import annotations
 
 import difflib
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Literal
@@ -75,12 +76,24 @@ def did_you_mean(name: str, candidates: Iterable[str]) -> str:
 
 @dataclass
 class SourceCache:
-    """Text of files already read, so a diagnostic can quote its source line."""
+    """Text of files already read, so a diagnostic can quote its source line.
 
-    texts: dict[str, str] = field(default_factory=dict)
+    Bounded: at most `max_bytes` characters are kept, the least recently used
+    file dropped first (a long-running server reads many files).
+    """
+
+    texts: OrderedDict[str, str] = field(default_factory=OrderedDict)
+    max_bytes: int = 64 * 1024 * 1024
+    _size: int = 0
 
     def add(self, filename: str, text: str) -> None:
+        old = self.texts.pop(filename, None)
+        self._size -= len(old) if old is not None else 0
         self.texts[filename] = text
+        self._size += len(text)
+        while self._size > self.max_bytes and len(self.texts) > 1:
+            _, dropped = self.texts.popitem(last=False)
+            self._size -= len(dropped)
 
     def line(self, filename: str, line: int) -> str | None:
         text = self.texts.get(filename)
@@ -89,7 +102,9 @@ class SourceCache:
                 text = Path(filename).read_text(encoding="utf-8", errors="replace")
             except OSError:
                 return None
-            self.texts[filename] = text
+            self.add(filename, text)
+        else:
+            self.texts.move_to_end(filename)
         lines = text.splitlines()
         if 1 <= line <= len(lines):
             return lines[line - 1]

@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 from urllib.parse import quote
 
 import pytest
@@ -22,9 +23,12 @@ from step2vrml.author.server import MAX_BODY, running
 from step2vrml.motion.directions import BASE_DIRECTIONS
 
 
+HOSTILE = Path(__file__).parent / "cases" / "hostile"
+
+
 @pytest.fixture(scope="module")
 def server():
-    with running() as srv:
+    with running(folders=[CORPUS, HOSTILE]) as srv:
         yield srv
 
 

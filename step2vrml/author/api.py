@@ -7,15 +7,15 @@ message`, the source line, a caret), never an exception. The script box is
 compiled as the file `script.step`: parsed, checked (every diagnostic at
 once), evaluated with the standard library under tight `Limits` (a runaway
 script is an error, not a hang) and emitted with the real emitters.
-Compiles run one at a time (`COMPILE_LOCK`): the evaluator is CPU-bound,
-and the process-wide source cache holds one `script.step`.
+Each compile runs in its own budgeted worker process (`worker.py`: killed at
+its CPU, memory or wall-clock budget), so a runaway script cannot stall the
+server, and the worker's source cache holds its one `script.step`.
 """
 
 from __future__ import annotations
 
 import math
 import re
-import threading
 import time
 from functools import lru_cache
 
@@ -37,7 +37,6 @@ FORMATS = {"x3dom": None, "wrl": "wrl", "x3d": "x3d", "x3dv": "x3dv"}  # request
 LIMITS = Limits(max_depth=1_000, max_steps=300_000, max_iterations=2_000,
                 max_duration_s=600.0, max_keys=200_000)
 MAX_SCRIPT_CHARS = 200_000
-COMPILE_LOCK = threading.Lock()
 _TIMER = re.compile(r"<TimeSensor DEF='(step2vrml_[A-Za-z0-9_]+_Timer)'")
 _TITLE = re.compile(r"^%\s*title:\s*(.+)$", re.MULTILINE)
 
@@ -137,16 +136,25 @@ def compile_request(cache: AvatarCache, payload: dict) -> dict:
                             f"(one of {', '.join(FORMATS)})"))
     if len(script) > MAX_SCRIPT_CHARS:
         return failure(fail(f"the script is {len(script)} characters; the page takes at most {MAX_SCRIPT_CHARS}"))
+    from . import worker
+
     started = time.perf_counter()
-    with COMPILE_LOCK:
-        try:
-            result = _compile(cache.get(key), script, fmt)
-        except StepError as err:
-            result = failure(err)
-        except RecursionError:  # the bounds normally stop a runaway first; never a traceback on the page
-            result = failure(fail("the script nests too deeply to compile", hint="the limit is Limits.max_depth"))
+    try:
+        result = worker.run(_compile_safely, cache.get(key), script, fmt, budget=cache.budget)
+    except StepError as err:
+        result = failure(err)
     result["compile_ms"] = round((time.perf_counter() - started) * 1000.0, 1)
     return result
+
+
+def _compile_safely(av: LoadedAvatar, script: str, fmt: str) -> dict:
+    """_compile in the worker process: its errors as the page's JSON (formatted where the sources are)."""
+    try:
+        return _compile(av, script, fmt)
+    except StepError as err:
+        return failure(err)
+    except RecursionError:  # the bounds normally stop a runaway first; never a traceback on the page
+        return failure(fail("the script nests too deeply to compile", hint="the limit is Limits.max_depth"))
 
 
 def _compile(av: LoadedAvatar, script: str, fmt: str) -> dict:

@@ -1,5 +1,10 @@
 """An avatar name (shipped, or a file path on the server) in; the loaded avatar, its joint menu and its X3DOM rest scene out.
 
+Only shipped avatars and files under the folders the server was started
+with (`--allow-path`, the folder of `-a FILE`) are read: a page (or another
+site's script) cannot make the server read /etc/passwd. Each load runs in a
+budgeted worker process (`worker.py`).
+
 The joint menu follows the original platform (thesis ch. 5): the 16 body
 joints of H-Anim LOA 1 (LOA 1 without HumanoidRoot), then the 30 finger
 joints (thumb1-3 and index/middle/ring/pinky 1-3 of each hand), then every
@@ -22,7 +27,7 @@ from .. import actions
 from ..avatar.loader import shipped_avatars
 from ..avatar.model import Humanoid, Joint
 from ..avatar.scene import Scene
-from ..diagnostics import Diagnostic, fail, warning
+from ..diagnostics import Diagnostic, did_you_mean, fail, warning
 from ..emit.common import id_part
 from ..emit.x3dom import x3dom_scene_fragment
 from ..motion.tracks import Animation
@@ -123,22 +128,62 @@ def load(key: str) -> LoadedAvatar:
     return LoadedAvatar(key, scene, humanoid, joint_menu(humanoid, fragment), fragment, viewpoints, notes)
 
 
+def load_confined(key: str, folders: tuple[Path, ...]) -> LoadedAvatar:
+    """`load`, with the avatar's urls allowed to reach the server's folders too."""
+    from ..avatar.inline import allowed_paths
+
+    shipped = shipped_avatars()
+    with allowed_paths(folders):
+        if key not in shipped:
+            return load(key)
+        loaded = load(str(shipped[key]))  # the shipped file, even if the working folder has a file so named
+    loaded.key = key
+    return loaded
+
+
 class AvatarCache:
     """Loaded avatars by key, least recently used dropped beyond CACHE_SIZE; a file is re-read when it changes."""
 
-    def __init__(self, size: int = CACHE_SIZE) -> None:
+    def __init__(self, size: int = CACHE_SIZE, folders=(), budget=None) -> None:
+        from .worker import Budget
+
         self._size = size
         self._items: OrderedDict[tuple[str, float | None], LoadedAvatar] = OrderedDict()
         self._lock = threading.Lock()
+        self.folders = tuple(Path(f).resolve() for f in folders)  # where avatar files may be read
+        self.budget = budget or Budget()
+
+    def allow(self, folder: Path) -> None:
+        self.folders += (Path(folder).resolve(),)
+
+    def check(self, key: str) -> None:
+        """A StepError unless `key` is a shipped avatar or a file under the allowed folders."""
+        if key in shipped_avatars() or not key.strip():
+            return
+        try:
+            real = Path(key).resolve()
+        except (OSError, RuntimeError, ValueError):
+            real = None
+        if real is None or not any(real.is_relative_to(f) for f in self.folders):
+            where = ", ".join(str(f) for f in self.folders) or "none"
+            names = ", ".join(shipped_avatars())
+            raise fail(f"avatar '{key}' is not one this server may read{did_you_mean(key, shipped_avatars())}",
+                       hint=f"shipped avatars: {names}; files under the folders given with --allow-path "
+                            f"or -a (now: {where})")
 
     def get(self, key: str) -> LoadedAvatar:
+        from . import worker
+
+        self.check(key)
         stamp = _stamp(key)
-        with self._lock:  # one load at a time: loading is CPU-bound, and two pages asking alike share it
+        with self._lock:
             cached = self._items.get((key, stamp))
             if cached is not None:
                 self._items.move_to_end((key, stamp))
                 return cached
-            loaded = load(key)
+        # Outside the lock: a slow (hostile) avatar must not hold up requests for the loaded ones.
+        loaded = worker.run(load_confined, key, self.folders, budget=self.budget)
+        with self._lock:
             self._items[(key, stamp)] = loaded
             while len(self._items) > self._size:
                 self._items.popitem(last=False)

@@ -9,7 +9,14 @@ web pages rather than against that user: while it listens on loopback,
 requests whose Host header is not a loopback name are refused (DNS
 rebinding); POST bodies must be JSON (a cross-site form cannot send that
 without a CORS preflight, which is never granted) of at most MAX_BODY
-bytes. Requests are not logged.
+bytes. A request whose Origin header names another site is refused (403),
+so no other web page can drive the API from the user's browser. Avatars are
+read only from the shipped ones and the folders given with --allow-path (and
+the folder of `-a FILE`). Each avatar load and compile runs in a worker
+process killed at its CPU/memory/time budget (`worker.py`); at most
+MAX_THREADS connections are served at once (more wait in the listen queue),
+and a connection idle for IDLE_TIMEOUT_S seconds is closed. Requests are not
+logged.
 """
 
 from __future__ import annotations
@@ -34,6 +41,8 @@ MAX_BODY = 256 * 1024  # bytes of a POST body
 STATIC_TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=utf-8",
                 ".html": "text/html; charset=utf-8", ".json": "application/json"}
 LOCAL_HOSTS = ("127.0.0.1", "localhost", "[::1]", "::1")  # loopback names, as bound and as in a Host header
+MAX_THREADS = 16  # connections served at once
+IDLE_TIMEOUT_S = 30.0  # a connection that sends nothing for this long is closed
 
 
 class AuthorServer(http.server.ThreadingHTTPServer):
@@ -41,13 +50,32 @@ class AuthorServer(http.server.ThreadingHTTPServer):
 
     daemon_threads = True
 
-    def __init__(self, address: tuple[str, int], default_avatar: str, x3dom_dir: Path | None) -> None:
+    def __init__(self, address: tuple[str, int], default_avatar: str, x3dom_dir: Path | None,
+                 folders: tuple[Path, ...] = (), budget=None) -> None:
         super().__init__(address, Handler)
-        self.avatars = AvatarCache()
+        self.slots = threading.BoundedSemaphore(MAX_THREADS)
+        self.avatars = AvatarCache(folders=folders, budget=budget)
+        if Path(default_avatar).is_file():  # -a FILE: its folder is the user's to read
+            self.avatars.allow(Path(default_avatar).resolve().parent)
         self.default_avatar = default_avatar
         self.x3dom_dir = x3dom_dir
         self.static_dir = data_dir("templates") / "static"
         self.page = _render_page(default_avatar, x3dom_dir is not None)
+
+    def process_request(self, request, client_address) -> None:
+        """One thread per connection, at most MAX_THREADS at once: the accept loop waits for a free slot."""
+        self.slots.acquire()
+        try:
+            super().process_request(request, client_address)
+        except BaseException:
+            self.slots.release()
+            raise
+
+    def process_request_thread(self, request, client_address) -> None:
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self.slots.release()
 
     @property
     def url(self) -> str:
@@ -79,6 +107,7 @@ class Handler(http.server.BaseHTTPRequestHandler):
 
     server: AuthorServer
     protocol_version = "HTTP/1.1"
+    timeout = IDLE_TIMEOUT_S  # socket timeout: an idle keep-alive connection (or a stalled body) is dropped
 
     def log_message(self, format: str, *args) -> None:  # noqa: A002 - quiet: the page is the log
         pass
@@ -107,6 +136,11 @@ class Handler(http.server.BaseHTTPRequestHandler):
             return True  # an address given with --host: the user opened the page to the network
         return _host_name(self.headers.get("Host") or "") in LOCAL_HOSTS
 
+    def _origin_ok(self) -> bool:
+        """No Origin (a same-origin GET, curl), or the page's own: http://<Host header>."""
+        origin = self.headers.get("Origin")
+        return origin is None or origin == f"http://{self.headers.get('Host') or ''}"
+
     # ------------------------------------------------------------ methods
 
     def do_GET(self) -> None:  # noqa: N802 - http.server's name
@@ -121,6 +155,9 @@ class Handler(http.server.BaseHTTPRequestHandler):
     def _dispatch(self, routes: dict[str, Callable]) -> None:
         if not self._host_ok():
             self._error(403, "this server answers only requests addressed to its own host name")
+            return
+        if not self._origin_ok():
+            self._error(403, "this server answers only its own page, not other sites")
             return
         url = urlsplit(self.path)
         handler = routes.get(url.path)
@@ -216,19 +253,36 @@ PREFIX_ROUTES: dict[str, Callable] = {"static": Handler.static, "x3dom": Handler
 
 
 def make_server(host: str = "127.0.0.1", port: int = 0, avatar: str = "default",
-                x3dom_dir: Path | None = None) -> AuthorServer:
-    """A bound (not yet serving) server; port 0 picks a free one. X3DOM is found like the gallery's when not given."""
+                x3dom_dir: Path | None = None, folders=(), budget=None) -> AuthorServer:
+    """A bound (not yet serving) server; port 0 picks a free one. X3DOM is found like the gallery's when not given.
+
+    `folders`: where avatar files may be read besides the shipped ones; `budget`: each worker's (worker.Budget).
+    """
     if x3dom_dir is None:
         from ..gallery.build import default_x3dom_dir
 
         x3dom_dir = default_x3dom_dir()
-    return AuthorServer((host, port), avatar, x3dom_dir)
+    _preload()
+    return AuthorServer((host, port), avatar, x3dom_dir, tuple(folders), budget)
+
+
+def _preload() -> None:
+    """Import what the workers run before any thread starts: a forked child then never waits on an import lock."""
+    from ..check import check  # noqa: F401
+    from ..emit import emit  # noqa: F401
+    from ..evaluate import evaluate  # noqa: F401
+    from ..motion.kinematics import local_rotation_for_direction  # noqa: F401
+    from ..step.library import stdlib_programs
+    from ..step.parser import parse  # noqa: F401
+
+    stdlib_programs()
 
 
 @contextmanager
-def running(host: str = "127.0.0.1", port: int = 0, avatar: str = "default") -> Iterator[AuthorServer]:
+def running(host: str = "127.0.0.1", port: int = 0, avatar: str = "default", folders=(),
+            budget=None) -> Iterator[AuthorServer]:
     """A server answering in a background thread for the `with` block (tests, embedding)."""
-    server = make_server(host, port, avatar)
+    server = make_server(host, port, avatar, folders=folders, budget=budget)
     thread = threading.Thread(target=functools.partial(server.serve_forever, poll_interval=0.1),
                               name="step2vrml-author", daemon=True)
     thread.start()

@@ -43,7 +43,7 @@ from .scene import (
 )
 from .vrml_reader import parse_vrml, resolve_uses
 
-MAX_INLINED_NODES = 200_000  # nodes the Inlines of one avatar may add, all files together
+MAX_INLINED_NODES = 50_000  # nodes the Inlines of one avatar may add, all files together
 # Folders besides the avatar's own that urls may name (--allow-path); resolved paths.
 _ALLOWED: contextvars.ContextVar[tuple[Path, ...]] = contextvars.ContextVar("allowed_paths", default=())
 _URL_FIELDS = ("url", "backUrl", "bottomUrl", "frontUrl", "leftUrl", "rightUrl", "topUrl")
@@ -103,6 +103,8 @@ class _Inliner:
         self.files: dict[Path, Scene | None] = {}  # resolved path -> parsed file (None: not a scene file)
         self.added = 0  # nodes the Inlines have added so far
         self.notes: list[Diagnostic] = []
+        self.suffix: dict[str, int] = {}  # base DEF name -> the last _k suffix tried
+        self.found: dict[tuple[Path, tuple[str, ...]], Path] = {}  # (folder, urls) -> the file they name
 
     def file_statements(self, stmts: list, base: Path, stack: tuple[Path, ...]) -> list:
         """A file's top-level statements with its Inlines resolved and its IMPORTs of them linked."""
@@ -184,7 +186,6 @@ class _Inliner:
             return group
         self.count(child, node)
         self.rename(child, key.stem)
-        _rebase_urls(child.statements, key.parent, self.top)
         statements = self.file_statements(child.statements, key.parent, stack + (key,))
         group.fields["children"] = NodeList([st for st in statements if type(st) in (Node, Use)])
         group.inner = [st for st in statements if type(st) in (Proto, ExternProto, Route)]
@@ -196,10 +197,14 @@ class _Inliner:
         """The first url of the Inline naming a readable file inside the allowed folders; else a warning."""
         urls = node.get("url")
         names = [u for u in urls.items if isinstance(u, str)] if isinstance(urls, Values) else []
+        known = self.found.get((base, tuple(names)))
+        if known is not None:
+            return known
         tried = []
         for url in names:
             path, why = resolve_url(url, base, self.roots)
             if path is not None:
+                self.found[(base, tuple(names))] = path
                 return path
             tried.append(f"'{url}' ({_WHY[why]})")
         what = "; ".join(tried) if tried else "no url"
@@ -211,9 +216,15 @@ class _Inliner:
     def read(self, path: Path, node: Node) -> Scene | None:
         """A private copy of the file's scene, parsed once per load; None (and a warning) if it is not a scene file."""
         if path not in self.files:
-            self.files[path] = _load(path, node, self.notes)
+            self.files[path] = scene = _load(path, node, self.notes)
+            if scene is not None:  # its relative urls, once: to stay right from the top file's folder
+                _rebase_urls(scene.statements, path.parent, self.top)
         scene = self.files[path]
-        return copy.deepcopy(scene) if scene is not None else None
+        if scene is None:
+            return None
+        out = copy.copy(scene)
+        out.statements = _copy(scene.statements)
+        return out
 
     def count(self, child: Scene, node: Node) -> None:
         self.added += sum(1 for _ in _nodes_and_uses(child.statements))
@@ -236,8 +247,8 @@ class _Inliner:
         if not renamed:
             return
         for n in nodes:
-            if type(n) is Use and n.node is not None:
-                n.name = n.node.def_name or n.name
+            if type(n) is Use:  # a DEF renamed renames every DEF of that name, so by name is exact
+                n.name = renamed.get(n.name, n.name)
         for st in _routes(child.statements):
             st.from_node = renamed.get(st.from_node, st.from_node)
             st.to_node = renamed.get(st.to_node, st.to_node)
@@ -247,10 +258,11 @@ class _Inliner:
                 st.text = f"{renamed.get(local, local)} AS {name if sep else local}"
 
     def unique(self, base: str) -> str:
-        name, k = base, 1
-        while name in self.taken:
+        name, k = base, self.suffix.get(base, 1)
+        while name in self.taken:  # the count per base name keeps a file inlined n times linear, not n^2
             k += 1
             name = f"{base}_{k}"
+        self.suffix[base] = k
         return name
 
 
@@ -402,6 +414,49 @@ def rebase_url(url: str, old: Path, new: Path) -> str:
     target = Path(os.path.normpath(Path(old).resolve() / unquote(path)))
     rel = os.path.relpath(target, Path(new).resolve())
     return quote(Path(rel).as_posix()) + sep + frag
+
+
+def _copy(stmts: list) -> list:
+    """A private copy of parsed statements (nodes, values, PROTOs, ROUTEs, IMPORTs); spans and scalars are shared."""
+    out = []
+    for st in stmts:
+        kind = type(st)
+        if kind is Node or kind is Use:
+            out.append(_copy_value(st))
+        elif kind is Proto:
+            out.append(Proto(st.name, [_copy_decl(d) for d in st.interface], _copy(st.body), st.span))
+        elif kind is ExternProto:
+            out.append(ExternProto(st.name, [_copy_decl(d) for d in st.interface], list(st.urls), st.span))
+        elif kind is Route:
+            out.append(Route(st.from_node, st.from_field, st.to_node, st.to_field, st.span))
+        elif kind is Import:
+            out.append(Import(st.keyword, st.text, st.span))
+        else:
+            out.append(copy.deepcopy(st))
+    return out
+
+
+def _copy_decl(d: FieldDecl) -> FieldDecl:
+    return FieldDecl(d.access, d.type, d.name, _copy_value(d.default), d.span)
+
+
+def _copy_value(value):
+    kind = type(value)
+    if kind is Node:
+        new = Node(value.type, {k: _copy_value(v) for k, v in value.fields.items()}, value.def_name,
+                   value.span, value.container_field)
+        new.interface = [_copy_decl(d) for d in value.interface]
+        new.inner = _copy(value.inner)
+        return new
+    if kind is Use:
+        return Use(value.name, value.span)
+    if kind is NodeList:
+        return NodeList([_copy_value(n) for n in value.nodes], value.bracketed)
+    if kind is Values:
+        return Values(list(value.items), value.bracketed)
+    if kind is IS:
+        return IS(value.name, value.span)
+    return value
 
 
 def _exports(stmts: list) -> dict[str, str]:

@@ -5,7 +5,9 @@ pick an avatar and a joint, turn the joint by axis and angle or by a named
 direction, build a STEP script line by line, test it with the real compiler
 (errors with line and column beside the script box) and download the
 result. The server binds 127.0.0.1 unless --host names another address
-explicitly; it serves the page to this machine only, by design.
+explicitly; it serves the page to this machine only, by design. It reads
+only the shipped avatars and files under `--allow-path DIR` folders (and the
+folder of `-a FILE`).
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     if x3dom is not None and not all((x3dom / n).is_file() for n in ("x3dom.js", "x3dom.css")):
         raise fail(f"--x3dom '{args.x3dom}': no x3dom.js and x3dom.css in that folder",
                    hint="give the folder of the x3dom npm package (node_modules/x3dom)")
-    server = _bind(host, args.port, args.avatar, x3dom)
+    server = _bind(host, args.port, args.avatar, x3dom, getattr(args, "allow_path", None) or ())
     try:
         server.avatars.get(args.avatar)  # a bad -a is a diagnostic and exit 2 now, not a broken page later
     except BaseException:
@@ -68,11 +70,11 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _bind(host: str, port: int, avatar: str, x3dom):
+def _bind(host: str, port: int, avatar: str, x3dom, folders=()):
     from ..author.server import make_server
 
     try:
-        return make_server(host, port, avatar, x3dom)
+        return make_server(host, port, avatar, x3dom, folders=folders)
     except OSError as exc:
         reason = exc.strerror or str(exc)
         raise fail(f"cannot listen on {host}:{port}: {reason}",

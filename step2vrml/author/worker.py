@@ -1,0 +1,112 @@
+"""A function, its arguments and a budget in; its result, computed in a forked child process that is killed at the budget, out.
+
+The authoring server runs every request's real work (loading an avatar,
+compiling a script) this way, so one hostile request can never stall the
+others: the child gets RLIMIT_CPU seconds of CPU (the kernel stops it with
+SIGXCPU/SIGKILL) and RLIMIT_AS bytes of address space beyond what it
+inherits (a MemoryError), and the parent, which only waits on a pipe, kills
+it with SIGKILL when the wall-clock budget (CPU budget x WALL_FACTOR, for a
+machine whose cores are shared) runs out. The child inherits the parent's
+memory by fork, so the loaded avatars cost nothing to hand over; the result
+comes back pickled. A budget overrun is a StepError, never a hang.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import resource
+import select
+import signal
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+from ..diagnostics import StepError, fail
+
+WALL_FACTOR = 4.0  # wall seconds per CPU second before the parent kills the child
+
+
+@dataclass(frozen=True)
+class Budget:
+    cpu_s: int = 20  # CPU seconds of the child (RLIMIT_CPU)
+    memory_bytes: int = 1536 * 1024 * 1024  # address space the child may add to what it inherits
+
+
+def run(fn: Callable, *args, budget: Budget = Budget()):
+    """fn(*args) in a child process; its StepError is raised here; an overrun is a StepError."""
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: compute, send, exit without running the parent's cleanup
+        os.close(read_fd)
+        code = 0
+        try:
+            _limit(budget)
+            try:
+                payload = (True, fn(*args))
+            except StepError as err:
+                payload = (False, err.diagnostics)
+            except MemoryError:
+                payload = (False, fail(f"the request needed more than {budget.memory_bytes >> 20} MiB "
+                                       "of memory").diagnostics)
+            except RecursionError:
+                payload = (False, fail("the request nests too deeply to compute").diagnostics)
+            data = pickle.dumps(payload)
+            with os.fdopen(write_fd, "wb") as out:
+                out.write(data)
+        except BaseException:  # noqa: BLE001 - nothing may escape a forked child
+            code = 1
+        os._exit(code)
+    os.close(write_fd)
+    try:
+        data = _read_until(read_fd, pid, budget.cpu_s * WALL_FACTOR)
+    finally:
+        os.close(read_fd)
+    _, status = os.waitpid(pid, 0)
+    if data is None:
+        raise fail(f"the request took more than {budget.cpu_s * WALL_FACTOR:g} s and was stopped",
+                   hint="a runaway script or avatar; the server's other requests go on")
+    if not data:
+        why = "its CPU budget" if os.WIFSIGNALED(status) and os.WTERMSIG(status) in (
+            signal.SIGXCPU, signal.SIGKILL) else "its memory budget or failed"
+        raise fail(f"the request exceeded {why} ({budget.cpu_s} s of CPU) and was stopped",
+                   hint="a runaway script or avatar; the server's other requests go on")
+    ok, value = pickle.loads(data)
+    if not ok:
+        raise StepError(value)
+    return value
+
+
+def _limit(budget: Budget) -> None:
+    resource.setrlimit(resource.RLIMIT_CPU, (budget.cpu_s, budget.cpu_s + 1))
+    inherited = _address_space()
+    if inherited:
+        limit = inherited + budget.memory_bytes
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+
+def _address_space() -> int:
+    """This process's virtual size in bytes (Linux /proc), or 0 when unknown."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmSize:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError):
+        pass
+    return 0
+
+
+def _read_until(fd: int, pid: int, wall_s: float) -> bytes | None:
+    """Everything the child writes, or None after killing it at the wall-clock budget."""
+    chunks, deadline = [], time.monotonic() + wall_s
+    while True:
+        left = deadline - time.monotonic()
+        ready, _, _ = select.select([fd], [], [], max(left, 0))
+        if not ready:
+            os.kill(pid, signal.SIGKILL)
+            return None
+        chunk = os.read(fd, 1 << 20)
+        if not chunk:
+            return b"".join(chunks)
+        chunks.append(chunk)
