@@ -335,9 +335,13 @@ def test_command_serves_until_interrupted():
     proc = subprocess.Popen([sys.executable, "-m", "step2vrml", "author", "--port", "0", "-a", "loa1"],
                             stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     try:
-        banner = proc.stderr.readline()
-        url = re.search(r"http://127\.0\.0\.1:(\d+)/", banner)
-        assert url, banner
+        seen = []
+        for line in proc.stderr:  # warnings (X3DOM missing, ...) may come before the banner
+            seen.append(line)
+            url = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
+            if url:
+                break
+        assert url, seen
         conn = http.client.HTTPConnection("127.0.0.1", int(url.group(1)), timeout=30)
         conn.request("GET", "/api/avatar")
         reply = json.loads(conn.getresponse().read())
@@ -476,15 +480,18 @@ def test_page_add_to_script_and_test_plays(page):
     page.wait_for_function("window.step2vrmlAuthor.player.playing && window.step2vrmlAuthor.player.phase > 0.05",
                            timeout=LOAD_TIMEOUT_MS)
     first = page.evaluate(_JS_ROTATION, "hanim_l_shoulder")
-    page.wait_for_timeout(600)
-    second = page.evaluate(_JS_ROTATION, "hanim_l_shoulder")
-    assert first is not None and second is not None and first != second  # the animation plays
+    assert first is not None
+    page.wait_for_function(f"JSON.stringify(({_JS_ROTATION})('hanim_l_shoulder')) !== {json.dumps(json.dumps(first))}",
+                           timeout=LOAD_TIMEOUT_MS)  # the animation plays
     assert "Compiled in" in page.inner_text("#diagnostics")
     assert page.is_enabled("#download-wrl") and page.is_enabled("#download-x3d")
     press(page, "#stop")
-    page.wait_for_timeout(100)
-    held = page.evaluate(_JS_ROTATION, "hanim_l_shoulder")
-    page.wait_for_timeout(400)
+    page.wait_for_function("!window.step2vrmlAuthor.player.playing", timeout=LOAD_TIMEOUT_MS)
+    frames = page.evaluate("window.step2vrmlAuthor.player.frames")
+    page.wait_for_function(f"window.step2vrmlAuthor.player.frames > {frames + 2}", timeout=LOAD_TIMEOUT_MS)
+    held = page.evaluate(_JS_ROTATION, "hanim_l_shoulder")  # the pose once the stopped clock reached X3DOM
+    frames = page.evaluate("window.step2vrmlAuthor.player.frames")
+    page.wait_for_function(f"window.step2vrmlAuthor.player.frames > {frames + 10}", timeout=LOAD_TIMEOUT_MS)
     assert page.evaluate(_JS_ROTATION, "hanim_l_shoulder") == held
     press(page, "#replay")
     assert page.evaluate("window.step2vrmlAuthor.player.playing")
