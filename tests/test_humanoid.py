@@ -398,12 +398,13 @@ def test_load_avatar_resolves_inlines(tmp_path, wrapper):
         assert any(n.type == "Box" for n in scene.nodes())
 
 
-def test_a_missing_inline_is_an_error_at_the_inline(tmp_path):
+def test_a_missing_inline_holding_the_humanoid_is_reported_at_the_inline(tmp_path):
     (tmp_path / "wrapper.x3d").write_text(INLINE_WRAPPER, encoding="utf-8")
-    with pytest.raises(StepError, match="Inline file not found") as info:
+    with pytest.raises(StepError, match="no H-Anim humanoid.*1 Inline.s. were skipped") as info:
         load_avatar(str(tmp_path / "wrapper.x3d"))
-    span = info.value.diagnostics[0].span
-    assert (Path(span.file).name, span.line) == ("wrapper.x3d", 2)
+    skipped = info.value.diagnostics[1]
+    assert skipped.severity == "warning" and "no such file" in skipped.message
+    assert (Path(skipped.span.file).name, skipped.span.line) == ("wrapper.x3d", 2)
 
 
 def test_real_shipped_avatars_load():

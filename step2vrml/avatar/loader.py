@@ -58,9 +58,12 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
         scene = resolve_inlines(scene, path.parent)
     humanoids = find_humanoids(scene)
     if not humanoids:
-        raise fail(f"'{path}' has no H-Anim humanoid (no Humanoid or HAnimHumanoid node)",
+        skipped = f"; {len(scene.notes)} Inline(s) were skipped, see below" if scene.notes else ""
+        err = fail(f"'{path}' has no H-Anim humanoid (no Humanoid or HAnimHumanoid node){skipped}",
                    Span(str(path), 1, 1),
                    hint="an avatar must be an H-Anim 1.1 (VRML97) or HAnim 2.0 (X3D) humanoid")
+        err.diagnostics.extend(scene.notes)  # a skipped Inline may be where the humanoid was
+        raise err
     return scene, humanoids
 
 
