@@ -261,3 +261,12 @@ def test_author_closes_idle_connections(srv, monkeypatch):
     monkeypatch.setattr(author_server.Handler, "timeout", 0.5)
     with socket.create_connection(srv.server_address[:2], timeout=60) as sock:
         assert sock.recv(1) == b""  # the server hung up on a connection that sent nothing
+
+
+def test_gallery_rewrites_avatar_urls_for_its_entry_folders(tmp_path):
+    from step2vrml.gallery.compiler import Workshop
+
+    path = avatar(tmp_path / "av", 'Shape { appearance Appearance { texture ImageTexture { url "skin.png" } } }')
+    scene, _ = Workshop(tmp_path / "site" / "entries" / "_").avatar(str(path))
+    (texture,) = [n for n in scene.nodes() if n.type == "ImageTexture"]
+    assert texture.fields["url"].items == ["../../../av/skin.png"]

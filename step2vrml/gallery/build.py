@@ -77,7 +77,7 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     _install_static(writer)
     old = _load_state(site)
     build_key = _build_key(x3dom_js, thumbnails_on)
-    shop, metas, queued = Workshop(), {}, []
+    shop, metas, queued = Workshop(site / "entries" / "_"), {}, []
     from tqdm import tqdm
 
     with tqdm(total=len(entries), desc="gallery", unit="entry", file=sys.stderr,

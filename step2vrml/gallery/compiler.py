@@ -46,16 +46,23 @@ class Compiled:
 class Workshop:
     """Loads avatars and libraries once per build and compiles entries with them."""
 
-    def __init__(self) -> None:
+    def __init__(self, entry_dir: Path | None = None) -> None:
         self._avatars: dict[str, tuple] = {}
         self._libraries: dict[tuple[str, ...], list] = {}
+        # Where entry files are written (every entry folder is at the same depth): the
+        # avatars' relative urls are rewritten to resolve from there.
+        self.entry_dir = entry_dir
 
     def avatar(self, name: str):
         """(scene, humanoid) of a shipped avatar name or an avatar file."""
         if name not in self._avatars:
+            from ..avatar.inline import relocate_urls
+            from ..avatar.loader import resolve_avatar
             from ..commands.compile import load_standalone_avatar
 
             scene, humanoids = load_standalone_avatar(name)
+            if self.entry_dir is not None:
+                scene.notes += relocate_urls(scene, resolve_avatar(name).parent, self.entry_dir)
             self._avatars[name] = (scene, humanoids[0])
         return self._avatars[name]
 
