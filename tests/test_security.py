@@ -6,8 +6,6 @@ import http.client
 import json
 import os
 import socket
-import subprocess
-import sys
 import threading
 from pathlib import Path
 from urllib.parse import quote
@@ -88,16 +86,19 @@ def test_allow_path_reads_there_but_never_quotes_a_non_scene_file(outside):
     assert "'secret.txt' is not a VRML or X3D file" in note.message and SECRET not in text_of(scene.notes)
 
 
-def test_cli_missing_decorative_inline_still_compiles_and_allow_path_is_an_option(outside, tmp_path):
+def test_cli_missing_decorative_inline_still_compiles_and_allow_path_is_an_option(outside, tmp_path, capsys):
+    from step2vrml.cli import main
+
     path = avatar(outside / "av", 'Inline { url "axes.wrl" } Inline { url "../other/secret.txt" }')
     script = tmp_path / "s.step"
     script.write_text("wait(1).\n")
-    run = [sys.executable, "-m", "step2vrml", str(script), str(path), "-o", str(tmp_path / "out.wrl")]
-    out = subprocess.run(run, capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
-    assert "'axes.wrl' (no such file)" in out.stderr and "refused" in out.stderr
-    out = subprocess.run(run + ["--allow-path", str(outside / "other")], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0 and "is not a VRML or X3D file" in out.stderr and SECRET not in out.stderr
+    run = [str(script), str(path), "-o", str(tmp_path / "out.wrl")]
+    assert main(run) == 0
+    err = capsys.readouterr().err
+    assert "'axes.wrl' (no such file)" in err and "refused" in err
+    assert main(run + ["--allow-path", str(outside / "other")]) == 0
+    err = capsys.readouterr().err
+    assert "is not a VRML or X3D file" in err and SECRET not in err and "refused" not in err
 
 
 def _chain(folder: Path, levels: int, leaf: str) -> Path:
@@ -121,12 +122,13 @@ def test_inline_reads_each_file_once(tmp_path, monkeypatch):
     assert len(set(leaves)) == 256 and {"N8", "f8_N8", "f8_N8_255"} <= set(leaves)  # collisions renamed, one each
 
 
-def test_inline_expansion_is_bounded(tmp_path):
-    leaf = " ".join(["Shape { geometry Box { } }"] * 500)
+def test_inline_expansion_is_bounded(tmp_path, monkeypatch):
+    monkeypatch.setattr(inline, "MAX_INLINED_NODES", 2_000)  # the same stop as at 50,000, sooner
+    leaf = " ".join(["Shape { geometry Box { } }"] * 100)
     with pytest.raises(StepError) as info:
-        load_vrml(_chain(tmp_path, 30, leaf), inline=True)
+        load_vrml(_chain(tmp_path, 30, leaf), inline=True)  # 2**30 leaves unbounded
     diag = info.value.diagnostics[0]
-    assert f"more than {inline.MAX_INLINED_NODES} nodes" in diag.message and diag.span.file.endswith(".wrl")
+    assert "more than 2000 nodes" in diag.message and diag.span.file.endswith(".wrl")
 
 
 def test_relative_urls_are_rewritten_for_the_output_folder(tmp_path):
