@@ -38,9 +38,11 @@ def run(fn: Callable, *args, budget: Budget = Budget()):
     read_fd, write_fd = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: compute, send, exit without running the parent's cleanup
-        os.close(read_fd)
         code = 0
         try:
+            # Only the pipe: a child holding the server's sockets would keep closed connections open.
+            os.closerange(3, write_fd)
+            os.closerange(write_fd + 1, _max_fd())
             _limit(budget)
             try:
                 payload = (True, fn(*args))
@@ -75,6 +77,11 @@ def run(fn: Callable, *args, budget: Budget = Budget()):
     if not ok:
         raise StepError(value)
     return value
+
+
+def _max_fd() -> int:
+    soft = resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+    return soft if 0 < soft < 1 << 16 else 1 << 16
 
 
 def _limit(budget: Budget) -> None:
