@@ -272,3 +272,11 @@ def test_gallery_rewrites_avatar_urls_for_its_entry_folders(tmp_path):
     scene, _ = Workshop(tmp_path / "site" / "entries" / "_").avatar(str(path))
     (texture,) = [n for n in scene.nodes() if n.type == "ImageTexture"]
     assert texture.fields["url"].items == ["../../../av/skin.png"]
+
+
+@pytest.mark.parametrize("name", ["secret", "secret.wrl", "secret.x3dv"])
+def test_an_avatar_that_is_no_scene_file_is_never_quoted(tmp_path, name):
+    (tmp_path / name).write_text(SECRET + "\n")
+    with pytest.raises(StepError) as info:
+        load_avatar(str(tmp_path / name))
+    assert "neither X3D XML nor VRML" in str(info.value) and SECRET not in text_of(info.value.diagnostics)

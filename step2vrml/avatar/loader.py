@@ -100,6 +100,7 @@ def load_scene(path: Path) -> Scene:
     from .vrml_reader import load_vrml, parse_vrml, read_text  # noqa: PLC0415 - lazy: heavy grammar
     from .x3d_reader import load_x3d, parse_x3d, read_x3d_bytes  # noqa: PLC0415
 
+    _refuse_non_scene(path)
     name = path.name.lower()
     if name.endswith(VRML_SUFFIXES):
         return load_vrml(path)
@@ -114,3 +115,14 @@ def load_scene(path: Path) -> Scene:
     raise fail(f"cannot tell what '{path}' is: neither X3D XML nor VRML text",
                Span(str(path), 1, 1), hint="avatar files end in .wrl, .x3d or .x3dv")
 
+
+
+def _refuse_non_scene(path: Path) -> None:
+    """A StepError that quotes nothing when the file is plainly not VRML or X3D: it may be any file on the machine."""
+    from .files import read_file_bytes  # noqa: PLC0415
+    from .inline import looks_like_scene  # noqa: PLC0415
+
+    data = read_file_bytes(path)
+    if data.strip() and b"\0" not in data[:4096] and not looks_like_scene(data):
+        raise fail(f"cannot tell what '{path}' is: neither X3D XML nor VRML text (it starts with neither "
+                   "'#VRML', '#X3D' nor '<')", hint="avatar files end in .wrl, .x3d or .x3dv")
