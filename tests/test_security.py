@@ -280,3 +280,15 @@ def test_an_avatar_that_is_no_scene_file_is_never_quoted(tmp_path, name):
     with pytest.raises(StepError) as info:
         load_avatar(str(tmp_path / name))
     assert "neither X3D XML nor VRML" in str(info.value) and SECRET not in text_of(info.value.diagnostics)
+
+
+@pytest.mark.parametrize("url, safe", [
+    ("skin.png", True), ("../tex/skin.png", True), ("http://example.com/a.png", True), ("HTTPS://x/y", True),
+    ("javascript:alert(1)", False), (" JavaScript:alert(1)", False), ("java\tscript:alert(1)", False),
+    ("java\nscript:alert(1)", False), ("\x01javascript:x", False), ("data:text/html,<script>", False),
+    ("vbscript:x", False), ("file:///etc/passwd", False), ("1javascript:x", False),
+])
+def test_only_relative_and_http_urls_reach_the_page(url, safe):
+    from step2vrml.emit.x3dom_safe import is_safe_url
+
+    assert is_safe_url(url) is safe

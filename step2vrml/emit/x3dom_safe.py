@@ -34,8 +34,13 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 def is_safe_url(url: str) -> bool:
     """A relative reference or an http(s) url (not javascript:, data:, file:, ...)."""
-    m = _SCHEME.match(url)
-    return m is None or m.group(1).lower() in _SAFE_SCHEMES
+    # As a browser's URL parser reads it: tabs and newlines anywhere vanish ("java\tscript:"),
+    # leading controls and spaces too.
+    cleaned = re.sub(r"[\t\n\r]", "", url).lstrip("".join(map(chr, range(0x21))))
+    m = _SCHEME.match(cleaned)
+    if m is None:
+        return ":" not in cleaned.split("/", 1)[0]  # "x:y" with an odd scheme is not relative either
+    return m.group(1).lower() in _SAFE_SCHEMES
 
 
 def allow_list() -> dict[str, list[str]]:
