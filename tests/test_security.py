@@ -292,3 +292,14 @@ def test_only_relative_and_http_urls_reach_the_page(url, safe):
     from step2vrml.emit.x3dom_safe import is_safe_url
 
     assert is_safe_url(url) is safe
+
+
+def test_author_serves_at_most_max_threads_connections(monkeypatch):
+    monkeypatch.setattr(author_server, "MAX_THREADS", 1)
+    monkeypatch.setattr(author_server.Handler, "timeout", 1.0)
+    with running() as one:
+        idle = socket.create_connection(one.server_address[:2], timeout=60)  # takes the only slot
+        code, out = request(one, "GET", "/api/examples")  # waits until the idle one is dropped
+        idle.setblocking(False)
+        assert code == 200 and out["ok"] and idle.recv(1) == b""  # it was closed before this was answered
+        idle.close()
