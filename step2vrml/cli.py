@@ -60,8 +60,10 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
             mod.add_arguments(sub)
             if name in AVATAR_COMMANDS:
                 sub.add_argument("--allow-path", action="append", default=[], metavar="DIR",
-                                 help="let the avatar's Inline, texture, Script and EXTERNPROTO urls name files "
-                                      "under DIR too (default: only inside the avatar's own folder); repeatable")
+                                 help=("let the page load avatar files under DIR (default: the shipped ones and "
+                                       "-a FILE's folder), their urls too; repeatable" if name == "author" else
+                                       "let the avatar's Inline, texture, Script and EXTERNPROTO urls name files "
+                                       "under DIR too (default: only inside the avatar's own folder); repeatable"))
             sub.set_defaults(run=mod.run)
     return parser
 
