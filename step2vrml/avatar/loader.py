@@ -45,7 +45,11 @@ def shipped_avatars() -> dict[str, Path]:
 
 
 def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
-    """Read an avatar (a file, or a shipped avatar's short name), resolve its Inlines, find its humanoids."""
+    """Read an avatar (a file, or a shipped avatar's short name), resolve its Inlines, find its humanoids.
+
+    Inlines are read only inside the avatar's folder and the `allowed_paths`
+    ones (inline.py); the Inlines skipped are warnings in `scene.warnings`.
+    """
     path = resolve_avatar(path_or_name)
     scene = load_scene(path)
     if any(node.type == "Inline" for node in scene.nodes()):
@@ -56,9 +60,12 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
         scene.warnings[:0] = warnings  # the reader's warnings about the file itself
     humanoids = find_humanoids(scene)
     if not humanoids:
-        raise fail(f"'{path}' has no H-Anim humanoid (no Humanoid or HAnimHumanoid node)",
+        skipped = f"; {len(scene.warnings)} Inline(s) were skipped, see below" if scene.warnings else ""
+        err = fail(f"'{path}' has no H-Anim humanoid (no Humanoid or HAnimHumanoid node){skipped}",
                    Span(str(path), 1, 1),
                    hint="an avatar must be an H-Anim 1.1 (VRML97) or HAnim 2.0 (X3D) humanoid")
+        err.diagnostics.extend(scene.warnings)  # a skipped Inline may be where the humanoid was
+        raise err
     return scene, humanoids
 
 
@@ -95,6 +102,7 @@ def load_scene(path: Path) -> Scene:
     from .vrml_reader import load_vrml, parse_vrml, read_text  # noqa: PLC0415 - lazy: heavy grammar
     from .x3d_reader import load_x3d, parse_x3d, read_x3d_bytes  # noqa: PLC0415
 
+    _refuse_non_scene(path)
     name = path.name.lower()
     if name.endswith(VRML_SUFFIXES):
         return load_vrml(path)
@@ -109,3 +117,14 @@ def load_scene(path: Path) -> Scene:
     raise fail(f"cannot tell what '{path}' is: neither X3D XML nor VRML text",
                Span(str(path), 1, 1), hint="avatar files end in .wrl, .x3d or .x3dv")
 
+
+
+def _refuse_non_scene(path: Path) -> None:
+    """A StepError that quotes nothing when the file is plainly not VRML or X3D: it may be any file on the machine."""
+    from .files import read_file_bytes  # noqa: PLC0415
+    from .inline import looks_like_scene  # noqa: PLC0415
+
+    data = read_file_bytes(path)
+    if data.strip() and b"\0" not in data[:4096] and not looks_like_scene(data):
+        raise fail(f"cannot tell what '{path}' is: neither X3D XML nor VRML text (it starts with neither "
+                   "'#VRML', '#X3D' nor '<')", hint="avatar files end in .wrl, .x3d or .x3dv")

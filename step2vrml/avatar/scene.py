@@ -192,7 +192,8 @@ class Scene:
     profile: str | None = None
     components: list[tuple[str, int]] = field(default_factory=list)
     meta: list[tuple[str, str]] = field(default_factory=list)
-    # what the reader read past, as browsers do (a field given twice, a misplaced statement), located
+    # what the readers read past, as browsers do (a field given twice, a misplaced statement, an
+    # Inline skipped: avatar/inline.py), located; not part of the scene's meaning
     warnings: list[Diagnostic] = field(default_factory=list)
 
     def __eq__(self, other: object) -> bool:
