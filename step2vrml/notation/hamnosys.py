@@ -1,0 +1,129 @@
+"""A HamNoSys 4 string in (private-use characters, or comma/space-separated symbol names), a model `Sign` out, or a located `StepError`.
+
+`read_hamnosys(text, gloss=..., source=...)` tokenises the string
+(`tokenize`: both forms give the same `Tok`s, one per symbol, each with its
+0-based symbol index and its character column), parses the structure with
+hamnosys.lark (LALR; brackets, symmetry heads, compounds joined by a
+top-level `hamplus`) and hands the tree to build.py, which gives the runs
+of symbols between the brackets their meaning.
+
+Errors (`StepError`, `source:1:col: error: gloss G, symbol N (hamname): ...`):
+an unknown character or name (names get a did-you-mean), unbalanced or
+misplaced brackets, an empty string, more than `MAX_SYMBOLS` symbols.
+Symbols that are read but not understood in their place become warnings
+on the `Sign` (`Sign.warnings`), never errors.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from lark import Lark, Token, Tree
+from lark.exceptions import UnexpectedInput
+from lark.lexer import Lexer
+
+from ..diagnostics import Span, did_you_mean, fail
+from .model import Sign
+from .symbols import BY_CHAR, BY_NAME, Symbol
+
+MAX_SYMBOLS = 2000  # a sign of the GSL lexicon has at most a few hundred
+_NAME_RUN = re.compile(r"[^\s,]+")
+
+
+@dataclass(frozen=True)
+class Tok:
+    """One symbol of the input: `index` is its 0-based symbol number, `column` its 1-based character column."""
+
+    sym: Symbol
+    index: int
+    column: int
+
+    @property
+    def label(self) -> str:
+        return f"symbol {self.index} ({self.sym.name})"
+
+
+def _where(gloss: str) -> str:
+    return f"gloss {gloss}, " if gloss else ""
+
+
+def tokenize(text: str, gloss: str = "", source: str = "<hamnosys>") -> list[Tok]:
+    """The symbols of `text`: private-use characters when it has any, else names separated by commas or spaces."""
+    if any("\ue000" <= c <= "\uf8ff" for c in text):
+        toks = []
+        for col, ch in enumerate(text, 1):
+            if ch.isspace() and ch != " ":
+                continue
+            sym = BY_CHAR.get(ch)
+            if sym is None:
+                raise fail(f"{_where(gloss)}symbol {len(toks)}: U+{ord(ch):04X} is not a HamNoSys 4 symbol",
+                           Span(source, 1, col))
+            toks.append(Tok(sym, len(toks), col))
+    else:
+        toks = []
+        for m in _NAME_RUN.finditer(text):
+            name = m.group()
+            sym = BY_NAME.get(name) or BY_NAME.get("ham" + name)
+            if sym is None:
+                raise fail(f"{_where(gloss)}symbol {len(toks)}: unknown HamNoSys symbol '{name}'"
+                           f"{did_you_mean(name, BY_NAME)}", Span(source, 1, m.start() + 1, 1, m.end()))
+            toks.append(Tok(sym, len(toks), m.start() + 1))
+    if not toks:
+        raise fail(f"{_where(gloss)}empty HamNoSys string", Span(source, 1, 1))
+    if len(toks) > MAX_SYMBOLS:
+        raise fail(f"{_where(gloss)}{len(toks)} symbols, more than the limit of {MAX_SYMBOLS}",
+                   Span(source, 1, toks[MAX_SYMBOLS].column))
+    return toks
+
+
+class _TokLexer(Lexer):
+    """Feeds lark our already-classified symbols (the value is the `Tok`)."""
+
+    def __init__(self, conf):  # lark's Lexer protocol
+        pass
+
+    def lex(self, data):
+        for tok in data:
+            yield Token(tok.sym.cls.upper(), tok, start_pos=tok.index)
+
+
+@lru_cache(maxsize=1)
+def _parser() -> Lark:
+    grammar = (Path(__file__).parent / "hamnosys.lark").read_text(encoding="utf-8")
+    return Lark(grammar, parser="lalr", lexer=_TokLexer)
+
+
+def parse_tree(toks: list[Tok], gloss: str = "", source: str = "<hamnosys>") -> Tree:
+    """The lark tree of the symbols, or a located error at the first symbol that breaks the structure."""
+    try:
+        return _parser().parse(toks)
+    except UnexpectedInput as err:
+        tok = getattr(err, "token", None)
+        if isinstance(tok, Token) and isinstance(tok.value, Tok):
+            at = tok.value
+            what = {"PAREND": "a closing bracket with no opening one",
+                    "SEQEND": "a closing bracket with no opening one",
+                    "FUSIONEND": "a closing bracket with no opening one",
+                    "PLUS": "hamplus where it cannot separate two parts",
+                    "SYMMETRY": "a symmetry operator inside the sign"}.get(tok.type, "this symbol here")
+            raise fail(f"{_where(gloss)}{at.label}: unexpected {what}", Span(source, 1, at.column)) from None
+        last = toks[-1]
+        raise fail(f"{_where(gloss)}symbol {last.index + 1}: the string ends inside a bracket "
+                   "(hamparbegin, hamseqbegin or hamfusionbegin not closed)", Span(source, 1, last.column)) from None
+
+
+def read_hamnosys(text: str, gloss: str = "", source: str = "<hamnosys>") -> Sign:
+    """One HamNoSys string as a model `Sign` (warnings on it), or `StepError`."""
+    from .build import build_sign  # build.py needs Tok from here
+
+    toks = tokenize(text, gloss, source)
+    tree = parse_tree(toks, gloss, source)
+    return build_sign(tree, gloss, source)
+
+
+def names(text: str) -> str:
+    """The names form (`hamflathand,hamextfingeru,...`) of a HamNoSys string in either form."""
+    return ",".join(t.sym.name for t in tokenize(text))
