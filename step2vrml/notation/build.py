@@ -429,4 +429,6 @@ def build_sign(tree: Tree, gloss: str, source: str) -> m.Sign:
     warnings: list = []
     parts = [_sign_part(child, warnings) for child in tree.children if isinstance(child, Tree)]
     manual = parts[0] if len(parts) == 1 else m.SignManual(items=tuple(parts), pos=0)
+    if gloss:
+        warnings = [_replace(w, message=f"gloss {gloss}, {w.message}") for w in warnings]
     return m.Sign(gloss=gloss, manual=manual, source=source, warnings=tuple(warnings), pos=0)

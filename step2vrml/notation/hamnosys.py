@@ -108,8 +108,8 @@ def parse_tree(toks: list[Tok], gloss: str = "", source: str = "<hamnosys>") -> 
                     "SEQEND": "a closing bracket with no opening one",
                     "FUSIONEND": "a closing bracket with no opening one",
                     "PLUS": "hamplus where it cannot separate two parts",
-                    "SYMMETRY": "a symmetry operator inside the sign"}.get(tok.type, "this symbol here")
-            raise fail(f"{_where(gloss)}{at.label}: unexpected {what}", Span(source, 1, at.column)) from None
+                    "SYMMETRY": "a symmetry operator inside the sign"}.get(tok.type, "not expected here")
+            raise fail(f"{_where(gloss)}{at.label}: {what}", Span(source, 1, at.column)) from None
         last = toks[-1]
         raise fail(f"{_where(gloss)}symbol {last.index + 1}: the string ends inside a bracket "
                    "(hamparbegin, hamseqbegin or hamfusionbegin not closed)", Span(source, 1, last.column)) from None

@@ -6,7 +6,7 @@ one generic walk over the dataclass fields: plain fields are attributes
 fields (`CHILD_FIELDS`) named children. The writer is deterministic
 (attributes in field order, two-space indentation, LF).
 
-XML is read safely: no DTD, no entity expansion, no network, no huge-tree
+XML is read safely: no DTD (a DOCTYPE is an error), no entity expansion, no network, no huge-tree
 mode, at most `MAX_BYTES`. A malformed file, an unknown element or
 attribute is a `StepError` at `file:line:col` (did-you-mean on names).
 """
@@ -23,7 +23,7 @@ from ..diagnostics import Span, StepError, did_you_mean, fail
 from . import model as m
 from .hamnosys import read_hamnosys
 
-MAX_BYTES = 1 << 20  # one SiGML sign file is a few kB
+MAX_BYTES = 16 << 20  # one sign is a few kB; a whole lexicon in one file about 1 MB
 _NODE_TYPES = (
     m.HandConfig, m.SplitHandConfig, m.LocationHand, m.LocationBodyArm, m.SplitLocation,
     m.HandConstellation, m.DirectedMotion, m.CircularMotion, m.WristMotion, m.FingerPlay,
@@ -203,6 +203,8 @@ def read_sigml_text(data: bytes, source: str = "<sigml>") -> list[m.Sign]:
     except etree.XMLSyntaxError as err:
         line, col = err.position if hasattr(err, "position") else (err.lineno, err.offset)
         raise fail(f"malformed SiGML: {err.msg}", Span(source, line or 1, col or 1)) from None
+    if root.getroottree().docinfo.internalDTD is not None:  # entities could expand: SiGML needs no DTD
+        raise fail("SiGML with a DOCTYPE is not read (no DTD or entities are needed)", Span(source, 1, 1))
     signs_el = [root] if root.tag != "sigml" else [c for c in root if isinstance(c.tag, str)]
     signs = []
     for el in signs_el:
