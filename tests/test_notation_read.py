@@ -135,8 +135,8 @@ ERRORS = [
     ("hamflathand,hamextfingru", "t:1:13: error: gloss ΝΕΡΟ, symbol 1: unknown HamNoSys symbol 'hamextfingru'; "
                                  "did you mean 'hamextfingeru'?"),
     ("hamflathand,hamparend", "t:1:13: error: gloss ΝΕΡΟ, symbol 1 (hamparend): a closing bracket with no opening one"),
-    ("hamflathand,hamparbegin,hammoveu", "t:1:25: error: gloss ΝΕΡΟ, symbol 3: the string ends inside a bracket "
-                                         "(hamparbegin, hamseqbegin or hamfusionbegin not closed)"),
+    ("hamflathand,hamparbegin,hammoveu", "t:1:13: error: gloss ΝΕΡΟ, symbol 1 (hamparbegin): this bracket is "
+                                         "never closed (the string ends inside it)"),
     ("hamflathand hamsymmlr", "t:1:13: error: gloss ΝΕΡΟ, symbol 1 (hamsymmlr): a symmetry operator inside the sign"),
     ("\ue001A", "t:1:2: error: gloss ΝΕΡΟ, symbol 1: U+0041 is not a HamNoSys 4 symbol"),
     ("", "t:1:1: error: gloss ΝΕΡΟ, empty HamNoSys string"),

@@ -110,9 +110,20 @@ def parse_tree(toks: list[Tok], gloss: str = "", source: str = "<hamnosys>") -> 
                     "PLUS": "hamplus where it cannot separate two parts",
                     "SYMMETRY": "a symmetry operator inside the sign"}.get(tok.type, "not expected here")
             raise fail(f"{_where(gloss)}{at.label}: {what}", Span(source, 1, at.column)) from None
-        last = toks[-1]
-        raise fail(f"{_where(gloss)}symbol {last.index + 1}: the string ends inside a bracket "
-                   "(hamparbegin, hamseqbegin or hamfusionbegin not closed)", Span(source, 1, last.column)) from None
+        opened = _unclosed(toks) or toks[-1]
+        raise fail(f"{_where(gloss)}{opened.label}: this bracket is never closed (the string ends inside it)",
+                   Span(source, 1, opened.column)) from None
+
+
+def _unclosed(toks: list[Tok]) -> "Tok | None":
+    """The innermost bracket still open at the end of the string."""
+    stack: list[Tok] = []
+    for tok in toks:
+        if tok.sym.cls.endswith("begin"):
+            stack.append(tok)
+        elif tok.sym.cls.endswith("end") and stack:
+            stack.pop()
+    return stack[-1] if stack else None
 
 
 def read_hamnosys(text: str, gloss: str = "", source: str = "<hamnosys>") -> Sign:
