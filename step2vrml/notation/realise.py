@@ -1,0 +1,577 @@
+"""A notation `Sign` (step2vrml.notation.model) and a humanoid in; a readable STEP script for that avatar, the symbols it could not perform and the list of movements out.
+
+The script (`Realisation.script`) is plain STEP in the vocabulary of
+stdlib/notation/hamnosys.step (`ham_handshape`, `ham_place`) and
+stdlib/gsl/nonmanual.step, one step per line with a comment naming the
+HamNoSys symbols it performs; a user can read it, edit it and compile it
+with `step2vrml compile` on the same avatar. Wrist targets and hand
+rotations are written as numbers computed from this avatar's geometry
+(`space.py`): the reference point (the palm's center) goes to the
+location's target point, the hand turns so the extended fingers and the
+palm face the named directions.
+
+How the parts are performed (timings in paths.DEFAULTS, beats):
+- the postures before the first movement are reached in one transition
+  from rest; each movement is a path of eased key poses (`paths.py`);
+  the last posture is held, then the hands go back to rest;
+- two-handed signs: the non-dominant (left) hand takes the dominant's
+  handshape and its mirrored orientation and location unless the sign
+  gives its own (split forms); movements are mirrored left-right under
+  `lr_symm`, also in depth / height under `oi_symm` / `ud_symm`, parallel
+  otherwise; `outofphase` (alternating) runs the other hand's path
+  backwards; hand constellations put the two reference points side by side
+  at the pair's location, a small gap apart;
+- repetition: "fromstart" performs the items again after a return to their
+  start (twice in all; "..._several" three times), "continue" again from
+  where they ended, "reverse" there and back;
+- non-manual tiers: mouthing -> mouth_open over the sign, eyebrows
+  raised/furrowed, head nod/shake/tilt back, eyes closed/blink, body lean;
+  anything else is a warning.
+A symbol the realiser cannot perform is a `Problem` naming the symbol and
+its position (HamNoSys symbol index or SiGML line); it is left out and the
+rest of the sign is performed.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..avatar.model import Humanoid
+from ..motion import quat
+from ..resources import STDLIB_DIR
+from . import model as m
+from . import paths as P
+from . import space
+
+HANDSHAPES = ("fist", "flat", "finger2", "finger23", "finger23spread", "finger2345", "pinch12", "pinchall",
+              "pinch12open", "cee12", "ceeall", "cee12open")
+THUMBS = ("out", "across", "opposed")
+BENDS = ("bent", "round", "hooked", "dblbent", "dblhooked")
+BEND_SYMBOL = {"bent": "hamfingerbendmod", "round": "hamfingerbendmod", "hooked": "hamfingerhookmod",
+               "dblbent": "hamdoublebent", "dblhooked": "hamdoublehooked"}
+ELLIPSE = {"h": "l", "v": "u", "ur": "ur", "ul": "ul"}  # SiGML ellipse_direction -> its long axis
+GAP = {"touch": 0.08, "close": 0.2, None: 0.35}  # W between the two reference points of a constellation
+NONMANUAL = {  # (tier element, SiGML code) -> the nonmanual.step script taking (H, T) that performs it
+    ("eye_brows", "RB"): "brows_raised", ("eye_brows", "FU"): "brows_furrowed",
+    ("eye_brows", "DN"): "brows_furrowed",  # brows lowered: the furrowed pose is the one we have
+    ("head_movement", "NO"): "head_nod", ("head_movement", "ND"): "head_nod",
+    ("head_movement", "SH"): "head_shake", ("head_movement", "NB"): "head_tilt_back",
+    ("eye_lids", "CL"): "eyes_closed", ("eye_lids", "BB"): "blink",
+    ("body_movement", "TF"): "lean_forward", ("body_movement", "TB"): "lean_back",
+}
+_BASES = dict(re.findall(r"^ham_base\((\w+), \[([\w, ]+)\]", (STDLIB_DIR / "notation" / "hamnosys.step")
+                         .read_text(encoding="utf-8"), re.M))
+BASE_FINGERS = {k: tuple(v.split(", ")) for k, v in _BASES.items()}  # base -> index..little states
+
+
+@dataclass
+class Movement:
+    """One movement of the performed sign: its symbol label, the hand, start and end in beats."""
+
+    label: str
+    hand: str  # "right" / "left"
+    start: float
+    end: float
+
+
+@dataclass
+class Realisation:
+    script: str  # the STEP program
+    problems: list[m.Problem]  # symbols left out, each named with its position
+    movements: list[Movement]
+    duration: float  # beats, rest to rest
+
+
+@dataclass
+class Hand:
+    """What one hand is doing: its handshape, orientation and where its reference point is."""
+
+    name: str  # "right" / "left"
+    frame: space.HandFrame
+    out: float  # +1 for the left hand (its own side is +X), -1 for the right
+    base: str = "flat"
+    thumb: str = "default"
+    bend: str = "none"
+    digits: tuple[tuple[int, str], ...] = ()
+    fingers: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    palm: np.ndarray = field(default_factory=lambda: np.array([0.0, -1.0, 0.0]))
+    point: np.ndarray | None = None
+    turn: np.ndarray | None = None  # extra rotation from a wrist motion
+    active: bool = False
+
+    def rotation(self) -> np.ndarray:
+        q = self.frame.rotation(self.fingers, self.palm)
+        return q if self.turn is None else quat.normalize(quat.mul(self.turn, q))
+
+
+def _where(node) -> str:
+    if getattr(node, "pos", None) is not None:
+        return f"symbol {node.pos}"
+    if getattr(node, "line", None) is not None:
+        return f"line {node.line}"
+    return "unknown position"
+
+
+def _num(x: float) -> str:
+    s = f"{x:.4f}"
+    return "0.0000" if s == "-0.0000" else s
+
+
+class Realiser:
+    """Walks one sign's model, keeping each hand's state, and writes the script's steps."""
+
+    def __init__(self, humanoid: Humanoid, sign: m.Sign) -> None:
+        self.h, self.sign = humanoid, sign
+        self.body = space.body(humanoid)
+        self.w = self.body.width
+        self.hands = {"right": Hand("right", space.hand_frame(humanoid, "r"), -1.0),
+                      "left": Hand("left", space.hand_frame(humanoid, "l"), 1.0)}
+        self.problems: list[m.Problem] = []
+        self.steps: list[tuple[float, list[str], str]] = []
+        self.movements: list[Movement] = []
+        self.clock = 0.0
+        self.manual = sign.manual
+        self.dominant = "left" if sign.manual.nondominant else "right"
+        self.other = "right" if self.dominant == "left" else "left"
+        self.two = False
+
+    # ------------------------------------------------------------ problems
+
+    def drop(self, symbol: str, node, what: str = "") -> None:
+        msg = f"cannot perform {symbol} at {_where(node)}" + (f": {what}" if what else "")
+        self.problems.append(m.Problem(msg, symbol, getattr(node, "pos", None), getattr(node, "line", None)))
+
+    # ------------------------------------------------------------ postures
+
+    def handconfig(self, hand: Hand, hc: m.HandConfig, mirror_of: bool = False) -> None:
+        if hc.handshape is not None:
+            if hc.handshape in HANDSHAPES:
+                hand.base, hand.thumb, hand.bend, hand.digits = hc.handshape, "default", "none", ()
+            else:
+                self.drop(f"ham{hc.handshape}", hc, "unknown handshape")
+        if hc.thumbpos is not None:
+            if hc.thumbpos in THUMBS:
+                hand.thumb = hc.thumbpos
+            else:
+                self.drop(f"hamthumb{hc.thumbpos}mod", hc)
+        if hc.mainbend is not None:
+            if hc.mainbend in BENDS:
+                hand.bend = hc.mainbend
+            else:
+                self.drop(f"ham{hc.mainbend}", hc)
+        digits = dict(hand.digits) if hc.handshape is None else {}
+        for n in range(2, 6):
+            bend = getattr(hc, f"bend{n}")
+            if bend is not None:
+                if bend in BENDS:
+                    digits[n] = bend
+                else:
+                    self.drop(f"ham{bend}", hc)
+        if hc.specialfingers:
+            self.special(hand, hc, digits, mirror_of)
+        hand.digits = tuple(sorted(digits.items()))
+        if hc.bend1 is not None and not mirror_of:
+            self.drop(BEND_SYMBOL.get(hc.bend1, f"ham{hc.bend1}"), hc, "a bending of the thumb")
+        if not mirror_of:
+            for attr, symbol in (("exempteddigits", "hamfinger"),
+                                 ("thumbcontact", "hamthumb"), ("contactpair", "hamfinger")):
+                if getattr(hc, attr) is not None:
+                    self.drop(f"{attr} '{getattr(hc, attr)}'", hc, "selected or touching digits are not modelled")
+        if hc.extfidir is not None:
+            v = space.direction(hc.extfidir)
+            if v is None:
+                self.drop(f"hamextfinger{hc.extfidir}", hc)
+            else:
+                hand.fingers = self._mirrored(v, hand) if mirror_of else v
+        if hc.palmor is not None:
+            v = space.direction(hc.palmor)
+            if v is None:
+                self.drop(f"hampalm{hc.palmor}", hc)
+            else:
+                hand.palm = self._mirrored(v, hand) if mirror_of else v
+        hand.turn = None
+
+    def special(self, hand: Hand, hc: m.HandConfig, digits: dict, mirror_of: bool) -> None:
+        """`specialfingers`: these digits take the base's selected state (its index's), the others its unselected one."""
+        states = BASE_FINGERS.get(hand.base)
+        wanted = {int(c) for c in hc.specialfingers if c in "2345"}
+        if "1" in hc.specialfingers and not mirror_of:
+            self.drop(f"specialfingers '{hc.specialfingers}'", hc, "the thumb as a selected finger is not modelled")
+        if not states or not wanted:
+            return
+        chosen = states[0]
+        others = next((s for s in states[1:] if s != chosen), "f" if chosen != "f" else "e")
+        for n in range(2, 6):
+            if n in wanted:
+                digits[n] = digits.get(n) or (hand.bend if hand.bend != "none" else chosen)
+            else:
+                digits.setdefault(n, others)
+
+    def _mirrored(self, v: np.ndarray, hand: Hand) -> np.ndarray:
+        return space.mirror(v)
+
+    def location(self, hand: Hand, loc: m.LocationBodyArm, mirror_of: bool = False) -> None:
+        name = loc.location
+        if name is not None and name not in space.LOCATIONS:
+            if not mirror_of:
+                self.drop(f"ham{name}", loc, "not a place the realiser knows")
+            name = None
+        contact = loc.contact
+        if contact not in (None, "touch", "close", "armextended", "behind", "brushing", "interlock", "cross"):
+            if not mirror_of:
+                self.drop(f"ham{contact}", loc)
+            contact = None
+        side = loc.side
+        if mirror_of and side:
+            side = side.replace("left", "LEFT").replace("right", "left").replace("LEFT", "right")
+        if self.two and side is None and name not in (None, "neutralspace") \
+                and not (space.FACE.get(name) or space.BODY.get(name) or (0, 0, False))[2]:
+            side = ("left" if hand.out > 0 else "right") + "_at"  # both hands at the midline: each at its side
+        shoulder = np.asarray(self.h.joint(f"{hand.frame.side}_shoulder").center, float)
+        reach = float(np.linalg.norm(hand.frame.wrist - shoulder))
+        hand.point = space.target_point(self.body, name, hand.out, side, contact, reach, shoulder)
+
+    def constellation(self, c: m.HandConstellation) -> None:
+        dom, oth = self.hands[self.dominant], self.hands[self.other]
+        loc = c.location
+        name = loc.location if loc is not None else None
+        if name is not None and name not in space.LOCATIONS:
+            self.drop(f"ham{name}", loc, "not a place the realiser knows")
+            name = None
+        point, normal, _ = space.surface_point(self.body, name, 0.0)
+        centre = point if name not in (None, "neutralspace") else np.array([self.body.shoulders[0], *point[1:]])
+        if name not in (None, "neutralspace"):
+            centre = centre + normal * space.DISTANCE[None] * self.w
+        gap = GAP.get(c.contact if c.contact in GAP else None) * self.w
+        for hand in (dom, oth):
+            hand.point = centre + np.array([hand.out * gap / 2, 0.0, 0.0])
+            hand.active = True
+        self.two = True
+
+    def posture(self, item) -> bool:
+        """Apply a posture item to the hands' state; False if `item` is not a posture."""
+        dom, oth = self.hands[self.dominant], self.hands[self.other]
+        if isinstance(item, m.HandConfig):
+            self.handconfig(dom, item)
+            if self.two:
+                self.handconfig(oth, item, mirror_of=True)
+        elif isinstance(item, m.SplitHandConfig):
+            self.two = oth.active = True
+            self.handconfig(dom, item.dominant)
+            self.handconfig(oth, item.nondominant)
+        elif isinstance(item, m.LocationBodyArm):
+            self.location(dom, item)
+            if self.two:
+                self.location(oth, item, mirror_of=True)
+        elif isinstance(item, m.SplitLocation):
+            self.two = oth.active = True
+            for hand, loc in ((dom, item.dominant), (oth, item.nondominant)):
+                if isinstance(loc, m.LocationBodyArm):
+                    self.location(hand, loc)
+                else:
+                    self.constellation(m.HandConstellation(contact=loc.contact, pos=loc.pos, line=loc.line))
+        elif isinstance(item, m.HandConstellation):
+            self.constellation(item)
+        elif isinstance(item, m.LocationHand):  # the dominant hand at a part of the other hand
+            self.constellation(m.HandConstellation(contact=item.contact, pos=item.pos, line=item.line))
+        else:
+            return False
+        return True
+
+    # ------------------------------------------------------------ steps
+
+    def place(self, hand: Hand, duration: float) -> list[str]:
+        if hand.point is None:
+            hand.point, _, _ = space.surface_point(self.body, None, hand.out)
+        q = hand.rotation()
+        wrist = hand.frame.wrist_for(hand.point, q)
+        axis, angle = quat.to_axis_angle(q)
+        pos = ", ".join(_num(v) for v in wrist)
+        rot = ", ".join(_num(v) for v in (*axis, angle))
+        return [f"ham_place(h, {hand.name}, position({pos}), rotation({rot}), {_num(duration)})"]
+
+    def shape(self, hand: Hand, duration: float, bend: str | None = None) -> list[str]:
+        b = hand.bend if bend in (None, "none") else bend
+        digits = "" if not hand.digits else ", [" + ", ".join(f"{n}-{v}" for n, v in hand.digits) + "]"
+        return [f"ham_handshape(h, {hand.name}, {hand.base}, {hand.thumb}, {b}{digits}, {_num(duration)})"]
+
+    def step(self, duration: float, actions: list[str], comment: str) -> None:
+        self.steps.append((duration, actions, comment))
+        self.clock += duration
+
+    def active_hands(self) -> list[Hand]:
+        return [h for h in (self.hands[self.dominant], self.hands[self.other]) if h.active]
+
+    # ------------------------------------------------------------ motions
+
+    def factor(self, item) -> float:
+        f = 0.6 if getattr(item, "fast", False) else 1.6 if getattr(item, "slow", False) else 1.0
+        speed = getattr(item, "speed", None)
+        try:
+            f /= float(speed) if speed else 1.0
+        except ValueError:
+            pass
+        return max(0.1, min(f, 10.0))
+
+    def path_of(self, item, hand: Hand) -> P.Path:
+        """The dominant hand's path for a motion item (relative to where it is); postures inside change the state."""
+        f = self.factor(item)
+        if isinstance(item, m.DirectedMotion):
+            v = space.direction(item.direction)
+            if v is None:
+                self.drop(f"hammove{item.direction}", item)
+                return P.Path()
+            curve = space.direction(item.curve) if item.curve else None
+            if item.curve and curve is None:
+                self.drop(f"hamarc{item.curve}", item)
+            if curve is None and item.ellipse_direction:  # an elliptic arc: an arc bulging that way
+                curve = self.ellipse(item)
+            return P.directed(v, item.size, self.w, f"hammove{item.direction}", curve=curve,
+                              zigzag=item.zigzag_style, factor=f)
+        if isinstance(item, m.CircularMotion):
+            axis = space.direction(item.axis)
+            if axis is None:
+                self.drop(f"hamcircle{item.axis}", item)
+                return P.Path()
+            ellipse = self.ellipse(item) if item.ellipse_direction else None
+            if item.increasing or item.decreasing:
+                self.drop("hamincreasing" if item.increasing else "hamdecreasing", item, "performed as a circle")
+            return P.circular(axis, item.size, self.w, f"hamcircle{item.axis}", start=item.start, end=item.end,
+                              clockplus=item.clockplus, factor=f, ellipse=ellipse)
+        if isinstance(item, m.WristMotion):
+            if item.motion in ("stircw", "stirccw"):
+                axis = hand.fingers if item.motion == "stirccw" else -hand.fingers
+                return P.circular(axis, "small", self.w * 0.5, f"ham{item.motion}", factor=f)
+            path = P.wrist(item.motion, hand.fingers, space.palm_vector(hand.fingers, hand.palm), item.size,
+                           f"ham{item.motion}", f)
+            if path is None:
+                self.drop(f"ham{item.motion}", item)
+                return P.Path()
+            return path
+        if isinstance(item, m.FingerPlay):
+            return P.fingerplay("hamfingerplay", f)
+        if isinstance(item, m.NoMotion):
+            return P.hold(P.DEFAULTS["move"], "hamnomotion")
+        if isinstance(item, m.SeqMotion):
+            out = P.Path()
+            for sub in item.items:
+                out = out.then(self.path_of(sub, hand))
+            return out.scaled_time(f)
+        if isinstance(item, m.ParMotion):
+            return P.par([self.path_of(sub, hand) for sub in item.items]).scaled_time(f)
+        if isinstance(item, m.RptMotion):
+            return self.repeated(item, hand)
+        if isinstance(item, m.TgtMotion):
+            return self.target(item, hand)
+        if isinstance(item, m.SplitMotion):
+            return self.path_of(item.dominant, hand)
+        if isinstance(item, m.ChangePosture):
+            return P.Path()
+        if self.posture(item):
+            return P.hold(P.DEFAULTS["change"], "change")
+        self.drop(type(item).__name__, item, "not a motion")
+        return P.Path()
+
+    def ellipse(self, item) -> np.ndarray | None:
+        v = space.direction(ELLIPSE.get(item.ellipse_direction, ""))
+        if v is None:
+            self.drop(f"hamellipse{item.ellipse_direction}", item)
+        return v
+
+    def repeated(self, item: m.RptMotion, hand: Hand) -> P.Path:
+        once = P.Path()
+        for sub in item.items:
+            once = once.then(self.path_of(sub, hand))
+        once = once.scaled_time(self.factor(item))
+        shift = np.zeros(3)
+        if item.repetition_baseshift:  # each repetition starts a little further that way
+            v = space.direction(item.repetition_baseshift)
+            if v is None:
+                self.drop(f"repetition_baseshift '{item.repetition_baseshift}'", item)
+            else:
+                shift = v * 0.5 * P.MOVE_LENGTH * self.w
+        out = once
+        for rep in (item.repetition, item.second_repetition):
+            if rep is None:
+                continue
+            kind, _, several = rep.partition("_")
+            times = 2 if several == "several" else 1
+            if kind == "fromstart":
+                back = P.toward(shift - once.end, "(return)", P.DEFAULTS["change"])
+                for _ in range(times):
+                    out = out.then(back).then(once)
+            elif kind == "continue":
+                for _ in range(times):
+                    out = out.then(P.toward(shift, "", P.DEFAULTS["change"])).then(once) if shift.any() \
+                        else out.then(once)
+            elif kind == "reverse":
+                out = out.then(once.reversed_back())
+            else:
+                self.drop(f"hamrepeat{kind}", item)
+        return out
+
+    def target(self, item: m.TgtMotion, hand: Hand) -> P.Path:
+        """A motion ending in a target posture: the path bent to end at the target's location."""
+        motion, start = P.Path(), None if hand.point is None else hand.point.copy()
+        located = False
+        for sub in item.items:
+            if isinstance(sub, (m.LocationBodyArm, m.HandConstellation, m.SplitLocation, m.LocationHand)):
+                located = True
+            if self.posture(sub) or isinstance(sub, m.ChangePosture):
+                continue
+            motion = motion.then(self.path_of(sub, hand))
+        motion = motion.scaled_time(self.factor(item))
+        if not located or start is None or hand.point is None:
+            return motion if motion.keys else P.hold(P.DEFAULTS["change"], "change")
+        want = hand.point - start
+        hand.point = start  # the path is relative to the start; perform() moves the point
+        if not motion.keys:
+            return P.toward(want, "target", P.DEFAULTS["move"])
+        total, t, keys = motion.duration, 0.0, []
+        for k in motion.keys:
+            t += k.duration
+            keys.append(P.replace(k, offset=k.offset + (want - motion.end) * (t / total)))
+        return P.Path(tuple(keys))
+
+    def other_path(self, item, path: P.Path) -> P.Path:
+        """The non-dominant hand's path for a motion of a two-handed sign."""
+        man = self.manual
+        if isinstance(item, m.SplitMotion):
+            return self.path_of(item.nondominant, self.hands[self.other])
+        out = path.mirrored(0)
+        if man.oi_symm:
+            out = out.mirrored(2)
+        if man.ud_symm:
+            out = out.mirrored(1)
+        if man.outofphase or getattr(item, "alternating", False):
+            out = P.Path(tuple(P.replace(k, offset=-k.offset) for k in out.keys))
+        return out
+
+    def perform(self, item) -> None:
+        dom = self.hands[self.dominant]
+        before = {n: (h.base, h.thumb, h.bend, h.digits) for n, h in self.hands.items()}
+        path = self.path_of(item, dom)
+        plans = {dom.name: path}
+        if self.two:
+            other = self.hands[self.other]
+            other.active = True
+            plans[other.name] = self.other_path(item, path)
+        n = max((len(p.keys) for p in plans.values()), default=0)
+        total = max((p.duration for p in plans.values()), default=0.0)
+        if n == 0 or total <= 0:
+            return
+        starts = {name: self.hands[name].point.copy() for name in plans}
+        turns = {name: self.hands[name].turn for name in plans}
+        seg_start = {name: self.clock for name in plans}
+        for k in range(n):
+            actions, labels = [], []
+            for name, p in plans.items():
+                hand = self.hands[name]
+                if k == 0 and (hand.base, hand.thumb, hand.bend, hand.digits) != before[name]:
+                    actions += self.shape(hand, total)
+                if not p.keys:
+                    continue
+                j = min(len(p.keys) - 1, -(-(k + 1) * len(p.keys) // n) - 1)
+                key = p.keys[j]
+                hand.point = starts[name] + key.offset
+                if key.turn is not None:
+                    hand.turn = key.turn if turns[name] is None else quat.mul(key.turn, turns[name])
+                actions += self.place(hand, total / n)
+                if key.bend is not None:
+                    actions += self.shape(hand, total / n, key.bend)
+                if key.label and (j + 1) * n == (k + 1) * len(p.keys):
+                    labels.append(key.label)
+                    end = self.clock + total / n
+                    self.movements.append(Movement(key.label, name, seg_start[name], end))
+                    seg_start[name] = end
+            self.step(total / n, actions, " ".join(dict.fromkeys(labels)))
+
+    # ------------------------------------------------------------ the sign
+
+    def start(self) -> None:
+        """The first posture, reached from rest in one transition."""
+        actions = []
+        for hand in (self.hands[self.dominant], self.hands[self.other]):
+            if hand.name == self.dominant or self.two:
+                hand.active = True
+                actions += self.shape(hand, P.DEFAULTS["transition"]) + self.place(hand, P.DEFAULTS["transition"])
+        self.step(P.DEFAULTS["transition"], actions, "start posture")
+
+    def manual_items(self, manual: m.SignManual) -> None:
+        started = False
+        for item in manual.items:
+            if isinstance(item, m.SignManual):  # a compound: each part in turn
+                self.manual_items(item)
+                continue
+            if not started and self.posture(item):
+                continue
+            if not started:
+                self.start()
+                started = True
+            self.perform(item)
+        if not started:
+            self.start()
+
+    def run(self) -> Realisation:
+        man = self.manual
+        self.two = bool(man.both_hands or man.lr_symm or man.oi_symm or man.ud_symm)
+        if self.two:
+            self.hands[self.other].active = True
+        self.manual_items(man)
+        self.step(P.DEFAULTS["hold"], [f"wait({_num(P.DEFAULTS['hold'])})"], "hold the last posture")
+        manual_time = self.clock
+        rest = _num(P.DEFAULTS["rest"])
+        self.step(P.DEFAULTS["rest"], [f"pose_reset(h, {rest})", f"finger_reset(h, {rest})"], "back to rest")
+        nm = self.nonmanual(manual_time)
+        return Realisation(self.text(nm), self.problems, self.movements, self.clock)
+
+    def nonmanual(self, duration: float) -> list[str]:
+        out: list[str] = []
+
+        def walk(node) -> None:
+            if isinstance(node, m.NonManualGroup):
+                for sub in node.items:
+                    walk(sub)
+                return
+            if node.kind == "mouth_picture":
+                action = "mouth_open"
+            else:
+                action = NONMANUAL.get((node.kind, node.movement))
+            if action is None:
+                self.drop(f"{node.kind} '{node.movement or node.picture or ''}'", node,
+                          "no non-manual primitive performs it")
+            elif action == "blink":
+                out.append("blink(h)")
+            else:
+                out.append(f"{action}(h, {_num(duration)})")
+
+        for group in self.sign.nonmanual:
+            walk(group)
+        return list(dict.fromkeys(out))
+
+    def text(self, nonmanual: list[str]) -> str:
+        lines = [f"% step2vrml notation: {self.sign.gloss}" + (f" ({self.sign.source})" if self.sign.source else ""),
+                 f"% avatar '{self.h.name}': wrist targets and hand rotations computed from its geometry.",
+                 "% Timings (beats): " + ", ".join(f"{k} {v:g}" for k, v in P.DEFAULTS.items()) + "."]
+        for p in self.problems:
+            lines.append(f"% not performed: {p.message}")
+        body = []
+        for i, (_, actions, comment) in enumerate(self.steps):
+            action = actions[0] if len(actions) == 1 else "par([" + ",\n         ".join(actions) + "])"
+            comma = "," if i < len(self.steps) - 1 else ""
+            body.append(f"    % {comment}\n    {action}{comma}" if comment else f"    {action}{comma}")
+        manual = "seq([\n" + "\n".join(body) + "\n])"
+        if nonmanual:
+            indented = manual.replace("\n", "\n    ")
+            program = "par([\n    " + indented + ",\n    % non-manual tiers\n    " + ",\n    ".join(nonmanual) + "\n])"
+        else:
+            program = manual
+        return "\n".join(lines) + "\n" + program + ".\n"
+
+
+def realise(sign: m.Sign, humanoid: Humanoid) -> Realisation:
+    """The STEP script performing `sign` on `humanoid`, the symbols left out and the movements (module docstring)."""
+    return Realiser(humanoid, sign).run()
