@@ -39,6 +39,7 @@ def test_symbol_table_facts():
     assert (BY_NAME["hampalmd"].cls, BY_NAME["hampalmd"].value) == ("palmor", "d")
     assert BY_NAME["hamceeopen"].value == "cee12open" and BY_NAME["hamindexfinger"].value == "2"
     assert BY_NAME["hamrepeatfromstartseveral"].value == "fromstart_several"
+    assert (BY_NAME["hamfingerstraightmod"].value, BY_NAME["hamfingerbendmod"].value) == ("bent", "round")
 
 
 # ---------------------------------------------------------------- each symbol class
@@ -47,21 +48,32 @@ CASES = [
     ("hamfinger2,hamthumbacrossmod,hamextfingerui,hampalmd",
      (m.HandConfig(handshape="finger2", thumbpos="across", extfidir="ui", palmor="d"),)),
     ("hamfinger2345 hamthumboutmod hamindexfinger hamdoublebent hamextfingero hampalml",
-     (m.HandConfig(handshape="finger2345", thumbpos="out", specialfingers="2", bend2="dblbent",
+     (m.HandConfig(handshape="finger2345", thumbpos="out", bend2="dblbent", extfidir="o", palmor="l"),)),
+    ("hamfinger23,hamthumbacrossmod,hamindexfinger,hamfingernail,hammiddlefinger,hamextfingero,hampalml",
+     (m.HandConfig(handshape="finger23", thumbpos="across", contactpair="23", contactkind="nail",
                    extfidir="o", palmor="l"),)),
+    ("hamflathand,hamfingerstraightmod,hamthumb,hampinky,hamextfingeru,hampalml",
+     (m.HandConfig(handshape="flat", mainbend="bent", exempteddigits="15", extfidir="u", palmor="l"),)),
+    ("hampinch12,hamfingertip,hamextfingeru,hampalml",
+     (m.HandConfig(handshape="pinch12", thumbcontact="tip", extfidir="u", palmor="l"),)),
     ("hamflathand,hambetween,hamfinger2345,hamfingerbendmod,hamextfingeru,hamextfingero,hambetween,hamextfingeru,"
      "hampalmd,hambetween,hampalmdl",
-     (m.HandConfig(handshape="flat", second_handshape="finger2345", second_mainbend="bent", extfidir="uo",
+     (m.HandConfig(handshape="flat", second_handshape="finger2345", second_mainbend="round", extfidir="uo",
                    second_extfidir="u", palmor="d", second_palmor="dl"),)),
-    ("hamcee12,hamlargemod,hamextfingeru,hampalml",
-     (m.HandConfig(handshape="cee12", ceeopening="slack", extfidir="u", palmor="l"),)),
+    ("hamcee12,hamthumbacrossmod,hamextfingeru,hampalml",
+     (m.HandConfig(handshape="cee12", ceeopening="tight", extfidir="u", palmor="l"),)),
+    ("hamflathand,hamextfingeru,hampalml,hamlowerarm,hampalm,hamclose",
+     (m.HandConfig(handshape="flat", extfidir="u", palmor="l"),
+      m.LocationBodyArm(location="lowerarm", side="palmar", contact="close"))),
+    ("hamflathand,hamextfingeru,hampalml,hamhead,hambehind",
+     (m.HandConfig(handshape="flat", extfidir="u", palmor="l"), m.LocationBodyArm(location="head", behind=True))),
     ("hamfist,hamextfingeru,hampalmd,hamshoulders,hambetween,hamchest,hamlrat,hamclose",
      (m.HandConfig(handshape="fist", extfidir="u", palmor="d"),
       m.LocationBodyArm(location="shoulders", second_location="chest", second_side="right_at", contact="close"))),
     ("hamfist,hamextfingeru,hampalmd,hamchin,hamlrbeside,hamseqbegin,hamtouch,hamindexfinger,hamfingertip,hamseqend",
      (m.HandConfig(handshape="fist", extfidir="u", palmor="d"),
-      m.LocationBodyArm(location="chin", side="right_beside",
-                        hand=m.LocationHand(contact="touch", digits="2", location="tip")))),
+      m.LocationBodyArm(location="chin", side="right_beside", contact="touch",
+                        hand=m.LocationHand(digits="2", location="tip")))),
     ("hamfist,hamextfingeru,hampalmd,hamneutralspace,hammovedo,hamlargemod,hamarcu,hamsmallmod,hamfast",
      (m.HandConfig(handshape="fist", extfidir="u", palmor="d"), m.LocationBodyArm(),
       m.DirectedMotion(direction="do", size="big", curve="u", curve_size="small", fast=True))),
@@ -211,7 +223,8 @@ def test_ngt_reads_and_round_trips():
     een = lex.lookup("EEN_1")[0].sign
     assert een.nonmanual == (m.NonManualGroup(kind="mouthing_tier", items=(
         m.NonManualAction(kind="mouth_picture", picture="en"),)),)
-    assert een.manual.items[0] == m.HandConfig(handshape="finger2", thumbpos="across")
+    # the file's three <handconfig>s (handshape, extfidir, palmor) are one HandConfig
+    assert een.manual.items[0] == m.HandConfig(handshape="finger2", thumbpos="across", extfidir="u", palmor="u")
 
 
 def test_one_bad_entry_never_stops_the_lexicon(tmp_path):

@@ -35,6 +35,7 @@ from .hamnosys import Tok
 
 _HANDCONFIG = {"handshape", "thumb", "bend", "extfidir", "palmor"}
 _LOCATION = {"place", "side", "handpart", "digit", "fingerpart", "contact"}
+_ARM = {"upperarm", "elbow", "elbowinside", "lowerarm"}
 _MOTION = {"move", "circle", "wrist", "fingerplay", "nomotion", "replace"}
 
 
@@ -47,18 +48,19 @@ class Group:
     tok: Tok
 
 
-def _elements(node: Tree) -> list["Group | Tok"]:
+def _elements(node: Tree, toks: list[Tok]) -> list["Group | Tok"]:
+    """The tree as symbols and bracket groups (a lark token's `start_pos` is its symbol index)."""
     out: list[Group | Tok] = []
     for child in node.children:
         if isinstance(child, Token):
             continue
         if child.data == "atom":
-            out.append(child.children[0].value)
+            out.append(toks[child.children[0].start_pos])
         elif child.data in ("par", "seq", "fusion"):
-            branches = [_elements(b) for b in child.children if isinstance(b, Tree)]
-            out.append(Group(child.data, branches, child.children[0].value))
+            branches = [_elements(b, toks) for b in child.children if isinstance(b, Tree)]
+            out.append(Group(child.data, branches, toks[child.children[0].start_pos]))
         else:
-            out.extend(_elements(child))
+            out.extend(_elements(child, toks))
     return out
 
 
@@ -120,27 +122,49 @@ class _Reader:
         return e.sym.cls if isinstance(e, Tok) else ""
 
     def _handshape(self, d: dict, pre: str) -> None:
-        digits = ""
+        """Base shape, thumb, bending, finger selection (the `second_` shape of a between-form takes no digits).
+
+        A digit followed by a bending symbol bends that digit (`bendN`); digit,
+        finger part, digit is a crossing (`contactpair`, `contactkind`); other
+        digits select fingers (`specialfingers`), or, after a main bending,
+        exempt them from it (`exempteddigits`); a finger part alone is where
+        the thumb touches (`thumbcontact`). Digits after a between-shape
+        belong to the whole handshape (HamNoSys gives the second shape only
+        its class, bending and thumb). On a cee shape the thumb symbol gives
+        the opening (across "tight", opposed "slack").
+        """
         if self.peek_cls("handshape"):
             d[pre + "handshape"] = self.take().sym.value
+        cee = d.get(pre + "handshape", "").startswith("cee")
         while self.peek_cls("thumb", "bend", "digit", "fingerpart", "size"):
             tok = self.take()
             cls, value = tok.sym.cls, tok.sym.value
-            if cls == "thumb" and pre + "thumbpos" not in d:
+            if cls == "thumb" and cee and value != "out" and pre + "ceeopening" not in d:
+                d[pre + "ceeopening"] = "tight" if value == "across" else "slack"
+            elif cls == "thumb" and pre + "thumbpos" not in d and not cee:
                 d[pre + "thumbpos"] = value
-            elif cls == "bend" and digits and not pre and f"bend{digits[-1]}" not in d:
-                d[f"bend{digits[-1]}"] = value
             elif cls == "bend" and pre + "mainbend" not in d:
                 d[pre + "mainbend"] = value
-            elif cls == "digit" and not pre:
-                digits += value
-                d["specialfingers"] = digits
-            elif cls == "fingerpart" and not pre and "contactkind" not in d:
-                d["contactkind"] = value
-            elif cls == "size" and pre + "ceeopening" not in d:
+            elif cls == "digit":
+                self._digit(d, tok)
+            elif cls == "fingerpart" and "thumbcontact" not in d:
+                d["thumbcontact"] = value  # the part of a finger the thumb touches
+            elif cls == "size" and cee and pre + "ceeopening" not in d:
                 d[pre + "ceeopening"] = "slack" if value == "big" else "tight"
             else:
                 self.warn(tok, "not understood in this handshape")
+
+    def _digit(self, d: dict, tok: Tok) -> None:
+        """A digit in a handshape: its own bending, a crossing pair, or a finger selection / exemption."""
+        value = tok.sym.value
+        if self.peek_cls("bend") and f"bend{value}" not in d:
+            d[f"bend{value}"] = self.take().sym.value
+        elif self.peek_cls("fingerpart") and self._next_cls() == "digit" and "contactpair" not in d:
+            d["contactkind"] = self.take().sym.value  # digit, part, digit: two fingers crossing
+            d["contactpair"] = value + self.take().sym.value
+        else:
+            key = "exempteddigits" if "mainbend" in d or value == "1" else "specialfingers"
+            d[key] = d.get(key, "") + value
 
     def _direction(self, cls: str) -> str:
         value = ""
@@ -153,19 +177,27 @@ class _Reader:
         start = self.peek()
         if self.peek_cls("contact"):
             return m.HandConstellation(contact=self.take().sym.value, pos=start.index)
-        if self.peek_cls("handpart", "digit", "fingerpart"):
+        if self.peek_cls("handpart", "digit", "fingerpart") or \
+                (self.peek_cls("side") and self._next_cls() in ("handpart", "digit", "fingerpart")):
             return self._hand_location()
         d: dict = {}
         self._place(d, "")
         if self.peek_cls("between") and self._next_cls() in ("place", "side"):
             self.take()
             self._place(d, "second_")
-        if self.peek_cls("contact"):
-            d["contact"] = self.take().sym.value
+        while self.peek_cls("contact") and "contact" not in d:
+            tok = self.take()
+            if tok.sym.value == "behind":
+                d["behind"] = True
+            else:
+                d["contact"] = tok.sym.value
         if isinstance(self.peek(), Group) and self.peek().kind == "seq" and \
                 _first_cls(self.peek().branches[0]) in _LOCATION:
-            group = self.take()
-            d["hand"] = _Reader(self.warnings, group.branches[0])._hand_location(allow_contact=True)
+            inner = _Reader(self.warnings, self.take().branches[0])
+            if inner.peek_cls("contact") and "contact" not in d:
+                d["contact"] = inner.take().sym.value  # the contact is the place's, the part the hand's
+            d["hand"] = inner._two_part()
+            inner.rest()
         return m.LocationBodyArm(**d, pos=start.index)
 
     def _place(self, d: dict, pre: str) -> None:
@@ -178,6 +210,9 @@ class _Reader:
                 d[pre + "side"] = "right_" + tok.sym.value
             else:
                 self.warn(tok, "a second place or side")
+            if d.get(pre + "location") in _ARM and self.peek_cls("handpart") and \
+                    self.peek().sym.value in ("palm", "handback") and pre + "side" not in d:
+                d[pre + "side"] = "palmar" if self.take().sym.value == "palm" else "dorsal"  # of the arm
 
     def _hand_location(self, allow_contact: bool = True) -> m.LocationHand:
         start = self.peek()
@@ -354,7 +389,7 @@ class _Reader:
                 items[-1] = _replace(items[-1], **{e.sym.value if cls == "manner" else cls: True})
             else:
                 self.warn(self.take(), "not understood here")
-        return items
+        return list(m.merge_configs(items))
 
     def _posture(self, items: list, started: "int | None", item: m.Item) -> None:
         """Before any motion a posture is part of the start; after one it is the last motion's target."""
@@ -363,7 +398,7 @@ class _Reader:
             return
         last = items[-1]
         if isinstance(last, m.TgtMotion):
-            items[-1] = _replace(last, items=last.items + (item,))
+            items[-1] = _replace(last, items=m.merge_configs(last.items + (item,)))
         else:
             items[-1] = m.TgtMotion(items=(last, item), pos=last.pos)
 
@@ -403,13 +438,14 @@ def _replace(node, **changes):
     return replace(node, **changes)
 
 
-def _sign_part(node: Tree, warnings: list) -> m.SignManual:
-    els = _elements(node)
+def _sign_part(node: Tree, toks: list[Tok], warnings: list) -> m.SignManual:
+    els = _elements(node, toks)
     flags: dict = {}
-    sym = node.children[0] if node.children and isinstance(node.children[0], Token) else None
+    head = node.children[0] if node.children and isinstance(node.children[0], Token) else None
+    sym = toks[head.start_pos] if head is not None else None  # the symmetry operator
     if sym is not None:
         flags["both_hands"] = True
-        if sym.value.sym.value == "lr":
+        if sym.sym.value == "lr":
             flags["lr_symm"] = True
     reader = _Reader(warnings, els)
     while reader.peek_cls("alternating", "nondominant", "size", "manner"):
@@ -420,14 +456,14 @@ def _sign_part(node: Tree, warnings: list) -> m.SignManual:
             flags["nondominant"] = True
         else:
             reader.warn(tok, "not understood at the start of a sign")
-    pos = sym.value.index if sym is not None else (els[0].index if els and isinstance(els[0], Tok) else None)
+    pos = sym.index if sym is not None else (els[0].index if els and isinstance(els[0], Tok) else None)
     return m.SignManual(items=tuple(reader.read()), **flags, pos=pos)
 
 
-def build_sign(tree: Tree, gloss: str, source: str) -> m.Sign:
+def build_sign(tree: Tree, toks: list[Tok], gloss: str, source: str) -> m.Sign:
     """The model of a parsed string: one `SignManual`, or a compound (a `SignManual` of parts)."""
     warnings: list = []
-    parts = [_sign_part(child, warnings) for child in tree.children if isinstance(child, Tree)]
+    parts = [_sign_part(child, toks, warnings) for child in tree.children if isinstance(child, Tree)]
     manual = parts[0] if len(parts) == 1 else m.SignManual(items=tuple(parts), pos=0)
     if gloss:
         warnings = [_replace(w, message=f"gloss {gloss}, {w.message}") for w in warnings]

@@ -80,14 +80,14 @@ def tokenize(text: str, gloss: str = "", source: str = "<hamnosys>") -> list[Tok
 
 
 class _TokLexer(Lexer):
-    """Feeds lark our already-classified symbols (the value is the `Tok`)."""
+    """Feeds lark our already-classified symbols (value the name, `start_pos` the symbol index)."""
 
     def __init__(self, conf):  # lark's Lexer protocol
         pass
 
     def lex(self, data):
         for tok in data:
-            yield Token(tok.sym.cls.upper(), tok, start_pos=tok.index)
+            yield Token(tok.sym.cls.upper(), tok.sym.name, start_pos=tok.index)
 
 
 @lru_cache(maxsize=1)
@@ -102,8 +102,8 @@ def parse_tree(toks: list[Tok], gloss: str = "", source: str = "<hamnosys>") -> 
         return _parser().parse(toks)
     except UnexpectedInput as err:
         tok = getattr(err, "token", None)
-        if isinstance(tok, Token) and isinstance(tok.value, Tok):
-            at = tok.value
+        if isinstance(tok, Token) and tok.type != "$END":
+            at = toks[tok.start_pos]
             what = {"PAREND": "a closing bracket with no opening one",
                     "SEQEND": "a closing bracket with no opening one",
                     "FUSIONEND": "a closing bracket with no opening one",
@@ -132,7 +132,7 @@ def read_hamnosys(text: str, gloss: str = "", source: str = "<hamnosys>") -> Sig
 
     toks = tokenize(text, gloss, source)
     tree = parse_tree(toks, gloss, source)
-    return build_sign(tree, gloss, source)
+    return build_sign(tree, toks, gloss, source)
 
 
 def names(text: str) -> str:

@@ -23,6 +23,11 @@ Conventions of the values (SiGML gestural vocabulary):
   "left_at", "right_at", "left_beside", "right_beside", ...; contact
   "close", "touch", "armextended", ...
 
+Canonical form: consecutive hand configurations that set different
+attributes are one `HandConfig` (`merge_configs`; SiGML files often write
+handshape, extended-finger direction and palm orientation as three
+`<handconfig>`s), so both readers give the same shape.
+
 Positions: every element keeps where it came from (`pos`, the 0-based index
 of its first HamNoSys symbol; or `line`, the 1-based line of its SiGML
 element). They are left out of equality (`compare=False`), so a sign read
@@ -31,6 +36,7 @@ from HamNoSys equals the same sign read back from the SiGML written from it.
 
 from __future__ import annotations
 
+import dataclasses as dc
 from dataclasses import dataclass, field
 from typing import ClassVar, Union
 
@@ -128,9 +134,10 @@ class LocationBodyArm(Node):
 
     `side` is "left_at" / "right_at" / "left_beside" / "right_beside" (at or
     beside that side of the place) ...; `contact` the distance or contact
-    ("close", "touch", "armextended", "behind", "brushing", "interlock",
-    "cross"); `second_location`/`second_side` the other end of a between-form;
-    `hand` the part of the active hand located there.
+    ("close", "touch", "armextended", "brushing", "interlock", "cross");
+    `second_location`/`second_side` the other end of a between-form;
+    `hand` the part of the active hand in contact with the place (HamNoSys
+    `hamseqbegin contact handpart hamseqend` after the place).
     """
 
     TAG: ClassVar[str] = "location_bodyarm"
@@ -140,6 +147,7 @@ class LocationBodyArm(Node):
     second_location: str | None = None
     second_side: str | None = None
     approx_location: bool = False
+    behind: bool = False  # HamNoSys hambehind: behind the place
     hand: LocationHand | None = None
 
 
@@ -393,3 +401,35 @@ class Sign(Node):
     nonmanual: tuple[NonManualGroup, ...] = ()
     source: str = field(default="", compare=False)
     warnings: tuple[Problem, ...] = field(default=(), compare=False)
+
+
+# ---------------------------------------------------------------- canonical form
+
+
+def _set_fields(node: Node) -> dict:
+    return {f.name: getattr(node, f.name) for f in dc.fields(node)
+            if f.compare and getattr(node, f.name) != f.default}
+
+
+def _merged(a: Node, b: Node) -> "Node | None":
+    """`a` and `b` as one element when they set disjoint attributes (a handshape, then an orientation)."""
+    if isinstance(a, HandConfig) and isinstance(b, HandConfig):
+        fa, fb = _set_fields(a), _set_fields(b)
+        return None if fa.keys() & fb.keys() else dc.replace(a, **fb)
+    if isinstance(a, SplitHandConfig) and isinstance(b, SplitHandConfig):
+        dom, nondom = _merged(a.dominant, b.dominant), _merged(a.nondominant, b.nondominant)
+        return None if dom is None or nondom is None else dc.replace(a, dominant=dom, nondominant=nondom)
+    return None
+
+
+def merge_configs(items: list) -> tuple:
+    """Consecutive hand configurations that complete each other as one (SiGML writes handshape,
+    extended-finger direction and palm orientation as three `<handconfig>`s; the model has one)."""
+    out: list = []
+    for item in items:
+        joined = _merged(out[-1], item) if out else None
+        if joined is None:
+            out.append(item)
+        else:
+            out[-1] = joined
+    return tuple(out)

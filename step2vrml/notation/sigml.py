@@ -50,6 +50,19 @@ def attributes(cls: type) -> tuple[str, ...]:
     return tuple(f.name for f in dataclasses.fields(cls) if f.name not in skip)
 
 
+@lru_cache(maxsize=None)
+def _bools(cls: type) -> frozenset[str]:
+    return frozenset(f.name for f in dataclasses.fields(cls) if f.type == "bool")
+
+
+@lru_cache(maxsize=None)
+def _required(cls: type) -> tuple[tuple[str, ...], frozenset[str]]:
+    """The fields without a default, and all field names."""
+    fields = dataclasses.fields(cls)
+    return (tuple(f.name for f in fields if f.default is dataclasses.MISSING
+                  and f.default_factory is dataclasses.MISSING), frozenset(f.name for f in fields))
+
+
 # ---------------------------------------------------------------- writing
 
 
@@ -123,19 +136,16 @@ def _node(el: etree._Element, source: str) -> m.Node:
     for name, value in el.attrib.items():
         if name not in names:
             raise fail(f"<{el.tag}> has no attribute '{name}'{did_you_mean(name, names)}", _span(source, el))
-        field_type = next(f.type for f in dataclasses.fields(cls) if f.name == name)
-        kwargs[name] = _bool(value, el, source, name) if field_type == "bool" else value
+        kwargs[name] = _bool(value, el, source, name) if name in _bools(cls) else value
     children = [_node(c, source) for c in el if isinstance(c.tag, str)]
     slots = CHILD_FIELDS.get(cls)
     if slots:
         kwargs.update(_fill(cls, slots, children, el, source))
-    elif children and "items" not in {f.name for f in dataclasses.fields(cls)}:
+    elif children and "items" not in _required(cls)[1]:
         raise fail(f"<{el.tag}> cannot hold <{el[0].tag}>", _span(source, el))
     elif children:
-        kwargs["items"] = tuple(children)
-    required = [f.name for f in dataclasses.fields(cls)
-                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
-    missing = [r for r in required if r not in kwargs]
+        kwargs["items"] = m.merge_configs(children)
+    missing = [r for r in _required(cls)[0] if r not in kwargs]
     if missing:
         raise fail(f"<{el.tag}> lacks {', '.join(missing)}", _span(source, el))
     return cls(**kwargs, line=el.sourceline)

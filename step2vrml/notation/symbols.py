@@ -8,9 +8,10 @@ and the value is what the class means in the gestural model (model.py):
 `hamflathand` is class `handshape`, value "flat"; `hamextfingerui` is
 `extfidir` "ui"; `hamlrat` is `side` "at"; `hamindexfinger` is `digit` "2".
 
-Decision: `hamfingerstraightmod` (U+E010) is the bending SiGML calls
-"round" (the only bending symbol left for it; the NGT gestural files use
-"round" where HamNoSys has this symbol).
+The bending symbols are named after their glyphs, not the SiGML values:
+`hamfingerstraightmod` (U+E010, fingers straight but bent at the base
+joint) is SiGML "bent" and `hamfingerbendmod` (U+E011) is "round", as the
+public HamNoSys-to-SiGML transforms (JASigning's h2s) map them.
 """
 
 from __future__ import annotations
@@ -57,8 +58,8 @@ E00B hamceeopen handshape cee12open
 E00C hamthumboutmod thumb out
 E00D hamthumbacrossmod thumb across
 E00E hamthumbopenmod thumb opposed
-E010 hamfingerstraightmod bend round
-E011 hamfingerbendmod bend bent
+E010 hamfingerstraightmod bend bent
+E011 hamfingerbendmod bend round
 E012 hamfingerhookmod bend hooked
 E013 hamdoublebent bend dblbent
 E014 hamdoublehooked bend dblhooked
