@@ -45,7 +45,11 @@ def _pos() -> int | None:
     return field(default=None, compare=False, repr=False)  # type: ignore[return-value]
 
 
-@dataclass(frozen=True, kw_only=True)
+# every element: frozen, keyword-only, and shown by Node.__repr__ (only the fields it sets)
+_element = dataclass(frozen=True, kw_only=True, repr=False)
+
+
+@_element
 class Node:
     """Base of every model element: its source position (not compared)."""
 
@@ -53,11 +57,16 @@ class Node:
     pos: int | None = _pos()  # 0-based symbol index in the HamNoSys string
     line: int | None = _pos()  # 1-based line of the SiGML element
 
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in dc.fields(self)
+                          if f.compare and getattr(self, f.name) != f.default)
+        return f"{type(self).__name__}({shown})"
+
 
 # ---------------------------------------------------------------- hand configuration
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class HandConfig(Node):
     """`<handconfig>`: handshape, extended-finger direction and palm orientation (any subset).
 
@@ -96,7 +105,7 @@ class HandConfig(Node):
     rel_palmor: bool = False
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class SplitHandConfig(Node):
     """`<split_handconfig>`: the two hands' configurations of a two-handed sign."""
 
@@ -108,7 +117,7 @@ class SplitHandConfig(Node):
 # ---------------------------------------------------------------- locations
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class LocationHand(Node):
     """`<location_hand>`: a part of a hand (`location` "tip", "palm", "thumbside" ...; `digits` "2").
 
@@ -128,7 +137,7 @@ class LocationHand(Node):
     inner: "LocationHand | None" = None
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class LocationBodyArm(Node):
     """`<location_bodyarm>`: a place on the body, head or arm, or neutral space (`location` None).
 
@@ -151,7 +160,7 @@ class LocationBodyArm(Node):
     hand: LocationHand | None = None
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class SplitLocation(Node):
     """`<split_location>`: a separate location for each hand."""
 
@@ -160,7 +169,7 @@ class SplitLocation(Node):
     nondominant: "LocationBodyArm | LocationHand"
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class HandConstellation(Node):
     """`<handconstellation>`: how the two hands are placed to each other (and where the pair is).
 
@@ -178,7 +187,7 @@ class HandConstellation(Node):
 # ---------------------------------------------------------------- motions
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class Manner(Node):
     """Shared motion manner flags: `fast`, `slow`, `tense`, `halt` (sudden stop), `rest`, `alternating`, `speed`."""
 
@@ -191,7 +200,7 @@ class Manner(Node):
     speed: str | None = None  # a tempo factor as written in SiGML ("1.2")
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class DirectedMotion(Manner):
     """`<directedmotion>`: a straight move in `direction` ("u", "do", ...), `size` "small"/"big".
 
@@ -213,7 +222,7 @@ class DirectedMotion(Manner):
     decreasing: bool = False
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class CircularMotion(Manner):
     """`<circularmotion>`: a circle about `axis` (the direction it faces), from clock position `start` to `end`.
 
@@ -234,7 +243,7 @@ class CircularMotion(Manner):
     decreasing: bool = False
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class WristMotion(Manner):
     """`<wristmotion>`: `motion` "nodding", "swinging", "twisting", "stircw", "stirccw"; `size`."""
 
@@ -243,7 +252,7 @@ class WristMotion(Manner):
     size: str | None = None
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class FingerPlay(Manner):
     """`<fingerplay>`: the fingers wiggle (`digits`: which, None for all)."""
 
@@ -251,21 +260,21 @@ class FingerPlay(Manner):
     digits: str | None = None
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class NoMotion(Node):
     """`<nomotion>`: the hand stays (the other hand of a split motion moves)."""
 
     TAG: ClassVar[str] = "nomotion"
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class ChangePosture(Node):
     """`<changeposture>`: in a target, the posture that follows replaces the current one (HamNoSys `hamreplace`)."""
 
     TAG: ClassVar[str] = "changeposture"
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class TgtMotion(Manner):
     """`<tgt_motion>`: a motion (or none) ending in a target posture: its `items` in order.
 
@@ -277,7 +286,7 @@ class TgtMotion(Manner):
     items: "tuple[Item, ...]" = ()
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class ParMotion(Manner):
     """`<par_motion>`: its `items` happen at the same time (HamNoSys `hamparbegin ... hamparend`)."""
 
@@ -285,7 +294,7 @@ class ParMotion(Manner):
     items: "tuple[Item, ...]" = ()
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class SeqMotion(Manner):
     """`<seq_motion>`: its `items` one after the other; `fused` when HamNoSys fuses them (`hamfusionbegin`)."""
 
@@ -294,7 +303,7 @@ class SeqMotion(Manner):
     fused: bool = False
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class RptMotion(Manner):
     """`<rpt_motion>`: its `items` repeated.
 
@@ -311,7 +320,7 @@ class RptMotion(Manner):
     repetition_baseshift: str | None = None
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class SplitMotion(Node):
     """`<split_motion>`: a different motion for each hand (HamNoSys `hamnondominant` inside brackets)."""
 
@@ -331,7 +340,7 @@ Item = Union[Motion, Posture, ChangePosture, "SignManual"]
 # ---------------------------------------------------------------- the sign
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class SignManual(Node):
     """`<sign_manual>`: the manual part: postures then motions, in order (`items`).
 
@@ -352,7 +361,7 @@ class SignManual(Node):
     nondominant: bool = False
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class NonManualAction(Node):
     """One non-manual action: `TAG` is its kind (e.g. "mouth_picture", "eye_brows", "head_movement").
 
@@ -368,7 +377,7 @@ class NonManualAction(Node):
     amount: str | None = None
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class NonManualGroup(Node):
     """A tier's parallel group (`mouthing_par`, `head_par`, `facial_expr_par`) or a tier itself (`kind` "head_tier" ...)."""
 
@@ -386,7 +395,7 @@ class Problem:
     line: int | None = None
 
 
-@dataclass(frozen=True, kw_only=True)
+@_element
 class Sign(Node):
     """One sign: its gloss, the manual part and the non-manual tiers (a `hamgestural_sign`).
 
