@@ -50,8 +50,9 @@ HANDSHAPES = ("fist", "flat", "finger2", "finger23", "finger23spread", "finger23
               "pinch12open", "cee12", "ceeall", "cee12open")
 THUMBS = ("out", "across", "opposed")
 BENDS = ("bent", "round", "hooked", "dblbent", "dblhooked")
-BEND_SYMBOL = {"bent": "hamfingerbendmod", "round": "hamfingerbendmod", "hooked": "hamfingerhookmod",
+BEND_SYMBOL = {"bent": "hamfingerstraightmod", "round": "hamfingerbendmod", "hooked": "hamfingerhookmod",
                "dblbent": "hamdoublebent", "dblhooked": "hamdoublehooked"}
+BASE_SYMBOL = {"flat": "hamflathand", "cee12open": "hamceeopen"}  # where the symbol is not ham + the SiGML name
 ELLIPSE = {"h": "l", "v": "u", "ur": "ur", "ul": "ul"}  # SiGML ellipse_direction -> its long axis
 GAP = {"touch": 0.08, "close": 0.2, None: 0.35}  # W between the two reference points of a constellation
 NONMANUAL = {  # (tier element, SiGML code) -> the nonmanual.step script taking (H, T) that performs it
@@ -79,7 +80,8 @@ class Movement:
 
 @dataclass
 class Realisation:
-    script: str  # the STEP program
+    script: str  # the STEP program: comments, then `action`, then a period
+    action: str  # the program's one top-level action (to combine several signs in one script)
     problems: list[m.Problem]  # symbols left out, each named with its position
     movements: list[Movement]
     duration: float  # beats, rest to rest
@@ -101,6 +103,14 @@ class Hand:
     point: np.ndarray | None = None
     turn: np.ndarray | None = None  # extra rotation from a wrist motion
     active: bool = False
+    where: str = "neutral space"  # the location as written, for the script's comments
+    ext: str = "o"
+    pal: str = "d"
+
+    def describe(self) -> str:
+        shape = " ".join(x for x in (BASE_SYMBOL.get(self.base, f"ham{self.base}"), "" if self.thumb == "default" else f"thumb {self.thumb}",
+                                     "" if self.bend == "none" else self.bend) if x)
+        return f"{self.name}: {shape}, hamextfinger{self.ext}, hampalm{self.pal}, {self.where}"
 
     def rotation(self) -> np.ndarray:
         q = self.frame.rotation(self.fingers, self.palm)
@@ -113,6 +123,10 @@ def _where(node) -> str:
     if getattr(node, "line", None) is not None:
         return f"line {node.line}"
     return "unknown position"
+
+
+def _mirror_word(word: str) -> str:
+    return word.translate(str.maketrans("lr", "rl"))
 
 
 def _num(x: float) -> str:
@@ -186,12 +200,14 @@ class Realiser:
                 self.drop(f"hamextfinger{hc.extfidir}", hc)
             else:
                 hand.fingers = self._mirrored(v, hand) if mirror_of else v
+                hand.ext = _mirror_word(hc.extfidir) if mirror_of else hc.extfidir
         if hc.palmor is not None:
             v = space.direction(hc.palmor)
             if v is None:
                 self.drop(f"hampalm{hc.palmor}", hc)
             else:
                 hand.palm = self._mirrored(v, hand) if mirror_of else v
+                hand.pal = _mirror_word(hc.palmor) if mirror_of else hc.palmor
         hand.turn = None
 
     def special(self, hand: Hand, hc: m.HandConfig, digits: dict, mirror_of: bool) -> None:
@@ -219,7 +235,7 @@ class Realiser:
             if not mirror_of:
                 self.drop(f"ham{name}", loc, "not a place the realiser knows")
             name = None
-        contact = loc.contact
+        contact = "behind" if getattr(loc, "behind", False) else loc.contact
         if contact not in (None, "touch", "close", "armextended", "behind", "brushing", "interlock", "cross"):
             if not mirror_of:
                 self.drop(f"ham{contact}", loc)
@@ -233,6 +249,7 @@ class Realiser:
         shoulder = np.asarray(self.h.joint(f"{hand.frame.side}_shoulder").center, float)
         reach = float(np.linalg.norm(hand.frame.wrist - shoulder))
         hand.point = space.target_point(self.body, name, hand.out, side, contact, reach, shoulder)
+        hand.where = " ".join(x for x in (f"ham{name}" if name else "neutral space", side or "", contact or "") if x)
 
     def constellation(self, c: m.HandConstellation) -> None:
         dom, oth = self.hands[self.dominant], self.hands[self.other]
@@ -249,6 +266,7 @@ class Realiser:
         for hand in (dom, oth):
             hand.point = centre + np.array([hand.out * gap / 2, 0.0, 0.0])
             hand.active = True
+            hand.where = f"hands together ({c.contact or 'apart'}) at " + (f"ham{name}" if name else "neutral space")
         self.two = True
 
     def posture(self, item) -> bool:
@@ -493,12 +511,13 @@ class Realiser:
 
     def start(self) -> None:
         """The first posture, reached from rest in one transition."""
-        actions = []
+        actions, said = [], []
         for hand in (self.hands[self.dominant], self.hands[self.other]):
             if hand.name == self.dominant or self.two:
                 hand.active = True
                 actions += self.shape(hand, P.DEFAULTS["transition"]) + self.place(hand, P.DEFAULTS["transition"])
-        self.step(P.DEFAULTS["transition"], actions, "start posture")
+                said.append(hand.describe())
+        self.step(P.DEFAULTS["transition"], actions, "; ".join(said))
 
     def manual_items(self, manual: m.SignManual) -> None:
         started = False
@@ -526,7 +545,8 @@ class Realiser:
         rest = _num(P.DEFAULTS["rest"])
         self.step(P.DEFAULTS["rest"], [f"pose_reset(h, {rest})", f"finger_reset(h, {rest})"], "back to rest")
         nm = self.nonmanual(manual_time)
-        return Realisation(self.text(nm), self.problems, self.movements, self.clock)
+        head, action = self.text(nm)
+        return Realisation(head + action + ".\n", action, self.problems, self.movements, self.clock)
 
     def nonmanual(self, duration: float) -> list[str]:
         out: list[str] = []
@@ -552,8 +572,8 @@ class Realiser:
             walk(group)
         return list(dict.fromkeys(out))
 
-    def text(self, nonmanual: list[str]) -> str:
-        lines = [f"% step2vrml notation: {self.sign.gloss}" + (f" ({self.sign.source})" if self.sign.source else ""),
+    def text(self, nonmanual: list[str]) -> tuple[str, str]:
+        lines = [f"% step2vrml notation: {self.sign.gloss or '(no gloss)'}" + (f" ({self.sign.source})" if self.sign.source else ""),
                  f"% avatar '{self.h.name}': wrist targets and hand rotations computed from its geometry.",
                  "% Timings (beats): " + ", ".join(f"{k} {v:g}" for k, v in P.DEFAULTS.items()) + "."]
         for p in self.problems:
@@ -569,7 +589,7 @@ class Realiser:
             program = "par([\n    " + indented + ",\n    % non-manual tiers\n    " + ",\n    ".join(nonmanual) + "\n])"
         else:
             program = manual
-        return "\n".join(lines) + "\n" + program + ".\n"
+        return "\n".join(lines) + "\n", program
 
 
 def realise(sign: m.Sign, humanoid: Humanoid) -> Realisation:
