@@ -34,6 +34,7 @@ rest of the sign is performed.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 
@@ -123,6 +124,17 @@ def _where(node) -> str:
     if getattr(node, "line", None) is not None:
         return f"line {node.line}"
     return "unknown position"
+
+
+def _axis_angle(q) -> tuple[float, float, float, float]:
+    """(x, y, z, angle) of a unit quaternion, the angle in [0, pi] (w >= 0); a null rotation about +Z."""
+    w, x, y, z = (float(v) for v in q)
+    if w < 0:
+        w, x, y, z = -w, -x, -y, -z
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        return (0.0, 0.0, 1.0, 0.0)
+    return (x / s, y / s, z / s, 2.0 * math.atan2(s, w))
 
 
 def _mirror_word(word: str) -> str:
@@ -306,9 +318,8 @@ class Realiser:
             hand.point, _, _ = space.surface_point(self.body, None, hand.out)
         q = hand.rotation()
         wrist = hand.frame.wrist_for(hand.point, q)
-        axis, angle = quat.to_axis_angle(q)
         pos = ", ".join(_num(v) for v in wrist)
-        rot = ", ".join(_num(v) for v in (*axis, angle))
+        rot = ", ".join(_num(v) for v in _axis_angle(q))
         return [f"ham_place(h, {hand.name}, position({pos}), rotation({rot}), {_num(duration)})"]
 
     def shape(self, hand: Hand, duration: float, bend: str | None = None) -> list[str]:

@@ -111,7 +111,11 @@ class HandFrame:
 
     def wrist_for(self, point: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Where the wrist must be for the reference point to be at `point` with the hand at rotation q."""
-        return point - quat.rotate(q, self.reference)
+        w, x, y, z = (float(v) for v in q)
+        vx, vy, vz = (float(v) for v in self.reference)
+        # v + 2 u x (u x v + w v), u = (x, y, z): the rotation of a vector by a unit quaternion
+        cx, cy, cz = y * vz - z * vy + w * vx, z * vx - x * vz + w * vy, x * vy - y * vx + w * vz
+        return point - np.array([vx + 2 * (y * cz - z * cy), vy + 2 * (z * cx - x * cz), vz + 2 * (x * cy - y * cx)])
 
 
 def _center(h: Humanoid, name: str) -> np.ndarray:
