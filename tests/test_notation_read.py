@@ -209,6 +209,11 @@ def test_gsl_reads_and_round_trips():
     assert read_sigml_text(text.encode()) == lex.signs  # HamNoSys -> model -> gestural SiGML -> model
 
 
+def test_gsl_names_form_reads_the_same():
+    lex = gsl()
+    assert [read_hamnosys(names(e.notation), e.gloss) for e in lex.entries] == lex.signs
+
+
 def test_gsl_lookup_normalised():
     entries = gsl().lookup("νερό")
     assert [e.gloss for e in entries] == ["ΝΕΡΟ"] and entries[0].sign.gloss == "ΝΕΡΟ"
@@ -236,3 +241,13 @@ def test_one_bad_entry_never_stops_the_lexicon(tmp_path):
     assert [e.id for e in lex.entries] == ["a", "b", "c"] and len(lex.signs) == 1
     assert "gloss ΟΧΙ, symbol 1 (hamparend)" in str(lex.entries[1].error)
     assert lex.entries[2].error is not None
+
+
+def test_one_bad_file_never_stops_a_folder(tmp_path):
+    (tmp_path / "a.sigml").write_text("<sigml><hamgestural_sign gloss='JA'><sign_manual>"
+                                      "<handconfig handshape='fist'/><nomotion/></sign_manual></hamgestural_sign></sigml>")
+    (tmp_path / "b.sigml").write_text("<sigml>\n<hamgestural_sign gloss='NEE'>\n<sign_manual>\n</sigml>")
+    lex = load_lexicon(tmp_path)
+    assert [(e.id, e.sign is not None) for e in lex.entries] == [("a", True), ("b", False)]
+    assert lex.lookup("ja")[0].sign.manual.items == (m.HandConfig(handshape="fist"), m.NoMotion())
+    assert str(lex.entries[1].error.diagnostics[0].span).startswith(f"{tmp_path / 'b.sigml'}:4:")
