@@ -26,6 +26,7 @@ motions. Decisions, where HamNoSys leaves the reading to context:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 from lark import Token, Tree
@@ -214,7 +215,7 @@ class _Reader:
                     self.peek().sym.value in ("palm", "handback") and pre + "side" not in d:
                 d[pre + "side"] = "palmar" if self.take().sym.value == "palm" else "dorsal"  # of the arm
 
-    def _hand_location(self, allow_contact: bool = True) -> m.LocationHand:
+    def _hand_location(self) -> m.LocationHand:
         start = self.peek()
         d: dict = {}
         pre = ""
@@ -228,7 +229,7 @@ class _Reader:
                 d[pre + "digits"] = d.get(pre + "digits", "") + value
             elif key == "side" and pre + "side" not in d:
                 d[pre + "side"] = "right_" + value
-            elif key == "contact" and "contact" not in d and allow_contact:
+            elif key == "contact" and "contact" not in d:
                 d["contact"] = value
             elif key == "location" and pre + "location" not in d:
                 d[pre + "location"] = value
@@ -356,7 +357,8 @@ class _Reader:
 
     # ------------------------------------------------------------ the level
 
-    def read(self, head: bool = False) -> list[m.Item]:
+    def read(self) -> list[m.Item]:
+        """This level's items: postures first, then motions (a posture after a motion is its target)."""
         items: list[m.Item] = []
         started = None  # index in items where the motions start
         while self.i < len(self.els):
@@ -434,8 +436,7 @@ def _is_baseshift(group: Group) -> bool:
 
 
 def _replace(node, **changes):
-    from dataclasses import replace
-    return replace(node, **changes)
+    return dataclasses.replace(node, **changes)
 
 
 def _sign_part(node: Tree, toks: list[Tok], warnings: list) -> m.SignManual:
