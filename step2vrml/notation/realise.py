@@ -198,12 +198,13 @@ class Realiser:
                     self.drop(f"ham{bend}", hc)
         if hc.specialfingers:
             self.special(hand, hc, digits, mirror_of)
+        if hc.exempteddigits:
+            self.exempted(hand, hc, digits, mirror_of)
         hand.digits = tuple(sorted(digits.items()))
         if hc.bend1 is not None and not mirror_of:
             self.drop(BEND_SYMBOL.get(hc.bend1, f"ham{hc.bend1}"), hc, "a bending of the thumb")
         if not mirror_of:
-            for attr, symbol in (("exempteddigits", "hamfinger"),
-                                 ("thumbcontact", "hamthumb"), ("contactpair", "hamfinger")):
+            for attr, symbol in (("thumbcontact", "hamthumb"), ("contactpair", "hamfinger")):
                 if getattr(hc, attr) is not None:
                     self.drop(f"{attr} '{getattr(hc, attr)}'", hc, "selected or touching digits are not modelled")
         if hc.extfidir is not None:
@@ -237,6 +238,18 @@ class Realiser:
                 digits[n] = digits.get(n) or (hand.bend if hand.bend != "none" else chosen)
             else:
                 digits.setdefault(n, others)
+
+    def exempted(self, hand: Hand, hc: m.HandConfig, digits: dict, mirror_of: bool) -> None:
+        """`exempteddigits`: these fingers do not take part in the handshape: a selected one folds, a folded one stretches."""
+        states = BASE_FINGERS.get(hand.base)
+        if "1" in hc.exempteddigits and not mirror_of:
+            self.drop(f"exempteddigits '{hc.exempteddigits}'", hc, "an exempted thumb is not modelled")
+        if not states:
+            return
+        for c in hc.exempteddigits:
+            if c in "2345":
+                n = int(c)
+                digits[n] = "e" if states[n - 2] == "f" else "f"
 
     def _mirrored(self, v: np.ndarray, hand: Hand) -> np.ndarray:
         return space.mirror(v)
