@@ -152,10 +152,12 @@ ERRORS = [
     ("hamflathand hamsymmlr", "t:1:13: error: gloss ΝΕΡΟ, symbol 1 (hamsymmlr): a symmetry operator inside the sign"),
     ("\ue001A", "t:1:2: error: gloss ΝΕΡΟ, symbol 1: U+0041 is not a HamNoSys 4 symbol"),
     ("", "t:1:1: error: gloss ΝΕΡΟ, empty HamNoSys string"),
+    ("hamflathand," + "hamparbegin," * 40 + "hammoveu," + "hamparend," * 40,
+     "t:1:397: error: gloss ΝΕΡΟ, symbol 33 (hamparbegin): brackets nested more than 32 deep"),
 ]
 
 
-@pytest.mark.parametrize("text, message", ERRORS)
+@pytest.mark.parametrize("text, message", ERRORS, ids=range(len(ERRORS)))
 def test_located_errors(text, message):
     with pytest.raises(StepError) as err:
         read_hamnosys(text, "ΝΕΡΟ", "t")

@@ -9,7 +9,8 @@ of symbols between the brackets their meaning.
 
 Errors (`StepError`, `source:1:col: error: gloss G, symbol N (hamname): ...`):
 an unknown character or name (names get a did-you-mean), unbalanced or
-misplaced brackets, an empty string, more than `MAX_SYMBOLS` symbols.
+misplaced brackets, an empty string, more than `MAX_SYMBOLS` symbols or
+brackets nested deeper than `MAX_DEPTH` (the builder recurses per bracket).
 Symbols that are read but not understood in their place become warnings
 on the `Sign` (`Sign.warnings`), never errors.
 """
@@ -30,6 +31,7 @@ from .model import Sign
 from .symbols import BY_CHAR, BY_NAME, Symbol
 
 MAX_SYMBOLS = 2000  # a sign of the GSL lexicon has at most a few hundred
+MAX_DEPTH = 32  # bracket nesting; the GSL lexicon nests at most 3 deep
 _NAME_RUN = re.compile(r"[^\s,]+")
 
 
@@ -76,6 +78,12 @@ def tokenize(text: str, gloss: str = "", source: str = "<hamnosys>") -> list[Tok
     if len(toks) > MAX_SYMBOLS:
         raise fail(f"{_where(gloss)}{len(toks)} symbols, more than the limit of {MAX_SYMBOLS}",
                    Span(source, 1, toks[MAX_SYMBOLS].column))
+    depth = 0
+    for tok in toks:
+        depth += tok.sym.cls.endswith("begin") - tok.sym.cls.endswith("end")
+        if depth > MAX_DEPTH:
+            raise fail(f"{_where(gloss)}{tok.label}: brackets nested more than {MAX_DEPTH} deep",
+                       Span(source, 1, tok.column))
     return toks
 
 
