@@ -185,6 +185,12 @@ def test_sigml_with_entities_refused():
         read_sigml_text(doc)
 
 
+def test_sigml_nesting_bounded():
+    doc = "<sigml><hamgestural_sign><sign_manual>" + "<par_motion>" * 40 + "</par_motion>" * 40
+    with pytest.raises(StepError, match="nested more than 32 deep"):
+        read_sigml_text((doc + "</sign_manual></hamgestural_sign></sigml>").encode())
+
+
 def test_hns_sign_reads_like_the_string():
     doc = ("<sigml><hns_sign gloss='A'><hamnosys_manual><hamflathand/><hamextfingeru/><hampalml/>"
            "<hamchest/><hammoveo/></hamnosys_manual></hns_sign></sigml>").encode()

@@ -7,7 +7,7 @@ fields (`CHILD_FIELDS`) named children. The writer is deterministic
 (attributes in field order, two-space indentation, LF).
 
 XML is read safely: no DTD (a DOCTYPE is an error), no entity expansion, no network, no huge-tree
-mode, at most `MAX_BYTES`. A malformed file, an unknown element or
+mode, at most `MAX_BYTES`, elements nested at most `MAX_DEPTH` deep. A malformed file, an unknown element or
 attribute is a `StepError` at `file:line:col` (did-you-mean on names).
 """
 
@@ -23,6 +23,7 @@ from ..diagnostics import Span, StepError, did_you_mean, fail
 from . import model as m
 from .hamnosys import read_hamnosys
 
+MAX_DEPTH = 32  # nesting of gestural elements; the NGT files nest at most 6 deep
 MAX_BYTES = 16 << 20  # one sign is a few kB; a whole lexicon in one file about 1 MB
 _NODE_TYPES = (
     m.HandConfig, m.SplitHandConfig, m.LocationHand, m.LocationBodyArm, m.SplitLocation,
@@ -127,7 +128,9 @@ def _bool(value: str, el, source: str, name: str) -> bool:
     return value == "true"
 
 
-def _node(el: etree._Element, source: str) -> m.Node:
+def _node(el: etree._Element, source: str, depth: int = 0) -> m.Node:
+    if depth > MAX_DEPTH:
+        raise fail(f"gestural elements nested more than {MAX_DEPTH} deep", _span(source, el))
     cls = BY_TAG.get(el.tag)
     if cls is None:
         raise fail(f"unknown gestural element <{el.tag}>{did_you_mean(el.tag, BY_TAG)}", _span(source, el))
@@ -137,7 +140,7 @@ def _node(el: etree._Element, source: str) -> m.Node:
         if name not in names:
             raise fail(f"<{el.tag}> has no attribute '{name}'{did_you_mean(name, names)}", _span(source, el))
         kwargs[name] = _bool(value, el, source, name) if name in _bools(cls) else value
-    children = [_node(c, source) for c in el if isinstance(c.tag, str)]
+    children = [_node(c, source, depth + 1) for c in el if isinstance(c.tag, str)]
     slots = CHILD_FIELDS.get(cls)
     if slots:
         kwargs.update(_fill(cls, slots, children, el, source))
