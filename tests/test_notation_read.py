@@ -195,6 +195,8 @@ def test_hns_sign_reads_like_the_string():
     doc = ("<sigml><hns_sign gloss='A'><hamnosys_manual><hamflathand/><hamextfingeru/><hampalml/>"
            "<hamchest/><hammoveo/></hamnosys_manual></hns_sign></sigml>").encode()
     assert read_sigml_text(doc)[0] == read_hamnosys("hamflathand,hamextfingeru,hampalml,hamchest,hammoveo", "A")
+    with_nm = read_sigml_text(doc.replace(b"<hamnosys_manual>", b"<hamnosys_nonmanual/><hamnosys_manual>"))[0]
+    assert [w.message for w in with_nm.warnings] == ["<hamnosys_nonmanual> is not read (only the manual HamNoSys)"]
     with pytest.raises(StepError) as err:
         read_sigml_text(doc.replace(b"<hammoveo/>", b"\n<hammovo/>"), "f.sigml")
     assert str(err.value.diagnostics[0].span) == "f.sigml:2:1"

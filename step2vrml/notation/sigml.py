@@ -197,12 +197,15 @@ def _hns(el: etree._Element, source: str) -> m.Sign:
         text += s.tag + ","
     gloss = el.get("gloss", "")
     try:
-        return read_hamnosys(text, gloss, source)
+        sign = read_hamnosys(text, gloss, source)
     except StepError as err:
         span = err.diagnostics[0].span
         at = next((s for s, c in zip(symbols, starts) if span and c == span.column), el)
         d = err.diagnostics[0]
         raise StepError(dataclasses.replace(d, span=_span(source, at))) from None
+    skipped = tuple(m.Problem(f"<{part.tag}> is not read (only the manual HamNoSys)", part.tag, line=part.sourceline)
+                    for part in el if isinstance(part.tag, str) and part.tag != "hamnosys_manual")
+    return dataclasses.replace(sign, line=el.sourceline, warnings=sign.warnings + skipped)
 
 
 def read_sigml_text(data: bytes, source: str = "<sigml>") -> list[m.Sign]:
