@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 from step2vrml.avatar.loader import load_avatar
+from step2vrml.diagnostics import StepError
 from step2vrml.emit import animation_part, emit
 from step2vrml.notation.hamnosys import read_hamnosys
 from step2vrml.notation.lexicon import load_lexicon
@@ -59,8 +60,8 @@ def timings(humanoid, sample: int, every: bool) -> list:
         for key, value in part:
             try:
                 read.append(read_hamnosys(value["hamnosys"], value.get("gloss", ""), key))
-            except Exception:  # a rejected entry: counted by the report, skipped here
-                pass
+            except StepError:  # a rejected entry: counted by the report, skipped here
+                continue
         t1 = time.perf_counter()
         scripts = [realise(s, humanoid) for s in read]
         t2 = time.perf_counter()

@@ -7,8 +7,9 @@ import math
 
 import numpy as np
 import pytest
-
+from animkit import deg, held_pose_at
 from conftest import CORPUS, SHARED
+
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.motion import quat
 from step2vrml.motion.kinematics import world_positions, world_rotations
@@ -17,7 +18,6 @@ from step2vrml.notation.hamnosys import read_hamnosys
 from step2vrml.notation.lexicon import load_lexicon
 from step2vrml.notation.realise import realise
 from step2vrml.notation.report import evaluate_script, report
-from animkit import deg, held_pose_at
 
 AVATARS = ["default", "second", str(CORPUS / "hier2x3d" / "Humanoid4.x3d")]
 FINGERS = ("index", "middle", "ring", "pinky")
@@ -52,12 +52,12 @@ STRINGS = {
 }
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def humanoid(name: str):
     return load_avatar(name)[1][0]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def performed(avatar: str):
     """Every string realised and evaluated in one program: (realisations, caption start times, animation)."""
     h = humanoid(avatar)
@@ -172,7 +172,6 @@ def test_face_targets_sit_on_the_face_and_body_targets_on_the_body(avatar):
 
 @pytest.mark.parametrize("avatar", AVATARS)
 def test_mirrored_two_handed_signs_are_mirror_images_within_2_degrees(avatar):
-    h = humanoid(avatar)
     results, _, _ = performed(avatar)
     for at in (None, results["mirror"].movements[0].end):
         _, rots = held(avatar, "mirror", at)
@@ -219,6 +218,7 @@ def test_a_symbol_the_realiser_cannot_perform_is_a_warning_with_its_position():
     h = humanoid("default")
     sign = read_hamnosys("hamflathand hamextfingero hampalmd hamchest hammoveo hamrepeatfromstart", "x")
     from dataclasses import replace
+
     from step2vrml.notation import model as m
 
     rpt = sign.manual.items[-1]
@@ -231,7 +231,7 @@ def test_a_symbol_the_realiser_cannot_perform_is_a_warning_with_its_position():
 SETS = {"gsl": SHARED / "sign-notation" / "gsl-dicta-sign-hamnosys.json", "ngt": SHARED / "sign-notation" / "ngt-sigml"}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def set_report(name: str):
     lexicon = load_lexicon(SETS[name])
     return lexicon, report(lexicon, humanoid("default"))

@@ -6,6 +6,7 @@ import json
 import shutil
 
 from conftest import SHARED
+
 from step2vrml.cli import main
 
 NGT = SHARED / "sign-notation" / "ngt-sigml"

@@ -14,12 +14,11 @@ width W, so a sign scales with the body.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..motion import quat
-from . import space
 
 # Default timings (beats) and sizes (units of the shoulder width W).
 DEFAULTS = {
@@ -63,7 +62,7 @@ class Path:
     def end(self) -> np.ndarray:
         return self.keys[-1].offset if self.keys else np.zeros(3)
 
-    def then(self, other: "Path") -> "Path":
+    def then(self, other: Path) -> Path:
         """This path, then `other` starting where this one ends."""
         shift, turn = self.end, self.end_turn
         moved = [replace(k, offset=k.offset + shift,
@@ -78,7 +77,7 @@ class Path:
                 return k.turn
         return None
 
-    def mirrored(self, axis: int = 0) -> "Path":
+    def mirrored(self, axis: int = 0) -> Path:
         """The mirror image across the plane normal to `axis` (0: left-right)."""
         m = np.ones(3)
         m[axis] = -1.0
@@ -91,7 +90,7 @@ class Path:
 
         return Path(tuple(replace(k, offset=k.offset * m, turn=mq(k.turn)) for k in self.keys))
 
-    def reversed_back(self) -> "Path":
+    def reversed_back(self) -> Path:
         """The path run backwards from its end to its start (as a continuation of it)."""
         if not self.keys:
             return self
@@ -101,7 +100,7 @@ class Path:
         keys[-1] = replace(keys[-1], label=label + "_back" if label else "")
         return Path(tuple(keys))
 
-    def scaled_time(self, factor: float) -> "Path":
+    def scaled_time(self, factor: float) -> Path:
         return Path(tuple(replace(k, duration=k.duration * factor) for k in self.keys))
 
 
@@ -118,7 +117,7 @@ def par(paths: list[Path]) -> Path:
     for k in range(n):
         offset, turn, bend, labels = np.zeros(3), None, None, []
         for p in paths:
-            j = min(len(p.keys) - 1, int(math.ceil((k + 1) * len(p.keys) / n)) - 1)
+            j = min(len(p.keys) - 1, math.ceil((k + 1) * len(p.keys) / n) - 1)
             key = p.keys[j]
             offset = offset + key.offset
             turn = key.turn if key.turn is not None else turn
@@ -193,7 +192,7 @@ def circular(axis: np.ndarray, size: str | None, width: float, label: str, *, st
         sweep = (CLOCK[end] - c0) % 8 or 8.0
     if clockplus:
         sweep += 4.0
-    n = max(2, int(round(CIRCLE_KEYS * sweep / 8)))
+    n = max(2, round(CIRCLE_KEYS * sweep / 8))
     centre = -r * at(c0)
     duration = DEFAULTS["circle"] * (sweep / 8) * factor * math.sqrt(SIZE.get(size, 1.0))
     keys = [Key(centre + r * at(c0 + sweep * i / n), duration / n) for i in range(1, n + 1)]

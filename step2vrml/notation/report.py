@@ -36,8 +36,9 @@ class Report:
 
     def lines(self) -> list[str]:
         share = (self.full + self.partial) / self.entries if self.entries else 0.0
-        out = [f"{self.entries} entries: {self.full} realised fully, {self.partial} with dropped symbols, "
-               f"{self.failed} not at all ({100 * share:.1f}% realised)"]
+        head = (f"{self.entries} entries: {self.full} realised fully, {self.partial} with dropped symbols, "
+                f"{self.failed} not at all ({100 * share:.1f}% realised)")
+        out = [head]
         out += [f"  {name}: dropped {n} time{'s' if n != 1 else ''}"
                 for name, n in sorted(self.dropped.items(), key=lambda kv: (-kv[1], kv[0]))]
         return out

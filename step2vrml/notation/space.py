@@ -245,11 +245,11 @@ def surface_point(b: Body, location: str | None, hand_out: float,
     else:
         point = b.shoulders + np.array([0.0, dy * t, dz * w])
     if paired:
-        sign = out if kind is None or kind == "at" else out
-        point = point + np.array([sign * dx * w, 0.0, 0.0])
+        sign = out
+        point = point + np.array([sign * (dx + (0.15 if kind == "beside" else 0.0)) * w, 0.0, 0.0])
         prefix = "l_" if sign > 0 else "r_"
         site = PAIRED_SITES.get(location)
-        found = _site(b, prefix + site, point, 0.06) if site else None
+        found = _site(b, prefix + site, point, 0.06) if site and kind != "beside" else None
         if found is not None:
             point = found
     elif kind is not None:
@@ -269,7 +269,7 @@ def target_point(b: Body, location: str | None, hand_out: float, side: str | Non
     `armextended` puts it at 0.9 of the arm's `reach` from the `shoulder`
     toward the surface point; `behind` on the far side of the body.
     """
-    point, normal, face = surface_point(b, location, hand_out, side)
+    point, normal, _ = surface_point(b, location, hand_out, side)
     if location in (None, "neutralspace") and contact in (None, "close"):
         return point
     if contact == "armextended" and reach is not None and shoulder is not None:
