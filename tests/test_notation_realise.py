@@ -110,13 +110,16 @@ def test_every_string_reads_and_realises_without_dropping_a_symbol():
         assert "% " in r.script and r.script.endswith(").\n")
 
 
-@pytest.mark.parametrize("avatar", AVATARS[:2])  # Humanoid4's little-finger chain measures oddly (as in test_gsl_handshapes)
+@pytest.mark.parametrize("avatar", AVATARS)
 def test_each_base_handshape_gives_the_flexions_it_names(avatar):
     h = humanoid(avatar)
+    # Humanoid4's r_pinky3 center lies above its r_pinky2 (a slip in the corpus file), so its little
+    # finger's bends cannot be measured from joint centers; its other fingers are.
+    fingers = FINGERS[:3] if "Humanoid4" in avatar else FINGERS
     wrong = []
     for name, (_, pattern) in SHAPES.items():
         pts, _ = held(avatar, f"shape_{name}")
-        for finger, want in zip(FINGERS, pattern):
+        for finger, want in zip(fingers, pattern):
             j = [f"r_{finger}{k}" for k in range(4)]
             mcp, pip = bend(h, pts, "r_wrist", j[1], j[2]), bend(h, pts, j[1], j[2], j[3])
             ok = {"f": mcp > 60 and pip > 60, "s": abs(mcp) < 10 and abs(pip) < 10,
