@@ -12,7 +12,7 @@ from conftest import CORPUS, SHARED
 
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.motion import quat
-from step2vrml.motion.kinematics import world_positions, world_rotations
+from step2vrml.motion.kinematics import site_position, world_positions, world_rotations
 from step2vrml.notation import paths, space
 from step2vrml.notation.hamnosys import read_hamnosys
 from step2vrml.notation.lexicon import load_lexicon
@@ -44,6 +44,8 @@ STRINGS = {
     **{f"shape_{k}": f"{v[0]} {ORIENT} hamchest" for k, v in SHAPES.items()},
     **{f"orient_{e}_{p}": f"hamflathand hamextfinger{e} hampalm{p} hamneutralspace" for e, p, _, _ in ORIENTATIONS},
     **{f"loc_{n}": f"hamfinger2 hamextfingeru hampalml ham{n} {c}" for n, c, _ in LOCATIONS},
+    "tip_chin": "hamfinger2 hamextfingeru hampalml hamindexfinger hamfingertip hamchin hamtouch",
+    "tip_cheek_curled": "hamfist hamextfingeru hampalml hamindexfinger hamfingertip hamcheek hamtouch",
     "mirror": "hamsymmlr hamflathand hamextfingerol hampalml hamchest hammover",
     "repeat": "hamfinger2 hamextfingeru hampalmd hamchest hammoveo hamrepeatfromstart",
     "reverse": "hamfinger2 hamextfingeru hampalmd hamchest hammoveu hamrepeatreverse",
@@ -182,6 +184,28 @@ def test_mirrored_two_handed_signs_are_mirror_images_within_2_degrees(avatar):
             left, right = rots[f"l_{joint}"], space.mirror_quat(rots[f"r_{joint}"])
             assert math.degrees(quat.angle_between(left, right)) < 2.0, (joint, at)
     assert [m.hand for m in results["mirror"].movements] == ["right", "left"]
+
+
+@pytest.mark.parametrize("avatar", AVATARS)
+def test_a_named_hand_part_touches_the_place_and_a_curled_one_falls_back_to_the_palm(avatar):
+    h = humanoid(avatar)
+    b = space.body(h)
+    _, starts, anim = performed(avatar)
+    results, _, _ = performed(avatar)
+    r = results["tip_chin"]
+    pose = held_pose_at(anim, starts["tip_chin"] + r.duration - paths.DEFAULTS["rest"] - paths.DEFAULTS["hold"] / 2)
+    if "r_index_distal_tip" in h.sites:
+        tip = site_position(h, pose, "r_index_distal_tip")
+    else:
+        pts = world_positions(h, pose, np.zeros(3), quat.identity(), np.zeros(3))
+        c2, c3 = pts[h.joint("r_index2").name], pts[h.joint("r_index3").name]
+        tip = c3 + 0.8 * (c3 - c2)
+    surface, _, _ = space.surface_point(b, "chin", -1.0)
+    assert np.linalg.norm(tip - surface) < 0.01
+    pts, _ = held(avatar, "tip_cheek_curled")  # a fist's index tip is not where the rest pose has it
+    _, _, ref = hand_measures(pts)
+    assert np.linalg.norm(ref - space.surface_point(b, "cheek", -1.0)[0]) < 0.01
+    assert "tip2 at hamchin" in r.script
 
 
 def _moves(avatar: str, key: str):

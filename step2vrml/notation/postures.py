@@ -47,6 +47,7 @@ class Hand:
     point: np.ndarray | None = None
     turn: np.ndarray | None = None  # extra rotation from a wrist motion
     active: bool = False
+    reference: np.ndarray | None = None  # (3,) wrist -> the hand part placed at the location, at rest; None: the palm
     where: str = "neutral space"  # the location as written, for the script's comments
     ext: str = "o"
     pal: str = "d"
@@ -134,6 +135,8 @@ class Postures:
                 hand.palm = self._mirrored(v, hand) if mirror_of else v
                 hand.pal = _mirror_word(hc.palmor) if mirror_of else hc.palmor
         hand.turn = None
+        if hc.handshape is not None or hc.mainbend is not None:
+            hand.reference = None  # a new handshape: its fingers are no longer where the part was found
 
     def special(self, hand: Hand, hc: m.HandConfig, digits: dict, mirror_of: bool) -> None:
         """`specialfingers`: these digits take the base's selected state (its index's), the others its unselected one."""
@@ -186,7 +189,30 @@ class Postures:
         shoulder = np.asarray(self.h.joint(f"{hand.frame.side}_shoulder").center, float)
         reach = float(np.linalg.norm(hand.frame.wrist - shoulder))
         hand.point = space.target_point(self.body, name, hand.out, side, contact, reach, shoulder)
-        hand.where = " ".join(x for x in (f"ham{name}" if name else "neutral space", side or "", contact or "") if x)
+        hand.reference = self.part_offset(hand, loc.hand)
+        part = "" if loc.hand is None or hand.reference is None else f"{loc.hand.location or ''}{loc.hand.digits or ''} at"
+        hand.where = " ".join(x for x in (part, f"ham{name}" if name else "neutral space", side or "", contact or "")
+                              if x)
+
+    def part_offset(self, hand: Hand, part: "m.LocationHand | None") -> np.ndarray | None:
+        """Wrist -> the named part of the hand at rest; None (the palm's center) when it cannot be placed.
+
+        A finger part is placed only when that finger is straight in the handshape
+        (its rest geometry is then where it is); otherwise the palm's center stands in.
+        """
+        if part is None or part.location is None:
+            return None
+        frame = hand.frame
+        if part.location in ("palm", "handback"):
+            return frame.reference + frame.normal * (0.015 if part.location == "palm" else -0.015)
+        digit = int(part.digits[0]) if part.digits and part.digits[0] in "2345" else 2
+        states = BASE_FINGERS.get(hand.base, ())
+        straight = len(states) == 4 and states[digit - 2] == "e" and hand.bend == "none" \
+            and dict(hand.digits).get(digit, "e") == "e"
+        joint = space.finger_point(self.h, frame.side, digit, part.location)
+        if joint is None or not straight:
+            return None
+        return joint - frame.wrist
 
     def constellation(self, c: m.HandConstellation) -> None:
         dom, oth = self.hands[self.dominant], self.hands[self.other]

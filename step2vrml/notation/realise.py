@@ -42,7 +42,7 @@ rest of the sign is performed.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -81,6 +81,17 @@ class Realisation:
     problems: list[m.Problem]  # symbols left out, each named with its position
     movements: list[Movement]
     duration: float  # beats, rest to rest
+
+
+def _paired(items) -> list:
+    """A hand part followed by a body location is that part of the active hand at the location (one posture)."""
+    out: list = []
+    for item in items:
+        if isinstance(item, m.LocationBodyArm) and item.hand is None and out and isinstance(out[-1], m.LocationHand):
+            out[-1] = replace(item, hand=out[-1])
+        else:
+            out.append(item)
+    return out
 
 
 def _axis_angle(q) -> tuple[float, float, float, float]:
@@ -124,7 +135,7 @@ class Realiser(Postures):
         if hand.point is None:
             hand.point, _, _ = space.surface_point(self.body, None, hand.out)
         q = hand.rotation()
-        wrist = hand.frame.wrist_for(hand.point, q)
+        wrist = hand.frame.wrist_for(hand.point, q, hand.reference)
         pos = ", ".join(_num(v) for v in wrist)
         rot = ", ".join(_num(v) for v in _axis_angle(q))
         return [f"ham_place(h, {hand.name}, position({pos}), rotation({rot}), {_num(duration)})"]
@@ -253,7 +264,7 @@ class Realiser(Postures):
         """A motion ending in a target posture: the path bent to end at the target's location."""
         motion, start = P.Path(), None if hand.point is None else hand.point.copy()
         located = False
-        for sub in item.items:
+        for sub in _paired(item.items):
             if isinstance(sub, (m.LocationBodyArm, m.HandConstellation, m.SplitLocation, m.LocationHand)):
                 located = True
             if self.posture(sub) or isinstance(sub, m.ChangePosture):
@@ -339,7 +350,7 @@ class Realiser(Postures):
 
     def manual_items(self, manual: m.SignManual) -> None:
         started = False
-        for item in manual.items:
+        for item in _paired(manual.items):
             if isinstance(item, m.SignManual):  # a compound: each part in turn
                 self.manual_items(item)
                 continue

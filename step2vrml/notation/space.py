@@ -109,13 +109,30 @@ class HandFrame:
         want = np.column_stack([fingers, want_p, np.cross(fingers, want_p)])
         return quat.from_matrix(want @ rest.T)
 
-    def wrist_for(self, point: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Where the wrist must be for the reference point to be at `point` with the hand at rotation q."""
+    def wrist_for(self, point: np.ndarray, q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
+        """Where the wrist must be for the reference point (default: the palm's center) to be at `point` with the hand at rotation q."""
         w, x, y, z = (float(v) for v in q)
-        vx, vy, vz = (float(v) for v in self.reference)
+        vx, vy, vz = (float(v) for v in (self.reference if reference is None else reference))
         # v + 2 u x (u x v + w v), u = (x, y, z): the rotation of a vector by a unit quaternion
         cx, cy, cz = y * vz - z * vy + w * vx, z * vx - x * vz + w * vy, x * vy - y * vx + w * vz
         return point - np.array([vx + 2 * (y * cz - z * cy), vy + 2 * (z * cx - x * cz), vz + 2 * (x * cy - y * cx)])
+
+
+FINGER_NAMES = {2: "index", 3: "middle", 4: "ring", 5: "pinky"}
+
+
+def finger_point(h: Humanoid, side: str, digit: int, part: str) -> np.ndarray | None:
+    """A finger part's rest position: tip/pad/nail at the fingertip (the _distal_tip site, else one
+    segment past the last joint), midjoint at the middle joint, base at the knuckle; None if unknown."""
+    finger = FINGER_NAMES.get(digit)
+    joints = [h.joint(f"{side}_{finger}{k}") for k in (1, 2, 3)] if finger else []
+    if not joints or any(j is None for j in joints):
+        return None
+    c1, c2, c3 = (np.asarray(j.center, float) for j in joints)
+    if part in ("tip", "pad", "nail"):
+        site = h.sites.get(f"{side}_{finger}_distal_tip")
+        return np.asarray(site.position, float) if site is not None else c3 + 0.8 * (c3 - c2)
+    return {"midjoint": c2, "base": c1}.get(part)
 
 
 def _center(h: Humanoid, name: str) -> np.ndarray:
