@@ -194,7 +194,7 @@ class Postures:
         hand.where = " ".join(x for x in (part, f"ham{name}" if name else "neutral space", side or "", contact or "")
                               if x)
 
-    def part_offset(self, hand: Hand, part: "m.LocationHand | None") -> np.ndarray | None:
+    def part_offset(self, hand: Hand, part: m.LocationHand | None) -> np.ndarray | None:
         """Wrist -> the named part of the hand at rest; None (the palm's center) when it cannot be placed.
 
         A finger part is placed only when that finger is straight in the handshape
