@@ -2,7 +2,8 @@
 
 - Share: `step2vrml.notation.report` on each set (full / partial / failed,
   and the share realised with at most one dropped symbol).
-- Time: reading the 889 GSL strings (the HamNoSys reader), then realising
+- Time (wall clock, and the process's CPU time, which a loaded machine
+  does not inflate): reading the 889 GSL strings (the HamNoSys reader), then realising
   their STEP scripts, for the first quarter, half and all of the set (so
   the growth shows); then evaluating a sample of scripts into animations
   (the evaluator's rule engine and key reduction: much the largest part)
@@ -55,25 +56,25 @@ def timings(humanoid, sample: int, every: bool) -> list:
     signs = []
     for frac in (0.25, 0.5, 1.0):
         part = items[: int(len(items) * frac)]
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         read = []
         for key, value in part:
             try:
                 read.append(read_hamnosys(value["hamnosys"], value.get("gloss", ""), key))
             except StepError:  # a rejected entry: counted by the report, skipped here
                 continue
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         scripts = [realise(s, humanoid) for s in read]
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), time.process_time()
         print(f"  {len(part):4d} entries: read {t1 - t0:6.2f} s, realise {t2 - t1:6.2f} s,"
-              f" {1000 * (t2 - t0) / len(part):5.1f} ms per entry")
+              f" {1000 * (t2 - t0) / len(part):5.1f} ms per entry (CPU: read {c1 - c0:.2f} s, realise {c2 - c1:.2f} s)")
         signs = list(zip(read, scripts))
     chosen = signs if every else signs[:: max(1, len(signs) // sample)][:sample]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     animations = [(s, evaluate_script(r.script, humanoid, name="sign")) for s, r in chosen]
-    per = (time.perf_counter() - t0) / len(chosen)
-    print(f"  evaluating {len(chosen)} scripts: {per:.3f} s per sign"
-          + ("" if every else f"; all {len(signs)} extrapolated: {per * len(signs):.0f} s"))
+    per, cpu = (time.perf_counter() - t0) / len(chosen), (time.process_time() - c0) / len(chosen)
+    print(f"  evaluating {len(chosen)} scripts: {per:.3f} s per sign (CPU {cpu:.3f} s)"
+          + ("" if every else f"; all {len(signs)} extrapolated: {per * len(signs):.0f} s (CPU {cpu * len(signs):.0f} s)"))
     return animations
 
 

@@ -28,8 +28,10 @@ How the parts are performed (timings in paths.DEFAULTS, beats):
   raised/furrowed, head nod/shake/tilt back, eyes closed/blink, body lean;
   anything else is a warning.
 Approximations, performed rather than dropped: the hand's reference point
-is always the palm's center (a named hand part at a location, e.g. the
-fingertip, is not placed separately); a between-form (`second_...`) is
+is the palm's center unless the sign names the hand part at the location
+(fingertip, middle joint, knuckle, palm, back) and that finger is straight,
+when it is that part (a curled finger's part falls back to the palm; the
+parts touching in a two-hand constellation are not placed); a between-form (`second_...`) is
 performed as its first value; parts of the other arm are taken with that
 arm at rest; `specialfingers` give the named digits the base's selected
 state and the rest its unselected one, `exempteddigits` swap the named
