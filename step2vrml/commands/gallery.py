@@ -33,6 +33,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lang", choices=("el", "en"),
                         help="the language of every page (default: Greek on the index and the sign-language "
                              "pages, English on the body-movement and thesis pages)")
+    parser.add_argument("--lexicon", metavar="LEXICON",
+                        help="add a page per sign of a notation lexicon (a HamNoSys JSON file like the "
+                             "Dicta-Sign GSL one, or a folder of .sigml), in their own category")
+    parser.add_argument("--gloss", action="append", metavar="GLOSS",
+                        help="with --lexicon: only the signs with this gloss (repeatable)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
@@ -43,12 +48,14 @@ def run(args: argparse.Namespace) -> int:
     src = Path(args.src) if args.src else data_dir("gallery")
     if not src.is_dir():
         raise fail(f"gallery folder '{src}' does not exist")
+    if args.gloss and not args.lexicon:
+        raise fail("--gloss chooses signs of a --lexicon: give the lexicon too")
     site = Path(args.output)
     if site.exists() and not site.is_dir():
         raise fail(f"cannot build into '{site}': it is a file")
     report = build_site(src, site, x3dom=args.x3dom, avatars=args.avatar, manifests=args.manifest,
                         thumbnails_on=not args.no_thumbnails, progress=not args.quiet,
-                        force=args.force, lang=args.lang)
+                        force=args.force, lang=args.lang, lexicon=args.lexicon, glosses=args.gloss)
     total = len(report.built) + len(report.skipped) + len(report.failed)
     print(f"gallery: {total} entries in {site}: {len(report.built)} built, {len(report.skipped)} unchanged, "
           f"{len(report.failed)} failed; {len(report.written)} files written", file=sys.stderr)

@@ -34,7 +34,8 @@ from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
 
 STATE_FILE = ".build-state.json"
 STATE_VERSION = 1
-STATIC_FILES = ("gallery.css", "gallery.js", "index.js")
+STATIC_FILES = ("gallery.css", "gallery.js", "index.js", "hamnosys.css", "fonts/HamNoSysUnicode.ttf",
+                "fonts/LICENSE-HamNoSysUnicode.txt", "fonts/README.md")
 
 
 @dataclass
@@ -66,12 +67,19 @@ class _Writer:
 
 def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list[str] | None = None,
                manifests: list[Path] | None = None, thumbnails_on: bool = True,
-               progress: bool = True, force: bool = False, lang: str | None = None) -> BuildReport:
+               progress: bool = True, force: bool = False, lang: str | None = None,
+               lexicon: str | Path | None = None, glosses: list[str] | None = None) -> BuildReport:
     """Build (or bring up to date) the site in `site` from the gallery folder `src`.
 
     `lang` ("el" or "en") is the language of every page; None: Greek on the
-    index and the sign-language pages, English on the others (i18n.page_language)."""
+    index and the sign-language pages, English on the others (i18n.page_language).
+    `lexicon` adds one page per sign of a notation lexicon (only `glosses`, when given):
+    the "dicta" category (lexicon_entries.py)."""
     entries = load_manifests(list(manifests) if manifests else manifest_files(Path(src)))
+    if lexicon is not None:
+        from .lexicon_entries import lexicon_entries
+
+        entries += lexicon_entries(lexicon, glosses)
     site = Path(site)
     site.mkdir(parents=True, exist_ok=True)
     report = BuildReport()
@@ -161,13 +169,17 @@ def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: 
     captions = [{"start": round(c.start, 3), "end": round(c.end, 3), "text": c.text}
                 for c in item.animation.captions]
     t = catalogue(lang)
-    video_text = t.video_or.join(t.video_as.format(b=b, label=label) for label, b in sorted(video.items()))
+    video_text = t.video_or.join(t.video_as.format(b=b, label=t.plot.videos.get(label, label))
+                                 for label, b in sorted(video.items()))
     description, made_by = _description_parts(entry.description)
     html = pages.render(
         "gallery_entry.html.j2", lang, root="../../", title=entry.title, description=description,
         made_by=made_by, certainty=entry.certainty, category=entry.category,
         category_heading=t.categories.get(entry.category, entry.category),
-        source_words=source_words(entry, t), hamnosys=None, credit_detail=None,
+        source_words=source_words(entry, t), credit=entry.credit or None,
+        hamnosys=entry.notation.notation if entry.notation is not None else None,
+        credit_detail=(f"{entry.credit}: {entry.notation.id} ({entry.raw.get('lexicon')})"
+                       if entry.notation is not None else None),
         avatar=item.avatar, avatars=[{"name": a, "href": f"{a}.html"} for a in labels],
         x3dom_js=_from_entry(x3dom_urls[0]), x3dom_css=_from_entry(x3dom_urls[1]),
         timer=item.timer,
@@ -176,7 +188,7 @@ def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: 
         video_text=video_text, ratio=min(video.values()) / max(wrl.gzip_bytes, 1),
         animation_only=anim, animation_ratio=min(video.values()) / max(anim.gzip_bytes, 1),
         captions_json=json.dumps(captions, ensure_ascii=False),
-        bitrate_svg=plots.bitrate_figure(wrl, ".wrl", animation=anim), plot=plot,
+        bitrate_svg=plots.bitrate_figure(wrl, ".wrl", animation=anim, words=t.plot), plot=plot,
         source_name=_source_name(entry), source_html=pages.highlight_step(item.source),
         warnings=[format_diagnostic(w) for w in item.warnings])
     writer.write(f"{folder}/{item.avatar}.html", html)
@@ -194,7 +206,7 @@ def _description_parts(description: str) -> tuple[str, str | None]:
 
 # The words a viewer reads about where a sign comes from (the author's certainty labels map onto them).
 _CERTAINTY_WORDS = {"verified": "source_verified", "partial": "source_partial", "unverified": "source_own",
-                    "mixed": "source_mixed"}
+                    "mixed": "source_mixed", "dicta": "source_dicta"}
 
 
 def source_words(entry: Entry, t) -> str | None:
@@ -208,6 +220,8 @@ def source_words(entry: Entry, t) -> str | None:
 
 
 def _source_name(entry: Entry) -> str:
+    if entry.kind == "notation":
+        return f"the STEP script realised from the notation of {entry.notation.id} on this avatar"
     name = Path(entry.script).name
     return f"the STEP program step2vrml sign made from {name}" if entry.kind == "sign" else name
 

@@ -110,8 +110,25 @@ def _compile_sign(shop: Workshop, entry: Entry, humanoid) -> tuple[Animation, st
     return result.animation, result.program
 
 
+def _compile_notation(shop: Workshop, entry: Entry, humanoid) -> tuple[Animation, str]:
+    """A lexicon sign realised on this avatar; the page shows the generated STEP script."""
+    from ..diagnostics import warning
+    from ..evaluate import evaluate
+    from ..notation.realise import realise
+    from ..step.parser import parse
+
+    sign = entry.notation.sign
+    result = realise(sign, humanoid)
+    source = f"<{entry.id}>"
+    SOURCES.add(source, result.script)
+    animation = evaluate(parse(result.script, source), humanoid, library=shop.library([]),
+                         name=clip_name(entry.id))
+    animation.warnings[:0] = [warning(p.message, entry.span) for p in (*sign.warnings, *result.problems)]
+    return animation, result.script
+
+
 # manifest `kind` -> how its script becomes an Animation (and the STEP text the page shows)
-KINDS = {"step": _compile_step, "sign": _compile_sign}
+KINDS = {"step": _compile_step, "sign": _compile_sign, "notation": _compile_notation}
 
 
 def clip_name(entry_id: str) -> str:

@@ -25,13 +25,15 @@ CATEGORIES: dict[str, str] = {
     "phrases": "Phrases",
     "handshapes": "Handshapes",
     "fingerspelling": "Fingerspelling",
+    "dicta": "Signs of the Dicta-Sign lexicon",  # built from `step2vrml gallery --lexicon`, not a manifest
 }
 CATEGORY_ALIASES = {"alphabet": "fingerspelling"}
 # category -> the viewpoint its pages start at when the entry names none: signing
 # is watched at upper-body framing (the avatars' Best_view: head to waist).
 DEFAULT_VIEWPOINTS: dict[str, str] = {"signs": "Best_view", "phrases": "Best_view",
-                                      "handshapes": "Best_view", "fingerspelling": "Best_view"}
-KINDS = ("step", "sign")
+                                      "handshapes": "Best_view", "fingerspelling": "Best_view",
+                                      "dicta": "Best_view"}
+KINDS = ("step", "sign")  # a lexicon's entries (gallery --lexicon) are kind "notation"
 KEYS = {"id", "title", "category", "description", "script", "kind", "avatars", "repeat", "entry",
         "tempo", "include", "certainty", "viewpoint", "greek", "english", "handshape"}
 REQUIRED = ("title", "category", "description", "script")
@@ -60,6 +62,8 @@ class Entry:
     greek: str = ""  # the Greek word(s) the index's search finds the entry by
     english: str = ""  # the English gloss the search finds it by
     handshape: str = ""  # the handshape(s) it uses, for the search
+    notation: object | None = None  # kind "notation": the notation lexicon's LexEntry (lexicon_entries.py)
+    credit: str = ""  # kind "notation": the lexicon's name as the page credits it
     raw: dict = field(default_factory=dict)  # the manifest table itself (hashed for rebuilds)
     problem: Diagnostic | None = None  # why this entry cannot be built, if it cannot
 

@@ -124,18 +124,27 @@ class SizeFigures:
         return {label: int(kbps * 1000 / 8 * self.duration) for label, kbps in VIDEO_KBPS.items()}
 
 
-def bitrate_figure(figures: SizeFigures, label: str, animation: SizeFigures | None = None) -> str:
-    """SVG bars (log scale, kbit/s): this file, its animation part, MPEG-4 BAP streams, the assumed sign videos."""
-    bars = [(f"{label} with the avatar (gzip)", figures.kbps, "#2ca02c")]
+ENGLISH = {"with_avatar": "{label} with the avatar (gzip)", "animation_alone": "animation alone (gzip)",
+           "bap_stream": "MPEG-4 BAP stream, {lo}-{hi}", "aria": "Bitrate of this animation against sign video",
+           "videos": {}}
+
+
+def bitrate_figure(figures: SizeFigures, label: str, animation: SizeFigures | None = None,
+                   words: dict = ENGLISH) -> str:
+    """SVG bars (log scale, kbit/s): this file, its animation part, MPEG-4 BAP streams, the assumed sign videos.
+
+    `words` are the labels in the page's language (the catalogue's [plot] table); `videos`
+    maps a VIDEO_KBPS label to its translation."""
+    bars = [(words["with_avatar"].format(label=label), figures.kbps, "#2ca02c")]
     if animation is not None:
-        bars.append(("animation alone (gzip)", animation.kbps, "#1f77b4"))
-    bars.append((f"MPEG-4 BAP stream, {BAP_KBPS[0]:g}-{BAP_KBPS[1]:g}", BAP_KBPS[1], "#999"))
-    bars += [(name, kbps, "#d62728") for name, kbps in VIDEO_KBPS.items()]
+        bars.append((words["animation_alone"], animation.kbps, "#1f77b4"))
+    bars.append((words["bap_stream"].format(lo=f"{BAP_KBPS[0]:g}", hi=f"{BAP_KBPS[1]:g}"), BAP_KBPS[1], "#999"))
+    bars += [(words["videos"].get(name, name), kbps, "#d62728") for name, kbps in VIDEO_KBPS.items()]
     width, row, left = 640, 24, 230
     height = row * len(bars) + 30
     lo, hi = 0.1, 1000.0  # kbit/s range of the log axis
     scale = (width - left - 70) / math.log10(hi / lo)
-    parts = [_svg_open(width, height, "Bitrate of this animation against sign video")]
+    parts = [_svg_open(width, height, words["aria"])]
     for i, (name, kbps, colour) in enumerate(bars):
         y = 6 + i * row
         length = max(1.0, scale * math.log10(max(kbps, lo) / lo))
