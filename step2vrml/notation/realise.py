@@ -85,6 +85,12 @@ class Realisation:
     duration: float  # beats, rest to rest
 
 
+def _locates(item) -> bool:
+    """Does a target motion name a location (its end posture)?"""
+    return any(isinstance(i, (m.LocationBodyArm, m.HandConstellation, m.SplitLocation, m.LocationHand))
+               for i in item.items)
+
+
 def _paired(items) -> list:
     """A hand part followed by a body location is that part of the active hand at the location (one posture)."""
     out: list = []
@@ -205,12 +211,9 @@ class Realiser(Postures):
         if isinstance(item, m.NoMotion):
             return P.hold(P.DEFAULTS["move"], "hamnomotion")
         if isinstance(item, m.SeqMotion):
-            out = P.Path()
-            for sub in item.items:
-                out = out.then(self.path_of(sub, hand))
-            return out.scaled_time(f)
+            return self.target(item, hand)
         if isinstance(item, m.ParMotion):
-            return P.par([self.path_of(sub, hand) for sub in item.items]).scaled_time(f)
+            return self.target(item, hand, parallel=True)
         if isinstance(item, m.RptMotion):
             return self.repeated(item, hand)
         if isinstance(item, m.TgtMotion):
@@ -262,16 +265,35 @@ class Realiser(Postures):
                 self.drop(f"hamrepeat{kind}", item)
         return out
 
-    def target(self, item: m.TgtMotion, hand: Hand) -> P.Path:
-        """A motion ending in a target posture: the path bent to end at the target's location."""
-        motion, start = P.Path(), None if hand.point is None else hand.point.copy()
-        located = False
+    def target(self, item: m.TgtMotion | m.SeqMotion | m.ParMotion, hand: Hand, parallel: bool = False) -> P.Path:
+        """Motions (one after the other, or at once) and postures: the path bent to end at a location they name.
+
+        The location is where the hand arrives, not where the motions start:
+        the motions' path is computed from the hand's place before them and
+        bent, growing linearly with time, so that it ends there.
+        """
+        start = None if hand.point is None else hand.point.copy()
+        located, parts, aims = False, [], []
         for sub in _paired(item.items):
             if isinstance(sub, (m.LocationBodyArm, m.HandConstellation, m.SplitLocation, m.LocationHand)):
                 located = True
             if self.posture(sub) or isinstance(sub, m.ChangePosture):
                 continue
-            motion = motion.then(self.path_of(sub, hand))
+            part = self.path_of(sub, hand)
+            if parallel and isinstance(sub, m.TgtMotion) and _locates(sub):
+                aims.append(part)  # at the same time as a movement: where it ends, not a second movement
+            else:
+                parts.append(part)
+        if parallel and aims and start is not None:
+            hand.point = start + aims[0].end  # the movements in parallel are bent to end there
+            located = True
+            parts = parts or aims[:1]
+        if parallel:
+            motion = P.par(parts)
+        else:
+            motion = P.Path()
+            for part in parts:
+                motion = motion.then(part)
         motion = motion.scaled_time(self.factor(item))
         if not located or start is None or hand.point is None:
             return motion if motion.keys else P.hold(P.DEFAULTS["change"], "change")
