@@ -136,14 +136,14 @@ def _perpendicular(v: np.ndarray, hint: np.ndarray) -> np.ndarray:
 
 
 def directed(vector: np.ndarray, size: str | None, width: float, label: str, *, curve: np.ndarray | None = None,
-             zigzag: str | None = None, factor: float = 1.0) -> Path:
-    """A straight (or arced, or zigzag) movement along `vector` (unit)."""
+             curve_size: str | None = None, zigzag: str | None = None, factor: float = 1.0) -> Path:
+    """A straight (or arced, or zigzag) movement along `vector` (unit); `curve_size` scales an arc's bulge."""
     s = SIZE.get(size, 1.0)
     length = MOVE_LENGTH * width * s
     duration = DEFAULTS["move"] * math.sqrt(s) * factor
     end = vector * length
     if curve is not None:
-        bulge = _perpendicular(vector, curve) * ARC_BULGE * length * 2
+        bulge = _perpendicular(vector, curve) * ARC_BULGE * length * 2 * SIZE.get(curve_size, 1.0)
         n = 4
         pts = [end * (i / n) + bulge * math.sin(math.pi * i / n) for i in range(1, n + 1)]
     elif zigzag:

@@ -26,6 +26,7 @@ BEND_SYMBOL = {"bent": "hamfingerstraightmod", "round": "hamfingerbendmod", "hoo
                "dblbent": "hamdoublebent", "dblhooked": "hamdoublehooked"}
 BASE_SYMBOL = {"flat": "hamflathand", "cee12open": "hamceeopen"}  # where the symbol is not ham + the SiGML name
 GAP = {"touch": 0.08, "close": 0.2, None: 0.35}  # W between the two reference points of a constellation
+CEE_OPENING = {"slack": "wide", "tight": "co"}  # SiGML ceeopening -> the curved fingers' state
 _BASES = dict(re.findall(r"^ham_base\((\w+), \[([\w, ]+)\]", (STDLIB_DIR / "notation" / "hamnosys.step")
                          .read_text(encoding="utf-8"), re.MULTILINE))
 BASE_FINGERS = {k: tuple(v.split(", ")) for k, v in _BASES.items()}  # base -> index..little states
@@ -113,6 +114,10 @@ class Postures:
             self.special(hand, hc, digits, mirror_of)
         if hc.exempteddigits:
             self.exempted(hand, hc, digits, mirror_of)
+        if hc.ceeopening in CEE_OPENING:  # a C opened wider (slack) or closer (tight) than the base's
+            for n, state in zip(range(2, 6), BASE_FINGERS.get(hand.base, ())):
+                if state in ("cv", "wide"):
+                    digits.setdefault(n, CEE_OPENING[hc.ceeopening])
         hand.digits = tuple(sorted(digits.items()))
         if hc.bend1 is not None and not mirror_of:
             self.drop(BEND_SYMBOL.get(hc.bend1, f"ham{hc.bend1}"), hc, "a bending of the thumb")

@@ -185,7 +185,7 @@ class Realiser(Postures):
             if curve is None and item.ellipse_direction:  # an elliptic arc: an arc bulging that way
                 curve = self.ellipse(item)
             return P.directed(v, item.size, self.w, f"hammove{item.direction}", curve=curve,
-                              zigzag=item.zigzag_style, factor=f)
+                              curve_size=item.curve_size, zigzag=item.zigzag_style, factor=f)
         if isinstance(item, m.CircularMotion):
             axis = space.direction(item.axis)
             if axis is None:
