@@ -28,7 +28,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 
 
 # Commands that read avatars, and so take --allow-path (avatar/inline.py confines urls).
-AVATAR_COMMANDS = frozenset({"compile", "inspect", "validate", "check", "gallery", "sign", "author"})
+AVATAR_COMMANDS = frozenset({"compile", "inspect", "validate", "check", "gallery", "sign", "author", "notation"})
 
 
 class _Parser(argparse.ArgumentParser):

@@ -199,3 +199,12 @@ def test_bvh_euler_decomposition_round_trips():
                                  quat.from_axis_angle((1, 0, 0), math.radians(x))),
                         quat.from_axis_angle((0, 1, 0), math.radians(y)))
         assert quat.angle_between(back, q) < 1e-6
+
+
+def test_notation_writes_glb_and_bvh(tmp_path):
+    sign = "hamflathand,hamextfingeru,hampalml,hamchest,hammoveo"
+    assert main(["notation", sign, "-a", "default", "-o", str(tmp_path / "n.glb")]) == 0
+    gltf = pygltflib.GLTF2.load_from_bytes((tmp_path / "n.glb").read_bytes())
+    assert gltf.animations and any(c.target.path == "rotation" for c in gltf.animations[0].channels)
+    assert main(["notation", sign, "-a", "default", "-o", str(tmp_path / "n.bvh"), "--fps", "24"]) == 0
+    assert "Frame Time: 0.041667" in (tmp_path / "n.bvh").read_text()

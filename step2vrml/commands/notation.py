@@ -19,6 +19,7 @@ from pathlib import Path
 from ..diagnostics import fail, warning
 from ..emit import FORMATS, format_for_path
 from ..emit.common import EmitOptions
+from .compile import _fps, check_player, copy_player
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,6 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--loop", action=argparse.BooleanOptionalAction, default=True,
                         help="loop the animation (default: --loop)")
     parser.add_argument("--title", help="html: the page title")
+    parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
+                        help="bvh: frames per second sampled from the tracks (default: 30)")
+    parser.add_argument("--x3dom", metavar="URL|DIR",
+                        help="html: link X3DOM from URL, or copy it from DIR beside the page "
+                             "(default: copy the pinned node_modules/x3dom beside the page)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -52,12 +58,13 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         raise fail("--json goes with --report")
     sign = _read(args.input, args.gloss)
+    fmt = args.format or ("step" if args.output and args.output.endswith(".step") else format_for_path(args.output))
+    check_player(args, fmt)
     scene, humanoids = load_standalone_avatar(args.avatar)
     from ..notation.realise import realise
 
     result = realise(sign, humanoids[0])
     notes = [warning(p.message) for p in (*sign.warnings, *result.problems)]
-    fmt = args.format or ("step" if args.output and args.output.endswith(".step") else format_for_path(args.output))
     if fmt == "step":
         print_diagnostics(notes)
         write_output(result.script, args.output)
@@ -69,9 +76,11 @@ def run(args: argparse.Namespace) -> int:
     notes += list(animation.warnings)
     if len(humanoids) > 1:
         notes.append(warning(f"the avatar has {len(humanoids)} humanoids; signing with the first"))
-    text = emit(fmt, scene, humanoids[0], [animation], EmitOptions(loop=args.loop, title=args.title or sign.gloss),
-                notes)
+    text = emit(fmt, scene, humanoids[0], [animation],
+                EmitOptions(loop=args.loop, title=args.title or sign.gloss, fps=args.fps, x3dom=args.x3dom), notes)
     print_diagnostics(notes)
+    if fmt == "html":
+        copy_player(args)
     write_output(text, args.output)
     return 0
 
