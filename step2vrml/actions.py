@@ -188,20 +188,25 @@ def joint_arg(ev, term: Term, b, span, action: str):
 # ---------------------------------------------------------------- channels and limits
 
 
+# Channels of the selected humanoid: in a cast, keys and targets carry its prefix (agents.py).
 def joint_channel(ev, joint):
-    return ev.timeline.channel("joint:" + joint.name, "rotation", quat.identity(), joint.name)
+    p = ev.agent.prefix
+    return ev.timeline.channel(p + "joint:" + joint.name, "rotation", quat.identity(), p + joint.name)
 
 
 def body_rotation(ev):
-    return ev.timeline.channel("body_rotation", "rotation", ev.initial_body_rotation, "body")
+    p = ev.agent.prefix
+    return ev.timeline.channel(p + "body_rotation", "rotation", ev.initial_body_rotation, p + "body")
 
 
 def body_translation(ev):
-    return ev.timeline.channel("body_translation", "position", ev.initial_body_translation, "body")
+    p = ev.agent.prefix
+    return ev.timeline.channel(p + "body_translation", "position", ev.initial_body_translation, p + "body")
 
 
 def root_translation(ev):
-    return ev.timeline.channel("root_translation", "position", np.zeros(3), "root")
+    p = ev.agent.prefix
+    return ev.timeline.channel(p + "root_translation", "position", np.zeros(3), p + "root")
 
 
 def _euler_xyz(q: np.ndarray) -> np.ndarray:
@@ -375,7 +380,7 @@ def _reset(ev, args, span, t, b, joints, what: str) -> float:
     dur = seconds(ev, args[1], b, span) if len(args) > 1 else seconds(ev, Atom("fast"), b, span)
     end = ev.check_end(t + dur, span)
     for joint in joints:
-        ch = ev.timeline.channels.get("joint:" + joint.name)
+        ch = ev.timeline.channels.get(ev.agent.prefix + "joint:" + joint.name)
         if ch is not None and quat.angle_between(ch.value_at(t), quat.identity()) > 1e-9:
             ev.timeline.schedule(ch, t, end, quat.identity(), span, what)
     return end
@@ -402,6 +407,8 @@ def speak(ev, args, span, t, b, depth):
     else:
         raise fail(f"the text to speak must be a string, an atom or a number, not '{label(term)}'",
                    term.span or span)
+    if ev.is_cast and len(args) == 2:
+        text = f"{ev.agent.name}: {text}"  # a dialogue's subtitles say who signs (agents.py)
     ev.timeline.caption(t, text, span)
     return t
 

@@ -55,7 +55,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from . import actions
+from . import actions, agents
 from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
@@ -76,7 +76,7 @@ _NAME_RE = re.compile(r"[^A-Za-z0-9_]")
 class Evaluator:
     """The state of one evaluation; `run()` gives the Animation."""
 
-    def __init__(self, combined: Combined, humanoid: Humanoid, *, seed: int, tempo: float | None,
+    def __init__(self, combined: Combined, humanoid: Humanoid | Mapping[str, Humanoid], *, seed: int, tempo: float | None,
                  objects: Mapping[str, tuple[float, float, float]] | None, limits: Limits,
                  strict: bool, name: str) -> None:
         if tempo is not None and not (tempo > 0 and math.isfinite(tempo)):
@@ -93,15 +93,27 @@ class Evaluator:
         self.warnings: list[Diagnostic] = [d for d in combined.problems if d.severity != "error"]
         self._warned: set[tuple] = set()
         self.failure: tuple[str, Span | None] | None = None
-        self.initial_body_translation = np.asarray(humanoid.translation, dtype=float)
-        axis, angle = humanoid.rotation[:3], humanoid.rotation[3]
-        self.initial_body_rotation = quat.from_axis_angle(axis, angle)
-        self.body_joints, self.finger_joints = _joint_groups(humanoid)
+        self.agents, self.is_cast = agents.make_agents(humanoid)
+        self.select(next(iter(self.agents.values())))
         self.engine = Engine(combined.clauses, limits=limits)
         self.world = World(self, combined.clauses, combined.actions, objects or {})
         self.world.register(self.engine)
         self.handlers = {**actions.PRIMITIVES, **OPERATORS}
-        self.direction_cache: dict[tuple, np.ndarray] = {}  # (joint, direction, current rotation) -> target
+
+    def select(self, agent: agents.Agent) -> None:
+        """Make `agent` the humanoid the primitives drive (agents.py: a primitive selects its own)."""
+        self.agent = agent
+        self.humanoid = agent.humanoid
+        self.body_joints, self.finger_joints = agent.body_joints, agent.finger_joints
+        self.initial_body_translation = agent.initial_body_translation
+        self.initial_body_rotation = agent.initial_body_rotation
+        self.direction_cache = agent.direction_cache
+
+    def select_for(self, term: Term, b: Bindings, span: Span | None) -> agents.Agent:
+        """Select the humanoid an action's first argument names; it is returned."""
+        agent = agents.resolve(self.agents, self.is_cast, term, b, span)
+        self.select(agent)
+        return agent
 
     # ------------------------------------------------------------ reporting
 
@@ -153,6 +165,8 @@ class Evaluator:
         args = term.args if isinstance(term, Struct) else ()
         handler = self.handlers.get(key)
         if handler is not None:
+            if args and key in actions.PRIMITIVES and key not in agents.NO_HUMANOID:
+                self.select_for(args[0], b, span)
             return handler(self, args, span, t, b, depth)
         if key in self.combined.scripts:
             return self.run_script(term, t, b, depth, span)
@@ -265,22 +279,15 @@ class Evaluator:
         self.warnings.extend(built.warnings)
         if self.strict and self.warnings:
             raise StepError([Diagnostic("error", d.message + " (--strict)", d.span, d.hint) for d in self.warnings])
-        tracks = {n: RotationTrack(n, ts, qs) for n, (ts, qs) in sorted(built.rotations.items()) if n != "body"}
-        body = built.rotations.get("body")
-        trans = built.positions.get("body")
-        root = built.positions.get("root")
-        return Animation(
-            duration=duration,
-            tracks=tracks,
-            translation=PositionTrack("body", *trans) if trans else None,
-            root_translation=PositionTrack("root", *root) if root else None,
-            body_rotation=RotationTrack("body", *body) if body else None,
-            captions=captions,
-            warnings=list(self.warnings),
-            name=self.name,
-            keys_before_reduction=built.keys_before,
-            objects=self._object_tracks(built.positions),
-        )
+        if not self.is_cast:
+            return Animation(duration=duration, **_humanoid_tracks(built, ""), captions=captions,
+                             warnings=list(self.warnings), name=self.name, keys_before_reduction=built.keys_before,
+                             objects=self._object_tracks(built.positions))
+        cast = {name: Animation(duration=duration, **_humanoid_tracks(built, agent.prefix), name=self.name)
+                for name, agent in self.agents.items()}
+        return Animation(duration=duration, tracks={}, captions=captions, warnings=list(self.warnings),
+                         name=self.name, keys_before_reduction=built.keys_before,
+                         objects=self._object_tracks(built.positions), cast=cast)
 
     def _object_tracks(self, positions: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, PositionTrack]:
         """Each object's track: its built keys when setPosition moved it, else one key at t=0."""
@@ -383,19 +390,15 @@ OPERATORS = {
 # ---------------------------------------------------------------- helpers
 
 
-def _joint_groups(humanoid: Humanoid) -> tuple[list, list]:
-    """(body joints, finger joints): fingers by name; the face is every joint below skullbase."""
-    skull = humanoid.joint("skullbase")
-    face: set[str] = set()
-    if skull is not None:
-        stack = list(skull.children)
-        while stack:
-            name = stack.pop()
-            face.add(name)
-            stack.extend(humanoid.joints[name].children)
-    fingers = [j for j in humanoid.joints.values() if actions.is_finger(j)]
-    body = [j for j in humanoid.joints.values() if j.name not in face and not actions.is_finger(j)]
-    return body, fingers
+def _humanoid_tracks(built, prefix: str) -> dict:
+    """One humanoid's tracks out of the built timeline: its channels' targets start with `prefix`."""
+    rotations = {n[len(prefix):]: v for n, v in built.rotations.items() if n.startswith(prefix)}
+    positions = {n[len(prefix):]: v for n, v in built.positions.items() if n.startswith(prefix)}
+    body, trans, root = rotations.get("body"), positions.get("body"), positions.get("root")
+    return {"tracks": {n: RotationTrack(n, ts, qs) for n, (ts, qs) in sorted(rotations.items()) if n != "body"},
+            "translation": PositionTrack("body", *trans) if trans else None,
+            "root_translation": PositionTrack("root", *root) if root else None,
+            "body_rotation": RotationTrack("body", *body) if body else None}
 
 
 def _captions(entries, duration: float) -> list[Caption]:
@@ -435,7 +438,7 @@ def entry_group(entry: str, combined: Combined) -> TopLevel:
 
 def evaluate(
     program: Program,
-    humanoid: Humanoid,
+    humanoid: Humanoid | Mapping[str, Humanoid],
     *,
     entry: str | None = None,
     seed: int = 0,
@@ -446,7 +449,10 @@ def evaluate(
     strict: bool = False,
     name: str = "clip",
 ) -> Animation:
-    """Run a program's top-level actions (or `entry`) on `humanoid`; the Animation, or StepError."""
+    """Run a program's top-level actions (or `entry`) on `humanoid`; the Animation, or StepError.
+
+    `humanoid` may be a cast, name -> Humanoid (agents.py): the Animation's
+    `cast` then holds each member's tracks and its own tracks are empty."""
     combined = combine(program, library)
     errors = [d for d in combined.problems if d.severity == "error"]
     if errors:

@@ -375,6 +375,8 @@ class World:
         self.rotations: dict[str, np.ndarray] = {name: quat.identity() for name in declared}  # (4,) w x y z
         h = ev.humanoid
         self.humanoid_names = {"humanoid", "h", h.name} | ({h.def_name} if h.def_name else set())
+        if ev.is_cast:  # a cast member is addressed by its name only (agents.py)
+            self.humanoid_names = {"humanoid", "h"} | set(ev.agents)
         self.humanoid_names |= humanoid_atoms(clauses, groups, ev.combined.scripts) - set(self.objects)
 
     def _position_fact(self, term, span) -> np.ndarray:
@@ -405,6 +407,7 @@ class World:
         if name in self.objects:
             return name
         if name in self.humanoid_names:
+            self.ev.select_for(term, b, span)
             return ""
         known = sorted(self.objects) + sorted(self.humanoid_names)
         raise fail(f"{what}: unknown object '{name}'{did_you_mean(name, known)}", term.span or span,
@@ -477,6 +480,7 @@ class World:
         kind, first, second = _ARM_QUERIES[name]
 
         def builtin(engine, args, b, span):
+            self.ev.select_for(args[0], b, span)
             side = self._side(args[1], b, span, name) if len(args) == 3 else "l"
             a, c = (np.asarray(self._joint(f"{side}_{p}", span, name).center, dtype=float) for p in (first, second))
             if kind == "center":
@@ -503,15 +507,19 @@ class World:
         return joint
 
     def joint_center(self, engine, args, b, span):
+        self.ev.select_for(args[0], b, span)
         joint = self._named_joint(args[1], b, span, "get_joint_center")
         return b.unify(args[2], self._point("position", joint.center))
 
     def joint_position(self, engine, args, b, span):
         from .motion.kinematics import world_positions
 
+        self.ev.select_for(args[0], b, span)
         joint = self._named_joint(args[1], b, span, "get_joint_position")
         ev, t = self.ev, self.now
-        pose = {ch.target: ch.value_at(t) for key, ch in ev.timeline.channels.items() if key.startswith("joint:")}
+        key_prefix = ev.agent.prefix + "joint:"
+        pose = {ch.target[len(ev.agent.prefix):]: ch.value_at(t) for key, ch in ev.timeline.channels.items()
+                if key.startswith(key_prefix)}
         points = world_positions(ev.humanoid, pose, actions.body_translation(ev).value_at(t),
                                  actions.body_rotation(ev).value_at(t), actions.root_translation(ev).value_at(t))
         return b.unify(args[2], self._point("position", points[joint.name]))

@@ -98,6 +98,10 @@ class Animation:
     # World objects: name -> position over the clip, metres, in the frame the body travels in
     # (the Humanoid node's parent); one key at t=0 for a static object, steps where setPosition moved it.
     objects: dict[str, PositionTrack] = field(default_factory=dict)
+    # Several humanoids (avatar/cast.py): member name -> that member's tracks, body tracks (in world
+    # coordinates) and nothing else, as one Animation each; this Animation's own tracks are then empty
+    # and it keeps what the clip shares: duration, name, captions, objects, warnings.
+    cast: dict[str, "Animation"] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not (self.duration > 0 and np.isfinite(self.duration)):
