@@ -11,6 +11,11 @@ plus each `--clip NAME=SCRIPT`; every clip gets its own TimeSensor. `--start`
 and `--loop` apply to the first clip; the others are written idle, for a
 page script to start by setting their startTime (the gallery does).
 
+Several humanoids (avatar/cast.py, agents.py): `-a NAME=AVATAR` given twice
+or more, or `--scene FILE`, make a cast; scripts address each member by its
+name. A single `-a AVATAR` (or `-a NAME=AVATAR`) or positional AVATAR is one
+humanoid, as before.
+
 Warnings (joints the avatar lacks, what a conversion left out) print to
 stderr in compiler style and do not change the exit status; `--strict` turns
 the evaluator's into errors. Errors exit 2.
@@ -35,8 +40,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="STEP script to compile ('-' reads standard input)")
     parser.add_argument("avatar_arg", nargs="?", metavar="AVATAR",
                         help="avatar: a .wrl/.x3d/.x3dv file or a shipped avatar's short name")
-    parser.add_argument("-a", "--avatar", dest="avatar_opt", metavar="NAME",
-                        help="the avatar, instead of the positional AVATAR")
+    parser.add_argument("-a", "--avatar", dest="avatar_opt", action="append", default=[], metavar="[NAME=]AVATAR",
+                        help="the avatar, instead of the positional AVATAR; NAME=AVATAR twice or more puts "
+                             "several humanoids in the scene, in a row, each addressed by its NAME")
+    parser.add_argument("--scene", metavar="FILE",
+                        help="a TOML scene file placing several humanoids: [[humanoid]] tables with "
+                             "name, avatar, position = [x, y, z] (metres), facing (degrees, a direction, "
+                             "or another humanoid's name)")
     parser.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
     parser.add_argument("--format", choices=FORMAT_NAMES,
                         help="output format (default: from -o's extension, else wrl)")
@@ -83,13 +93,19 @@ def run(args: argparse.Namespace) -> int:
     fmt = args.format or format_for_path(args.output)
     _check_destination(args, fmt)
     clips = _clip_sources(scripts, args)
-    scene, humanoids = load_standalone_avatar(avatar)
-    humanoid = humanoids[0]
     notes: list[Diagnostic] = []
-    if len(humanoids) > 1:
-        notes.append(warning(f"the avatar has {len(humanoids)} humanoids; animating the first, "
-                             f"'{humanoid.name}'"))
-    animations = _evaluate(clips, humanoid, args)
+    if isinstance(avatar, list):
+        from ..avatar.cast import build_cast
+
+        scene, humanoid = build_cast(avatar, load_standalone_avatar)
+        animations = _evaluate(clips, humanoid.members, args)
+    else:
+        scene, humanoids = load_standalone_avatar(avatar)
+        humanoid = humanoids[0]
+        if len(humanoids) > 1:
+            notes.append(warning(f"the avatar has {len(humanoids)} humanoids; animating the first, "
+                                 f"'{humanoid.name}'"))
+        animations = _evaluate(clips, humanoid, args)
     for animation in animations:
         notes.extend(animation.warnings)
     options = EmitOptions(loop=args.loop, start=args.start, strip_animation=args.strip_animation,
@@ -106,14 +122,31 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _positionals(args: argparse.Namespace) -> tuple[str, list[str]]:
-    """(avatar, scripts) from `SCRIPT AVATAR`, `-a NAME SCRIPT` or `--clip ... AVATAR`."""
+def _positionals(args: argparse.Namespace):
+    """(avatar, scripts) from `SCRIPT AVATAR`, `-a NAME SCRIPT` or `--clip ... AVATAR`; the avatar is a
+    list of avatar.cast.Place for several humanoids (`-a NAME=AVATAR` twice or more, `--scene`)."""
     given = [p for p in (args.script, args.avatar_arg) if p is not None]
-    if args.avatar_opt is not None:
+    if args.scene is not None:
+        if args.avatar_opt or len(given) > 1:
+            extra = f"-a {args.avatar_opt[0]}" if args.avatar_opt else given[1]
+            raise fail(f"the humanoids are given twice: '--scene {args.scene}' and '{extra}'",
+                       hint="use either --scene FILE or -a NAME=AVATAR")
+        from ..avatar.cast import read_scene_file
+
+        return read_scene_file(args.scene), given
+    if len(args.avatar_opt) > 1:
         if len(given) > 1:
-            raise fail(f"the avatar is given twice: '-a {args.avatar_opt}' and '{given[1]}'",
+            raise fail(f"the avatar is given twice: '-a ...' and '{given[1]}'",
+                       hint="with several -a NAME=AVATAR, give only the SCRIPT")
+        from ..avatar.cast import row
+
+        return row([_named_avatar(spec) for spec in args.avatar_opt]), given
+    if args.avatar_opt:
+        avatar = _named_avatar(args.avatar_opt[0], required=False)[1]
+        if len(given) > 1:
+            raise fail(f"the avatar is given twice: '-a {args.avatar_opt[0]}' and '{given[1]}'",
                        hint="use either `SCRIPT AVATAR` or `-a AVATAR SCRIPT`")
-        return args.avatar_opt, given
+        return avatar, given
     if len(given) == 2:
         return given[1], [given[0]]
     if len(given) == 1 and args.clip:
@@ -122,6 +155,16 @@ def _positionals(args: argparse.Namespace) -> tuple[str, list[str]]:
         raise fail("no script and no avatar given", hint="usage: step2vrml SCRIPT AVATAR [-o OUT]")
     raise fail(f"no avatar given for '{given[0]}'",
                hint="usage: step2vrml SCRIPT AVATAR, or -a AVATAR (e.g. -a default)")
+
+
+def _named_avatar(spec: str, required: bool = True) -> tuple[str, str]:
+    """(name, avatar) of `-a NAME=AVATAR`; an avatar that exists as written (a file named a=b.wrl) has no name."""
+    name, sep, avatar = spec.partition("=")
+    if sep and name.strip() and avatar.strip() and not Path(spec).is_file():
+        return name.strip(), avatar.strip()
+    if required:
+        raise fail(f"-a '{spec}': with several humanoids each needs a name: -a NAME=AVATAR, e.g. -a anna=default")
+    return "h", spec
 
 
 def _clip_sources(scripts: list[str], args: argparse.Namespace) -> list[ClipSource]:

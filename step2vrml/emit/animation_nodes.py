@@ -87,12 +87,17 @@ def node(type_: str, def_name: str | None = None, **fields) -> Node:
 
 
 def build_parts(animations: list[Animation], targets: Targets, names: Names,
-                options: EmitOptions, starter: Starter) -> Parts:
-    """Nodes and ROUTEs for every clip, plus the starter of the first clip."""
+                options: EmitOptions, starter: Starter, cast: dict[str, Targets] | None = None) -> Parts:
+    """Nodes and ROUTEs for every clip, plus the starter of the first clip.
+
+    With a cast (avatar/cast.py), `cast` holds each member's Targets and each
+    clip's `Animation.cast` its tracks: one Timer drives every member, whose
+    interpolators are named `step2vrml_<clip>_<member>_...`; `targets` then
+    only places the captions."""
     parts = Parts()
     parts.markers, moving = object_markers(animations, names)
     for animation in animations:
-        group, routes, timer = _clip(animation, targets, moving, names, options)
+        group, routes, timer = _clip(animation, targets, moving, names, options, cast or {})
         parts.nodes.append(group)
         parts.routes.extend(routes)
         parts.timers.append(timer)
@@ -102,7 +107,7 @@ def build_parts(animations: list[Animation], targets: Targets, names: Names,
 
 
 def _clip(animation: Animation, targets: Targets, moving: dict[str, str], names: Names,
-          options: EmitOptions) -> tuple[Node, list[Route], str]:
+          options: EmitOptions, cast: dict[str, Targets]) -> tuple[Node, list[Route], str]:
     prefix = f"step2vrml_{id_part(animation.name)}"
     timer = names.fresh(f"{prefix}_Timer")
     duration = animation.duration
@@ -119,6 +124,26 @@ def _clip(animation: Animation, targets: Targets, moving: dict[str, str], names:
         routes.append(Route(timer, "fraction_changed", interp.def_name, "set_fraction"))
         routes.append(Route(interp.def_name, "value_changed", target, target_field))
 
+    if animation.cast:
+        for member, tracks in animation.cast.items():
+            _drive_humanoid(tracks, cast[member], f"{prefix}_{id_part(member)}", duration, names, drive)
+    else:
+        _drive_humanoid(animation, targets, prefix, duration, names, drive)
+    for name, track in animation.objects.items():
+        if name in moving:
+            drive(_position(names.fresh(f"{prefix}_object_{id_part(name)}_Pos"), track, duration),
+                  moving[name], "set_translation")
+    for i, caption in enumerate(animation.captions, 1):
+        display, show = _caption(names.fresh(f"{prefix}_Caption{i}"), caption, duration, targets)
+        children.append(display)
+        drive(show, display.def_name, "set_scale")
+    group = node("Group", names.fresh(f"{prefix}_Clip"), children=NodeList(children))
+    return group, routes, timer
+
+
+def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duration: float, names: Names,
+                    drive) -> None:
+    """The interpolators of one humanoid's joint and body tracks, handed to `drive(interp, target, field)`."""
     for joint, track in animation.tracks.items():
         target = targets.joints.get(joint)
         if target is not None:
@@ -133,16 +158,6 @@ def _clip(animation: Animation, targets: Targets, moving: dict[str, str], names:
     if animation.root_translation is not None and targets.root is not None:
         drive(_position(names.fresh(f"{prefix}_Root_Pos"), animation.root_translation, duration),
               targets.root, "set_translation")
-    for name, track in animation.objects.items():
-        if name in moving:
-            drive(_position(names.fresh(f"{prefix}_object_{id_part(name)}_Pos"), track, duration),
-                  moving[name], "set_translation")
-    for i, caption in enumerate(animation.captions, 1):
-        display, show = _caption(names.fresh(f"{prefix}_Caption{i}"), caption, duration, targets)
-        children.append(display)
-        drive(show, display.def_name, "set_scale")
-    group = node("Group", names.fresh(f"{prefix}_Clip"), children=NodeList(children))
-    return group, routes, timer
 
 
 def _orientation(def_name: str, track: RotationTrack, duration: float) -> Node:

@@ -21,6 +21,12 @@ The steps, the same for every encoding:
 A Humanoid PROTO without translation/rotation fields (not the standard one)
 cannot carry body travel: the humanoid is then wrapped in a Transform
 (`step2vrml_Body`) that does.
+
+A cast (`avatar/cast.py`: several humanoids, each under its own DEF prefix)
+comes as a `Cast` instead of one Humanoid, and each clip's tracks per member
+(`Animation.cast`): step 2 runs for every member, the captions go above the
+cast, and the start-on-click TouchSensor and the object markers go beside
+the first member (the members stand side by side in the world frame).
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from typing import Literal
 
 import numpy as np
 
+from ..avatar.cast import Cast
 from ..avatar.model import Humanoid
 from ..avatar.scene import Node, NodeList, Scene
 from ..diagnostics import Diagnostic, fail, warning
@@ -43,7 +50,7 @@ from .x3dom_tree import to_x3dom
 Target = Literal["vrml97", "x3d", "x3dv", "x3dom"]
 
 
-def assemble(scene: Scene, humanoid: Humanoid, animations: list[Animation], options: EmitOptions,
+def assemble(scene: Scene, humanoid: Humanoid | Cast, animations: list[Animation], options: EmitOptions,
              target: Target, warnings: list[Diagnostic]) -> Scene:
     """The finished output scene; what the target cannot hold is reported in `warnings`."""
     if not animations:
@@ -52,7 +59,12 @@ def assemble(scene: Scene, humanoid: Humanoid, animations: list[Animation], opti
     memo: Memo = {}
     scene = clone_scene(scene, memo)
     names = Names.of(scene)
-    targets, humanoid_def, wrap = _targets(scene, _Mine(memo), humanoid, animations, names, options, warnings)
+    cast = None
+    if isinstance(humanoid, Cast):
+        targets, cast, humanoid_def, wrap = _cast_targets(scene, _Mine(memo), humanoid, animations, names,
+                                                          options, warnings)
+    else:
+        targets, humanoid_def, wrap = _targets(scene, _Mine(memo), humanoid, animations, names, options, warnings)
     if options.strip_animation:
         strip_animation(scene)
     if target == "x3dom":
@@ -60,7 +72,7 @@ def assemble(scene: Scene, humanoid: Humanoid, animations: list[Animation], opti
     else:
         scene = convert(scene, target, names, warnings)
     starter = "cycleTime" if target == "vrml97" else "TimeTrigger"
-    parts = build_parts(animations, targets, names, options, starter)
+    parts = build_parts(animations, targets, names, options, starter, cast)
     body = find_def(scene, humanoid_def)
     if parts.touch is not None or wrap is not None:
         body = _wrap(scene, body, parts.touch, wrap)
@@ -126,6 +138,37 @@ def _targets(scene: Scene, mine: _Mine, humanoid: Humanoid, animations: list[Ani
     root = _root_target(humanoid, mine, animations, names, has, warnings)
     position, size = _caption_place(humanoid, options)
     return Targets(joints, wrap or humanoid_def, root, position, size), humanoid_def, wrap
+
+
+def _cast_targets(scene: Scene, mine: _Mine, cast: Cast, animations: list[Animation], names: Names,
+                  options: EmitOptions, warnings: list[Diagnostic]):
+    """(caption Targets, member -> Targets, first member's DEF, None): `_targets` for every member of a cast."""
+    members: dict[str, Targets] = {}
+    first = None
+    for name, humanoid in cast.members.items():
+        clips = []
+        for animation in animations:
+            if name not in animation.cast:
+                raise fail(f"clip '{animation.name}' has no tracks for humanoid '{name}': "
+                           "evaluate it on the whole cast")
+            clips.append(animation.cast[name])
+        targets, humanoid_def, wrap = _targets(scene, mine, humanoid, clips, names, options, warnings)
+        if wrap is not None:
+            raise fail(f"the humanoid '{name}' cannot be moved: its Humanoid has no translation/rotation fields")
+        members[name] = targets
+        first = first or humanoid_def
+    position, size = _cast_caption_place(cast, options)
+    return Targets({}, members[next(iter(members))].humanoid, None, position, size), members, first, None
+
+
+def _cast_caption_place(cast: Cast, options: EmitOptions) -> tuple[tuple[float, float, float], float]:
+    """Above the cast, from the leftmost member's head (the viewer's left) toward the others, in front of them."""
+    places = [_caption_place(h, options) for h in cast.members.values()]
+    size = max(size for _, size in places)
+    xs = [float(h.translation[0]) for h in cast.members.values()]
+    top = max(p[1] for p, _ in places)
+    front = max(float(h.translation[2]) for h in cast.members.values())
+    return (min(xs) - 0.1, top + 2 * size, front + 0.3), size
 
 
 def _driven(animations: list[Animation]) -> list[str]:

@@ -114,10 +114,13 @@ def _humanoid_to_x3d(node: Node, names: Names) -> None:
         node.fields["name"] = Values([id_part(str(_first(node.fields["name"], "humanoid")))])
     views = node.fields.get("viewpoints")
     if isinstance(views, NodeList):
-        views.nodes = [_as_view_site(v, names) for v in views.nodes]
+        # the sites share the humanoid's DEF prefix: `anna_` for a cast member's anna_Humanoid (avatar/cast.py)
+        own = node.def_name or ""
+        prefix = own[:-len("Humanoid")] if own.endswith("_Humanoid") and own != "hanim_Humanoid" else "hanim_"
+        views.nodes = [_as_view_site(v, names, prefix) for v in views.nodes]
 
 
-def _as_view_site(view: Node | Use, names: Names) -> Node | Use:
+def _as_view_site(view: Node | Use, names: Names, prefix: str = "hanim_") -> Node | Use:
     """A 1.1 viewpoint (a Viewpoint node) wrapped in the HAnimSite X3D wants there."""
     target = view.node if isinstance(view, Use) else view
     if target is not None and target.type in ("Site", "HAnimSite"):
@@ -127,7 +130,7 @@ def _as_view_site(view: Node | Use, names: Names) -> Node | Use:
     site = id_part(str(label))
     site = site if site.endswith("_view") else f"{site}_view"
     return Node("HAnimSite", {"name": Values([site]), "children": NodeList([view])},
-                def_name=names.fresh(f"hanim_{site}"))
+                def_name=names.fresh(f"{prefix}{site}"))
 
 
 def _joint_to_x3d(node: Node, names: Names) -> None:

@@ -18,12 +18,19 @@ are seconds to 5 decimals, rotations SFRotation to 4, positions metres to 4
 (`common.py`). The scene is not needed: only the humanoid's names are.
 An object's target is its marker's DEF name as the other emitters give it
 when the avatar does not already use that name (they number it then).
+
+A cast (several humanoids, avatar/cast.py) writes each member's tracks under
+`"humanoids": {"anna": {"place": {"translation": [x, y, z], "rotation": [x, y, z,
+angle]} (the Humanoid node's, where the scene puts it), "tracks": ..., "translation": ..., "root_translation":
+..., "body_rotation": ...}, ...}` (keyed by the member's own DEF names,
+`anna_l_elbow`), and the clip's own "tracks" is empty.
 """
 
 from __future__ import annotations
 
 import json
 
+from ..avatar.cast import Cast
 from ..avatar.model import Humanoid
 from ..avatar.scene import Scene
 from ..diagnostics import Diagnostic
@@ -36,7 +43,7 @@ from .common import (
 SUFFIX = ".json"
 
 
-def emit(scene: Scene | None, humanoid: Humanoid, animations: Animation | list[Animation],
+def emit(scene: Scene | None, humanoid: Humanoid | Cast, animations: Animation | list[Animation],
          options: EmitOptions = EmitOptions(), warnings: list[Diagnostic] | None = None) -> str:
     clips = [animation_dict(a, humanoid) for a in clip_list(animations)]
     data = clips[0] if len(clips) == 1 else {"clips": clips}
@@ -61,8 +68,17 @@ def _scalar(value) -> bool:
         not isinstance(v, (dict, list)) for v in value))
 
 
-def animation_dict(animation: Animation, humanoid: Humanoid) -> dict:
+def animation_dict(animation: Animation, humanoid: Humanoid | Cast) -> dict:
     """The JSON object of one clip."""
+    if isinstance(humanoid, Cast):
+        out = animation_dict(animation, humanoid.first)
+        out["humanoids"] = {}
+        for name, member in humanoid.members.items():
+            tracks = animation_dict(animation.cast[name], member)
+            place = {"translation": numbers(member.translation, POSITION_DECIMALS),
+                     "rotation": numbers(member.rotation, ROTATION_DECIMALS)}
+            out["humanoids"][name] = {"place": place, **{k: tracks[k] for k in _HUMANOID_KEYS}}
+        return out
     body = humanoid.def_name or f"hanim_{id_part(humanoid.name or 'Humanoid')}"
     tracks = {}
     for name, track in animation.tracks.items():
@@ -86,6 +102,9 @@ def animation_dict(animation: Animation, humanoid: Humanoid) -> dict:
         "keys_before_reduction": int(animation.keys_before_reduction),
         "warnings": [_warning_text(d) for d in animation.warnings],
     }
+
+
+_HUMANOID_KEYS = ("tracks", "translation", "root_translation", "body_rotation")
 
 
 def _rotations(track: RotationTrack) -> dict:
