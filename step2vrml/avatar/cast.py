@@ -322,7 +322,7 @@ def _splice(scene: Scene, target: Node, nodes: list[Node]) -> bool:
 
 
 def _cast_view(members: dict[str, Humanoid]) -> Node:
-    """A Viewpoint in front of the cast (+Z) that frames every member from the waist up."""
+    """A Viewpoint in front of the cast (+Z) that frames every member from the hips up (signing space and face)."""
     tops, xs, zs = [], [], []
     for h in members.values():
         points = [np.asarray(j.center, float) for j in h.joints.values()] or [np.zeros(3)]
@@ -331,10 +331,11 @@ def _cast_view(members: dict[str, Humanoid]) -> Node:
         xs.append(float(h.translation[0]))
         zs.append(float(h.translation[2]))
     height = max(tops)
-    width = (max(xs) - min(xs)) + 0.9 * height  # the spread plus a body's reach either side
-    distance = max(1.2 * width, 1.6)  # 45-degree field of view: half the width over tan(22.5)
-    look = np.array([(max(xs) + min(xs)) / 2, 0.72 * height, (max(zs) + min(zs)) / 2])
-    eye = look + np.array([0.0, 0.12 * height, max(zs) - look[2] + distance])
+    width = (max(xs) - min(xs)) + 0.5 * height  # the spread plus an arm's reach either side
+    tall = max(0.63 * height, width / 1.33)  # hips to above the head, and the width on a 4:3 canvas
+    distance = 1.207 * tall  # a 45-degree field of view: half the extent over tan(22.5 degrees)
+    look = np.array([(max(xs) + min(xs)) / 2, 0.77 * height, (max(zs) + min(zs)) / 2])
+    eye = look + np.array([0.0, 0.04 * height, max(zs) - look[2] + distance])
     tilt = math.atan2(eye[1] - look[1], eye[2] - look[2])
     return Node("Viewpoint", {"description": Values([CAST_VIEW]),
                               "position": Values([_clean(round(v, 4)) for v in eye]),

@@ -168,7 +168,7 @@ def _cast_caption_place(cast: Cast, options: EmitOptions) -> tuple[tuple[float, 
     xs = [float(h.translation[0]) for h in cast.members.values()]
     top = max(p[1] for p, _ in places)
     front = max(float(h.translation[2]) for h in cast.members.values())
-    return (min(xs) - 0.1, top + 2 * size, front + 0.3), size
+    return (min(xs) - 0.1, top + 0.5 * size, front + 0.3), size
 
 
 def _driven(animations: list[Animation]) -> list[str]:

@@ -83,7 +83,7 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     with tqdm(total=len(entries), desc="gallery", unit="entry", file=sys.stderr,
               disable=not progress, leave=False) as bar:
         for entry in entries:
-            if avatars:
+            if avatars and entry.scene is None:  # a cast's avatars are its scene file's
                 entry.avatars = list(avatars)
             key = _entry_key(entry, build_key)
             previous = old.get(entry.id)

@@ -67,10 +67,20 @@ class Workshop:
             self._libraries[key] = stdlib_programs() + load_programs(include)
         return self._libraries[key]
 
+    def cast(self, scene_file: Path):
+        """(scene, Cast) of a cast scene file; each avatar it names is read once per build."""
+        from ..avatar.cast import build_cast, read_scene_file
+
+        return build_cast(read_scene_file(str(scene_file)), lambda a: (self.avatar(a)[0], [self.avatar(a)[1]]))
+
     def compile(self, entry: Entry, avatar: str) -> Compiled:
-        """Compile `entry` onto `avatar`: every download format and the X3DOM fragment."""
-        scene, humanoid = self.avatar(avatar)
-        animation, source = KINDS[entry.kind](self, entry, humanoid)
+        """Compile `entry` onto `avatar` (or its scene's cast): every download format and the X3DOM fragment."""
+        if entry.scene is not None:
+            scene, humanoid = self.cast(entry.scene)
+            animation, source = KINDS[entry.kind](self, entry, humanoid.members)
+        else:
+            scene, humanoid = self.avatar(avatar)
+            animation, source = KINDS[entry.kind](self, entry, humanoid)
         options = EmitOptions(loop=True, start="load", title=entry.title)
         warnings = list(animation.warnings)
         files = {fmt: emit(fmt, scene, humanoid, [animation], options, warnings) for fmt in DOWNLOAD_FORMATS}
@@ -80,11 +90,18 @@ class Workshop:
             if note:
                 warnings.append(Diagnostic("warning", note, entry.span))
         timers = [t for t in _TIMER.findall(fragment) if t != "step2vrml_Loader"]
-        joints = [(humanoid.joints[n].def_name if n in humanoid.joints else None) or f"hanim_{id_part(n)}"
-                  for n in animation.tracks]
+        joints = _joint_defs(humanoid, animation)
         return Compiled(avatar=avatar_label(avatar), animation=animation, files=files, fragment=fragment,
                         timer=timers[0], joints=joints, viewpoints=_viewpoints(fragment), source=source,
                         warnings=warnings)
+
+
+def _joint_defs(humanoid, animation: Animation) -> list[str]:
+    """DEF names of the driven joints, in track order (a cast: member by member)."""
+    if animation.cast:
+        return [d for name, h in humanoid.members.items() for d in _joint_defs(h, animation.cast[name])]
+    return [(humanoid.joints[n].def_name if n in humanoid.joints else None) or f"hanim_{id_part(n)}"
+            for n in animation.tracks]
 
 
 def _compile_step(shop: Workshop, entry: Entry, humanoid) -> tuple[Animation, str]:

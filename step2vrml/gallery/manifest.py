@@ -33,7 +33,7 @@ DEFAULT_VIEWPOINTS: dict[str, str] = {"signs": "Best_view", "phrases": "Best_vie
                                       "handshapes": "Best_view", "fingerspelling": "Best_view"}
 KINDS = ("step", "sign")
 KEYS = {"id", "title", "category", "description", "script", "kind", "avatars", "repeat", "entry",
-        "tempo", "include", "certainty", "viewpoint"}
+        "tempo", "include", "certainty", "viewpoint", "scene"}
 REQUIRED = ("title", "category", "description", "script")
 FIRST_MANIFEST = "manifest.toml"
 _ID = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
@@ -57,6 +57,7 @@ class Entry:
     include: list[Path] = field(default_factory=list)  # extra STEP library folders/files
     certainty: str | None = None
     viewpoint: str | None = None  # the page's first viewpoint (description or DEF); None: the avatar's first
+    scene: Path | None = None  # a cast scene file (several humanoids, avatar/cast.py) instead of `avatars`
     raw: dict = field(default_factory=dict)  # the manifest table itself (hashed for rebuilds)
     problem: Diagnostic | None = None  # why this entry cannot be built, if it cannot
 
@@ -118,6 +119,12 @@ def _entry(path: Path, table: dict, span: Span, shared_include) -> Entry:
         if not _ID.match(entry.id):
             raise fail(f"entry id '{entry.id}' must be lower-case letters, digits, '_' or '-'", span)
         entry.script = resolve_path(path, str(script), "script", span)
+        if table.get("scene") is not None:
+            if "avatars" in table or entry.kind != "step":
+                raise fail("an entry with a scene (several humanoids) takes no 'avatars' and is kind = \"step\"",
+                           span)
+            entry.scene = resolve_path(path, str(table["scene"]), "scene", span)
+            entry.avatars = [str(entry.scene)]
         includes = _string_list(shared_include, "include", span) + _string_list(
             table.get("include", []), "include", span)
         entry.include = [resolve_path(path, inc, "include", span) for inc in includes]

@@ -34,8 +34,10 @@ MAX_LINES = 10  # more joints than this: the ten that move most
 
 
 def joint_angles(animation: Animation) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Joint name -> (times in s, angle from rest in degrees) for every driven joint."""
+    """Joint name -> (times in s, angle from rest in degrees) for every driven joint (a cast: `anna.r_elbow`)."""
     out = {}
+    for member, tracks in animation.cast.items():
+        out.update({f"{member}.{name}": curve for name, curve in joint_angles(tracks).items()})
     for name, track in sorted(animation.tracks.items()):
         w = np.clip(np.abs(track.rotations[:, 0]), 0.0, 1.0)
         out[name] = (track.times, np.degrees(2.0 * np.arccos(w)))
