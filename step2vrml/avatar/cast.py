@@ -332,8 +332,10 @@ def _cast_view(members: dict[str, Humanoid]) -> Node:
         zs.append(float(h.translation[2]))
     height = max(tops)
     width = (max(xs) - min(xs)) + 0.5 * height  # the spread plus an arm's reach either side
-    tall = max(0.63 * height, width / 1.33)  # hips to above the head, and the width on a 4:3 canvas
-    distance = 1.207 * tall  # a 45-degree field of view: half the extent over tan(22.5 degrees)
+    tall = 0.63 * height  # hips to above the head
+    # both extents within a 45-degree field of view, which players give the canvas's smaller side
+    # (the gallery's is portrait): half the extent over tan(22.5 degrees)
+    distance = 1.207 * max(width, tall)
     look = np.array([(max(xs) + min(xs)) / 2, 0.77 * height, (max(zs) + min(zs)) / 2])
     eye = look + np.array([0.0, 0.04 * height, max(zs) - look[2] + distance])
     tilt = math.atan2(eye[1] - look[1], eye[2] - look[2])

@@ -24,8 +24,8 @@ cannot carry body travel: the humanoid is then wrapped in a Transform
 
 A cast (`avatar/cast.py`: several humanoids, each under its own DEF prefix)
 comes as a `Cast` instead of one Humanoid, and each clip's tracks per member
-(`Animation.cast`): step 2 runs for every member, the captions go above the
-cast, and the start-on-click TouchSensor and the object markers go beside
+(`Animation.cast`): step 2 runs for every member, the captions are subtitles
+in front of the cast, and the start-on-click TouchSensor and the object markers go beside
 the first member (the members stand side by side in the world frame).
 """
 
@@ -162,13 +162,16 @@ def _cast_targets(scene: Scene, mine: _Mine, cast: Cast, animations: list[Animat
 
 
 def _cast_caption_place(cast: Cast, options: EmitOptions) -> tuple[tuple[float, float, float], float]:
-    """Above the cast, from the leftmost member's head (the viewer's left) toward the others, in front of them."""
+    """Subtitles of a cast: low (hip height), in front of the members' hands, from left of their middle,
+    half the size of one humanoid's captions so a line fits across the cast's view (avatar/cast.py
+    frames the members from the hips up), leaving faces and signing space clear."""
     places = [_caption_place(h, options) for h in cast.members.values()]
-    size = max(size for _, size in places)
+    size = options.caption_size or 0.5 * max(size for _, size in places)
     xs = [float(h.translation[0]) for h in cast.members.values()]
     top = max(p[1] for p, _ in places)
     front = max(float(h.translation[2]) for h in cast.members.values())
-    return (min(xs) - 0.1, top + 0.5 * size, front + 0.3), size
+    middle = (max(xs) + min(xs)) / 2
+    return (middle - 0.5 * (max(xs) - min(xs)), 0.54 * top, front + 0.55), size
 
 
 def _driven(animations: list[Animation]) -> list[str]:
