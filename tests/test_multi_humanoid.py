@@ -196,3 +196,39 @@ def test_the_dialogue_gallery_entry_compiles():
         scene, cast = Workshop().cast(entry.scene)
         lone = type(done.animation)(duration=1.0, tracks={}, name="x")
         assemble(scene, cast, [lone], EmitOptions(), "x3d", [])
+
+
+# ---------------------------------------------------------------- in a player
+
+_BOTH_MOVED = """(names) => {
+  const scene = document.getElementById("canvas").browser.currentScene;
+  return names.every(n => scene.getNamedNode(n).rotation.angle > 0.3);
+}"""
+
+
+@pytest.mark.browser
+def test_both_humanoids_render_and_move_in_x_ite(capsys, files):
+    import os
+
+    import browserkit
+
+    missing = browserkit.missing_requirements()
+    if missing:
+        if os.environ.get("CI"):
+            pytest.fail(f"browser tests cannot run: {missing}")
+        pytest.skip(missing)
+    (files["dir"] / "arms.step").write_text(
+        "par([turn(anna, r_elbow, front, time(2, second)), turn(nikos, l_elbow, front, time(2, second))]),\n"
+        "wait(time(4, second)).\n", encoding="utf-8")
+    out = files["dir"] / "arms.wrl"
+    assert run(capsys, files["dir"] / "arms.step", "--scene", files["scene"], "-o", out)[0] == 0
+    with browserkit.x_ite_stage(320, 240) as stage:
+        page = stage.x_ite_page(stage.add(out))
+        assert page.bound_viewpoint() == "Cast_view"
+        assert page.field("anna_Humanoid", "translation") == [-0.5, 0.0, 0.2]
+        assert page.field("nikos_Humanoid", "translation") == [0.5, 0.0, 0.2]
+        page.page.wait_for_function(_BOTH_MOVED, arg=["anna_r_elbow", "nikos_l_elbow"],
+                                    timeout=browserkit.LOAD_TIMEOUT_MS)
+        assert page.field("anna_l_elbow", "rotation") == [0.0, 0.0, 1.0, 0.0]  # only the named arms move
+        assert page.field("nikos_r_elbow", "rotation") == [0.0, 0.0, 1.0, 0.0]
+        assert not stage.errors
