@@ -163,6 +163,25 @@ def test_several_a_need_names_and_scene_excludes_a(capsys, files):
     assert code == 2 and "given twice" in err
 
 
+def test_world_built_ins_and_h_in_a_cast():
+    from step2vrml.evaluate import evaluate
+    from step2vrml.step.library import stdlib_programs
+    from step2vrml.step.parser import parse
+
+    scene, cast = build_cast([Place("anna", "loa1", (-0.5, 0, 0)), Place("nikos", "loa1", (0.5, 0, 0.4))],
+                             load_avatar)
+    text = ("do(getPosition(nikos, X, _, Z)), test(X > 0.49), test(Z > 0.39),\n"
+            "turn(h, r_elbow, front, fast),\n"  # h: the first member
+            "look_at(anna, nikos).\n")
+    animation = evaluate(parse(text, "w.step"), cast.members, library=stdlib_programs())
+    anna, nikos = animation.cast["anna"], animation.cast["nikos"]
+    assert list(anna.tracks) == ["r_elbow"] and nikos.tracks == {} and nikos.body_rotation is None
+    facing = quat.rotate(anna.body_rotation.rotations[-1], (0.0, 0.0, 1.0))  # her front, in the world
+    assert np.allclose(facing, np.array([1.0, 0, 0.4]) / math.hypot(1.0, 0.4), atol=1e-3)
+    with pytest.raises(StepError, match="unknown object 'nicos'; did you mean 'nikos'"):
+        evaluate(parse("do(getPosition(nicos, X, Y, Z)).\n", "w.step"), cast.members)
+
+
 def test_an_avatar_named_twice_is_read_once():
     calls = []
 
