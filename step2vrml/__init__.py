@@ -18,8 +18,9 @@ _EMIT_OPTIONS = {"loop", "start", "strip_animation", "title", "x3dom", "width", 
 
 
 def compile_script(script_path_or_text, avatar, *, format: str = "wrl", **options) -> str:
-    """Compile a script (a path, or STEP text) onto `avatar` (a path, a shipped name, or
-    `(scene, humanoids)` from `load_avatar`); `options` are evaluate()'s (entry, seed, tempo,
+    """Compile a script (a path, or STEP text) onto `avatar` (a path, a shipped name,
+    `(scene, humanoids)` from `load_avatar`, or several humanoids: a list of `avatar.cast.Place`
+    or `(scene, cast)` from `avatar.cast.build_cast`); `options` are evaluate()'s (entry, seed, tempo,
     objects, library, strict, name; the stdlib is the default library) and EmitOptions' fields."""
     from .commands.compile import load_standalone_avatar, read_script
     from .emit import EmitOptions, emit
@@ -30,10 +31,18 @@ def compile_script(script_path_or_text, avatar, *, format: str = "wrl", **option
     emit_options = EmitOptions(**{k: options.pop(k) for k in list(options) if k in _EMIT_OPTIONS})
     is_path = isinstance(script_path_or_text, Path) or _names_file(script_path_or_text)
     text, filename = read_script(str(script_path_or_text)) if is_path else (script_path_or_text, "<script>")
-    scene, humanoids = avatar if isinstance(avatar, tuple) else load_standalone_avatar(str(avatar))
     options.setdefault("library", stdlib_programs())
-    animation = evaluate(parse(text, filename), humanoids[0], **options)
-    return emit(format, scene, humanoids[0], [animation], emit_options)
+    if isinstance(avatar, list):
+        from .avatar.cast import build_cast
+
+        avatar = build_cast(avatar, load_standalone_avatar)
+    scene, humanoids = avatar if isinstance(avatar, tuple) else load_standalone_avatar(str(avatar))
+    from .avatar.cast import Cast
+
+    humanoid = humanoids if isinstance(humanoids, Cast) else humanoids[0]
+    animation = evaluate(parse(text, filename), humanoid.members if isinstance(humanoid, Cast) else humanoid,
+                         **options)
+    return emit(format, scene, humanoid, [animation], emit_options)
 
 
 def _names_file(text: str) -> bool:

@@ -131,6 +131,15 @@ def test_one_named_avatar_is_the_plain_one_humanoid_compile(capsys, files):
     assert outs[0] == outs[1]
 
 
+def test_compile_script_takes_a_cast():
+    from step2vrml import compile_script
+
+    text = compile_script("turn(anna, r_elbow, up, fast), turn(bo, l_elbow, up, fast).",
+                          [Place("anna", "loa1"), Place("bo", "loa1", (1, 0, 0))], format="json")
+    assert {n: list(h["tracks"]) for n, h in json.loads(text)["humanoids"].items()} == \
+        {"anna": ["anna_r_elbow"], "bo": ["bo_l_elbow"]}
+
+
 def test_unknown_humanoid_is_a_located_error_with_did_you_mean(capsys, files):
     bad = files["dir"] / "bad.step"
     bad.write_text("turn(anna, r_elbow, up, fast),\nturn(nicos, r_elbow, up, fast).\n", encoding="utf-8")
