@@ -59,7 +59,6 @@ from . import actions, agents
 from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
-from .motion import quat
 from .motion.tracks import Animation, Caption, PositionTrack, RotationTrack
 from .step import vocabulary
 from .step.engine import Bindings, Engine, Limits

@@ -153,8 +153,8 @@ def test_unknown_humanoid_is_a_located_error_with_did_you_mean(capsys, files):
     ('[[humanoid]]\nname = "anna"\navatr = "loa1"\n', ":1:1: error: unknown [[humanoid]] key 'avatr'; did you mean 'avatar'?"),
     ('[[humanoid]]\nname = "anna"\navatar = "loa1"\n\n[[humanoid]]\nname = "anna"\navatar = "loa1"\n',
      ":5:1: error: two humanoids are named 'anna'"),
-    ('[[humanoid]]\nname = "anna"\navatar = "loa1"\nfacing = "nikoss"\n\n[[humanoid]]\nname = "nikos"\n'
-     'avatar = "loa1"\n', ":1:1: error: humanoid 'anna': unknown facing 'nikoss'; did you mean 'nikos'?"),
+    (('[[humanoid]]\nname = "anna"\navatar = "loa1"\nfacing = "nikoss"\n\n[[humanoid]]\nname = "nikos"\n'
+      'avatar = "loa1"\n'), ":1:1: error: humanoid 'anna': unknown facing 'nikoss'; did you mean 'nikos'?"),
     ('[[humanoid]]\nname = "Anna"\navatar = "loa1"\n', "humanoid name 'Anna' must be a lower-case word"),
     ('[[humanoid]\n', ":1:"),
 ])
@@ -177,7 +177,7 @@ def test_world_built_ins_and_h_in_a_cast():
     from step2vrml.step.library import stdlib_programs
     from step2vrml.step.parser import parse
 
-    scene, cast = build_cast([Place("anna", "loa1", (-0.5, 0, 0)), Place("nikos", "loa1", (0.5, 0, 0.4))],
+    _, cast = build_cast([Place("anna", "loa1", (-0.5, 0, 0)), Place("nikos", "loa1", (0.5, 0, 0.4))],
                              load_avatar)
     text = ("do(getPosition(nikos, X, _, Z)), test(X > 0.49), test(Z > 0.39),\n"
             "turn(h, r_elbow, front, fast),\n"  # h: the first member
@@ -198,7 +198,7 @@ def test_an_avatar_named_twice_is_read_once():
         calls.append(avatar)
         return load_avatar(avatar)
 
-    scene, cast = build_cast([Place("anna", "loa1"), Place("nikos", "loa1", (1, 0, 0))], load)
+    _, cast = build_cast([Place("anna", "loa1"), Place("nikos", "loa1", (1, 0, 0))], load)
     assert calls == ["loa1"]
     a, b = cast.members["anna"], cast.members["nikos"]
     assert a.node is not b.node and a.joints["l_elbow"].def_name == "anna_l_elbow"

@@ -200,7 +200,7 @@ def build_cast(places: list[Place], load: Callable[[str], tuple[Scene, list[Huma
     for place in places:
         if place.avatar not in loaded:
             loaded[place.avatar] = load(place.avatar)
-    base_scene, base_humanoids = loaded[places[0].avatar]
+    base_scene = loaded[places[0].avatar][0]
     for place in places[1:]:
         if loaded[place.avatar][0].encoding != base_scene.encoding:
             raise fail(f"humanoid '{place.name}': its avatar '{place.avatar}' is {loaded[place.avatar][0].encoding} "
@@ -232,8 +232,7 @@ def _member_node(place: Place, humanoid: Humanoid, yaw: float) -> Node:
     renamed: dict[int, str] = {}
     for part in node.walk():
         if part.def_name:
-            base = part.def_name[len("hanim_"):] if part.def_name.startswith("hanim_") else part.def_name
-            part.def_name = renamed[id(part)] = prefix + base
+            part.def_name = renamed[id(part)] = prefix + part.def_name.removeprefix("hanim_")
         if part.type == "Viewpoint" and isinstance(part.fields.get("description"), Values):
             desc = part.fields["description"].items
             part.fields["description"] = Values([f"{place.name}_{desc[0]}" if desc else place.name])
