@@ -208,3 +208,20 @@ def test_notation_writes_glb_and_bvh(tmp_path):
     assert gltf.animations and any(c.target.path == "rotation" for c in gltf.animations[0].channels)
     assert main(["notation", sign, "-a", "default", "-o", str(tmp_path / "n.bvh"), "--fps", "24"]) == 0
     assert "Frame Time: 0.041667" in (tmp_path / "n.bvh").read_text()
+
+
+def test_a_cast_gives_one_subtree_per_humanoid(tmp_path):
+    out = tmp_path / "cast.glb"
+    assert main([str(GALLERY / "dialogue" / "greeting.step"), "--scene", str(GALLERY / "dialogue" / "greeting.toml"),
+                 "-o", str(out)]) == 0
+    gltf = pygltflib.GLTF2.load_from_bytes(out.read_bytes())
+    bodies = gltf.scenes[0].nodes
+    assert len(bodies) == 2 == len(gltf.scenes[0].extras["hanim"]["cast"])
+    driven = {c.target.node for c in gltf.animations[0].channels}
+    for body in bodies:  # each member's own joints are animated
+        stack, mine = [body], set()
+        while stack:
+            n = stack.pop()
+            mine.add(n)
+            stack += gltf.nodes[n].children
+        assert driven & mine

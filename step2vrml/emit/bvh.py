@@ -48,6 +48,13 @@ POSITION_DECIMALS = 3
 def emit(scene: Scene | None, humanoid: Humanoid, animations: Animation | list[Animation],
          options: EmitOptions = EmitOptions(), warnings: list[Diagnostic] | None = None) -> str:
     clips = clip_list(animations)
+    if hasattr(humanoid, "members"):  # a cast (avatar/cast.py): BVH has one skeleton
+        first = next(iter(humanoid.members))
+        if warnings is not None and len(humanoid.members) > 1:
+            warnings.append(warning(f"BVH holds one skeleton: writing '{first}', leaving out "
+                                    f"{', '.join(repr(n) for n in list(humanoid.members)[1:])}"))
+        clips = [c.cast.get(first, c) for c in clips]
+        humanoid = humanoid.members[first]
     if len(clips) > 1 and warnings is not None:
         warnings.append(warning(f"BVH holds one motion: writing clip '{clips[0].name}', leaving out "
                                 f"{', '.join(repr(c.name) for c in clips[1:])}"))

@@ -135,15 +135,45 @@ def _rest_translation(humanoid: Humanoid, joint: Joint) -> np.ndarray:
     return own + np.asarray(joint.center, float) - base
 
 
-def build(humanoid: Humanoid, animations: list[Animation], warnings: list[Diagnostic]) -> g.GLTF2:
-    """The glTF document for one humanoid and its clips (buffer attached as the binary blob)."""
+def build(humanoid, animations: list[Animation], warnings: list[Diagnostic]) -> g.GLTF2:
+    """The glTF document for one humanoid (or a cast of several, avatar/cast.py) and its clips.
+
+    A cast gives one subtree per member under its own body node, placed as
+    its Humanoid node places it, and each clip animates every member from
+    the clip's per-member tracks (`Animation.cast`)."""
     gltf = g.GLTF2(asset=g.Asset(version="2.0", generator=GENERATOR), scene=0)
     buf = _Buffer(gltf)
-    body = g.Node(name=humanoid.name or "Humanoid",
-                  translation=[float(v) for v in humanoid.translation],
-                  rotation=_axis_angle_xyzw(humanoid.rotation),
-                  scale=[float(v) for v in humanoid.scale])
-    gltf.nodes.append(body)
+    members = dict(humanoid.members) if hasattr(humanoid, "members") else {None: humanoid}
+    bodies, indexes, bones = [], {}, {}
+    for key, member in members.items():
+        bodies.append(len(gltf.nodes))
+        indexes[key] = _skeleton(gltf, member)
+        _meshes(gltf, buf, member, indexes[key], warnings)
+        by_canonical = {j.canonical: n for n, j in member.joints.items()}
+        for bone, canonical in human_bones([j.canonical for j in member.joints.values()]).items():
+            bones.setdefault(bone if key is None else f"{key}:{bone}",
+                             {"node": indexes[key][by_canonical[canonical]]})
+    for animation in animations:
+        clips = {key: animation.cast.get(key, animation) if key is not None else animation for key in members}
+        _animation(gltf, buf, members, clips, indexes, bodies, animation)
+    first = next(iter(members.values()))
+    gltf.scenes.append(g.Scene(name=first.name or "Humanoid", nodes=bodies, extras={
+        "hanim": {"humanoid": first.name, "version": first.version,
+                  **({"cast": [k for k in members]} if None not in members else {})},
+        "vrm": {"specVersion": "1.0", "humanBones": bones},
+    }))
+    gltf.buffers.append(g.Buffer(byteLength=len(buf.data)))
+    gltf.set_binary_blob(bytes(buf.data))
+    return gltf
+
+
+def _skeleton(gltf: g.GLTF2, humanoid: Humanoid) -> dict[str, int]:
+    """The body node and one node per joint, in the avatar's hierarchy; joint name -> node index."""
+    body = len(gltf.nodes)
+    gltf.nodes.append(g.Node(name=humanoid.name or "Humanoid",
+                             translation=[float(v) for v in humanoid.translation],
+                             rotation=_axis_angle_xyzw(humanoid.rotation),
+                             scale=[float(v) for v in humanoid.scale]))
     index: dict[str, int] = {}
     for name, joint in humanoid.joints.items():
         index[name] = len(gltf.nodes)
@@ -152,21 +182,9 @@ def build(humanoid: Humanoid, animations: list[Animation], warnings: list[Diagno
             rotation=_axis_angle_xyzw(_field(joint.node, "rotation", [0.0, 0.0, 1.0, 0.0])),
             extras={"hanim": joint.canonical}))
     for name, joint in humanoid.joints.items():
-        parent = index[joint.parent] if joint.parent in index else 0
+        parent = index[joint.parent] if joint.parent in index else body
         gltf.nodes[parent].children.append(index[name])
-    _meshes(gltf, buf, humanoid, index, warnings)
-    for animation in animations:
-        _animation(gltf, buf, humanoid, animation, index)
-    bones = human_bones([j.canonical for j in humanoid.joints.values()])
-    by_canonical = {j.canonical: n for n, j in humanoid.joints.items()}
-    gltf.scenes.append(g.Scene(name=humanoid.name or "Humanoid", nodes=[0], extras={
-        "hanim": {"humanoid": humanoid.name, "version": humanoid.version},
-        "vrm": {"specVersion": "1.0", "humanBones": {
-            bone: {"node": index[by_canonical[canonical]]} for bone, canonical in bones.items()}},
-    }))
-    gltf.buffers.append(g.Buffer(byteLength=len(buf.data)))
-    gltf.set_binary_blob(bytes(buf.data))
-    return gltf
+    return index
 
 
 def _meshes(gltf: g.GLTF2, buf: _Buffer, humanoid: Humanoid, index: dict[str, int],
@@ -241,8 +259,8 @@ class _MeshWriter:
         return self._materials[key]
 
 
-def _animation(gltf: g.GLTF2, buf: _Buffer, humanoid: Humanoid, animation: Animation,
-               index: dict[str, int]) -> None:
+def _animation(gltf: g.GLTF2, buf: _Buffer, members: dict, clips: dict, indexes: dict, bodies: list[int],
+               animation: Animation) -> None:
     out = g.Animation(name=animation.name, extras={
         "duration": float(animation.duration),
         "captions": [{"start": c.start, "end": c.end, "text": c.text} for c in animation.captions]})
@@ -253,18 +271,20 @@ def _animation(gltf: g.GLTF2, buf: _Buffer, humanoid: Humanoid, animation: Anima
         out.channels.append(g.AnimationChannel(sampler=len(out.samplers) - 1,
                                                target=g.AnimationChannelTarget(node=node, path=path)))
 
-    for name, track in animation.tracks.items():
-        if name in index:
-            channel(index[name], "rotation", track.times, _xyzw(track.rotations), g.VEC4)
-    if animation.translation is not None:
-        channel(0, "translation", animation.translation.times,
-                animation.translation.positions.astype(np.float32), g.VEC3)
-    if animation.body_rotation is not None:
-        channel(0, "rotation", animation.body_rotation.times, _xyzw(animation.body_rotation.rotations), g.VEC4)
-    root = humanoid.root
-    if animation.root_translation is not None and root is not None:
-        shifted = animation.root_translation.positions + np.asarray(root.center, float)
-        channel(index[root.name], "translation", animation.root_translation.times,
-                shifted.astype(np.float32), g.VEC3)
+    for body, (key, humanoid) in zip(bodies, members.items()):
+        clip, index = clips[key], indexes[key]
+        for name, track in clip.tracks.items():
+            if name in index:
+                channel(index[name], "rotation", track.times, _xyzw(track.rotations), g.VEC4)
+        if clip.translation is not None:
+            channel(body, "translation", clip.translation.times, clip.translation.positions.astype(np.float32),
+                    g.VEC3)
+        if clip.body_rotation is not None:
+            channel(body, "rotation", clip.body_rotation.times, _xyzw(clip.body_rotation.rotations), g.VEC4)
+        root = humanoid.root
+        if clip.root_translation is not None and root is not None:
+            shifted = clip.root_translation.positions + np.asarray(root.center, float)
+            channel(index[root.name], "translation", clip.root_translation.times, shifted.astype(np.float32),
+                    g.VEC3)
     if out.channels:
         gltf.animations.append(out)
