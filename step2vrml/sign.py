@@ -23,7 +23,9 @@
 - Co-articulation is the scripts' own: each sign starts with `place_moving`
   from wherever the hand is, its time growing with the distance, so there
   is no return to rest between signs; `sign_rest` only at the end (the
-  avatar starts at rest).
+  avatar starts at rest). A hand the next sign does not use (the left after
+  a two-handed sign, both for NEG) goes back to rest, arm and fingers,
+  during that sign's transition (`rest_unused`, stdlib/gsl/signing.step).
 - `--speed` is the evaluator's tempo (60 x speed beats per minute): every
   duration of the signs is in beats.
 - Subtitles (`fit_cues`): each cue's items are measured at speed 1 (one

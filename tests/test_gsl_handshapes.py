@@ -75,6 +75,33 @@ def test_fist_bends_every_proximal_joint_past_60_degrees(avatar):
             assert pip > 60, (finger, pip)
 
 
+def palm_point(h, pose, pts, finger: str) -> np.ndarray:
+    """The palm surface under a curled finger: halfway from its knuckle toward the wrist (along the
+    wrist-middle1 line), 1.5 cm to the palm side of the bones (the default hand's half thickness)."""
+    wrist, m1, k1 = (pts[h.joint(n).name] for n in ("r_wrist", "r_middle1", f"r_{finger}1"))
+    normal = quat.rotate(pose.get(h.joint("r_wrist").name, quat.identity()), np.array([1.0, 0.0, 0.0]))
+    return k1 + 0.5 * (wrist - m1) + 0.015 * normal  # right hand at rest: the palm faces +X
+
+
+@pytest.mark.parametrize("avatar", HAND_AVATARS[:2])
+@pytest.mark.parametrize("shape", ["fist", "fist_a"])
+def test_closed_fists_put_every_fingertip_against_the_palm_within_2_cm(avatar, shape):
+    h = humanoid(avatar)
+    pose = pose_at(run_program(f"seq([handshape(h, right, {shape}, 0.3), wait(0.3)]).\n", h), 0.45)
+    pts = points(h, pose)
+    for finger in FINGERS:
+        tip = site_position(h, pose, f"r_{finger}_distal_tip", np.zeros(3), quat.identity(), np.zeros(3))
+        assert np.linalg.norm(tip - palm_point(h, pose, pts, finger)) < 0.02, (shape, finger)
+
+
+@pytest.mark.parametrize("shape", ["fist", "fist_a", "e"])
+def test_closed_handshapes_flex_the_knuckles_too_not_only_the_finger_joints(shape):
+    # a claw (knuckles straight, tips curled) was how Α and Ε read before (issue 10)
+    for finger, (mcp, pip, _) in finger_bends("default", shape).items():
+        if finger != "thumb":
+            assert mcp > 45 and pip > 60, (shape, finger, mcp, pip)
+
+
 @pytest.mark.parametrize("avatar", HAND_AVATARS[:2])
 def test_flat_hand_keeps_the_fingers_under_10_degrees(avatar):
     for finger, (mcp, pip, _) in finger_bends(avatar, "flat").items():

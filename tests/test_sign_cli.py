@@ -83,6 +83,30 @@ def test_no_return_to_rest_between_consecutive_signs():
     assert quat.to_axis_angle(track.rotations[-1])[1] < 1e-6  # and at the end
 
 
+def test_a_hand_the_next_sign_does_not_use_goes_back_to_rest_and_the_used_hand_goes_straight_on():
+    from step2vrml.motion.kinematics import world_positions
+    from animkit import held_pose_at, state_at
+
+    h = humanoid()
+    anim = sign_text("καλημέρα φίλος ευχαριστώ", h).animation  # one-handed, two-handed, one-handed
+    filos, thanks = anim.captions[1].start, anim.captions[2].start
+    lw, rw = h.joint("l_wrist"), h.joint("r_wrist")
+    left_fingers = [j.name for j in h.joints.values() if j.name.startswith("l_") and j.name[2:-1] in
+                    ("thumb", "index", "middle", "ring", "pinky")]
+
+    def away(pose, joint):
+        return np.linalg.norm(world_positions(h, pose)[joint.name] - joint.center)
+
+    assert away(held_pose_at(anim, thanks - 0.05), lw) > 0.2  # ΦΙΛΟΣ holds the left hand up, shaped
+    assert max(quat.angle_between(held_pose_at(anim, thanks - 0.05)[n], quat.identity())
+               for n in left_fingers if n in anim.tracks) > 1.0
+    settled = held_pose_at(anim, thanks + 0.8)  # a transition takes at most 0.8 beats (signing.step)
+    assert away(settled, lw) < 0.005
+    assert all(quat.angle_between(settled.get(n, quat.identity()), quat.identity()) < 1e-3 for n in left_fingers)
+    steps = np.linspace(filos + 0.5, anim.duration - 0.7, 60)  # the right hand never drops toward rest
+    assert min(away(state_at(anim, float(t))[0], rw) for t in steps) > 0.2
+
+
 def test_speed_retimes_the_whole_utterance():
     slow, fast = three_signs(1.0).animation.duration, three_signs(2.0).animation.duration
     assert fast == pytest.approx(slow / 2, rel=0.02)
