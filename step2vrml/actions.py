@@ -9,8 +9,11 @@ Semantics (decided for the whole team, see also evaluate.py):
   direction from its parent toward it (or +Y for a root) as its rest
   direction, with a warning. `rotation(X, Y, Z, Angle)` is the local rotation
   itself (axis-angle, radians, right-handed, in the joint's rest frame).
-  Targets are clamped to the avatar's joint limits when it gives both
-  llimit and ulimit (X-Y-Z angles in the limitOrientation frame), with a warning.
+  When the avatar gives both llimit and ulimit (X-Y-Z angles in the
+  limitOrientation frame) and a target is outside them, the turn reaches
+  the nearest allowed rotation (the nearest segment direction for a named
+  direction; motion/limits.py), with a warning naming the joint, the asked
+  and the reached direction in degrees, at the user's script line.
 - `move(H, Part, Dir, T)` translates HumanoidRoot (also written `root`,
   `body`) inside the body frame; any other joint is not translated (warning;
   H-Anim joints keep their translation at zero) but the action takes its time.
@@ -47,6 +50,7 @@ from .diagnostics import Span, did_you_mean, fail
 from .motion import quat
 from .motion.directions import BODY_STEP_M, DIRECTION_NAMES, MOVE_STEP_M, direction
 from .motion.kinematics import local_rotation_for_direction, rest_direction
+from .motion.limits import JointLimits, describe_direction, describe_rotation, nearest_allowed
 from .motion.timing import DURATION_WORDS, SPEED_BEATS, duration_seconds
 from .avatar.names import is_standard_joint
 from .step.engine import eval_arith
@@ -204,45 +208,42 @@ def root_translation(ev):
     return ev.timeline.channel("root_translation", "position", np.zeros(3), "root")
 
 
-def _euler_xyz(q: np.ndarray) -> np.ndarray:
-    """Angles (a, b, c) with q = Rx(a) Ry(b) Rz(c)."""
-    m = quat.to_matrix(q)
-    b = math.asin(max(-1.0, min(1.0, m[0, 2])))
-    return np.array([math.atan2(-m[1, 2], m[2, 2]), b, math.atan2(-m[0, 1], m[0, 0])])
-
-
-def _from_euler_xyz(angles: np.ndarray) -> np.ndarray:
-    out = quat.identity()
-    for axis, angle in zip(np.eye(3), angles):
-        out = quat.mul(out, quat.from_axis_angle(axis, float(angle)))
-    return out
-
-
-def clamp_to_limits(joint, q: np.ndarray) -> tuple[np.ndarray, bool]:
-    """q clamped to the joint's llimit/ulimit (X-Y-Z angles in the limitOrientation frame); (q, changed)."""
-    if not joint.llimit or not joint.ulimit or len(joint.llimit) != 3 or len(joint.ulimit) != 3:
-        return q, False
-    axis, angle = joint.limit_orientation[:3], joint.limit_orientation[3]
-    frame = quat.from_axis_angle(axis, angle)
-    angles = _euler_xyz(quat.mul(quat.conj(frame), quat.mul(q, frame)))
-    low = np.minimum(joint.llimit, joint.ulimit)
-    high = np.maximum(joint.llimit, joint.ulimit)
-    clamped = np.clip(angles, low, high)
-    if np.allclose(clamped, angles, atol=math.radians(0.1)):
-        return q, False
-    return quat.normalize(quat.mul(frame, quat.mul(_from_euler_xyz(clamped), quat.conj(frame)))), True
+def limited(ev, joint, q: np.ndarray, asked_vec: np.ndarray | None, asked_name: str, span) -> np.ndarray:
+    """q, or the nearest rotation the joint's llimit/ulimit allow (motion/limits.py), with a warning that
+    names the joint, the asked and the reached direction in degrees (resolved values, never variables)."""
+    lim = JointLimits.of(joint)
+    if lim is None:
+        return q
+    rest = rest_direction(ev.humanoid, joint.name)[0] if asked_vec is not None else None
+    reached = nearest_allowed(lim, q, rest)
+    if reached is None:
+        return q
+    if asked_vec is not None:
+        got = quat.rotate(reached, rest)
+        off = math.degrees(math.acos(max(-1.0, min(1.0, float(np.dot(got, asked_vec))))))
+        if off < 0.5:
+            return reached  # the direction itself is reached: only the twist about the segment moved
+        asked = f"{asked_name} ({describe_direction(asked_vec)})"
+        what = describe_direction(got)
+    else:
+        off = math.degrees(quat.angle_between(reached, q))
+        asked, what = describe_rotation(q), describe_rotation(reached)
+    ev.warn(f"{joint.name}: asked {asked}, reached {what} ({off:.0f} degrees off; the avatar's joint limits "
+            f"allow no nearer)", ev.user_span(span), ("limit", joint.name, asked, what))
+    return reached
 
 
 # ---------------------------------------------------------------- primitives
 
 
-def _turn_target(ev, joint, term: Term, b, span, t: float) -> np.ndarray:
+def _turn_target(ev, joint, term: Term, b, span, t: float) -> tuple[np.ndarray, np.ndarray | None]:
+    """(the local rotation, the asked direction in the parent's rest frame or None for rotation(...))."""
     term = b.deref(term)
     where = term.span or span
     if isinstance(term, Atom):
         vec = _named_direction(term, where)
         if joint is None:
-            return quat.identity()
+            return quat.identity(), vec
         _, source = rest_direction(ev.humanoid, joint.name)
         if source != "model":
             ev.undefined_direction(joint, source, where)
@@ -252,12 +253,12 @@ def _turn_target(ev, joint, term: Term, b, span, t: float) -> np.ndarray:
         if q is None:
             q = ev.direction_cache[key] = local_rotation_for_direction(
                 ev.humanoid, joint.name, vec, pose={joint.name: current})
-        return q
+        return q, vec
     q = rotation_arg(ev, term, b, where)
     if q is None:
         what = _not_one(term)
         raise fail(f"expected {_TURN_DIRECTION_HELP}: {what}", where)
-    return q
+    return q, None
 
 
 def turn(ev, args, span, t, b, depth):
@@ -265,12 +266,11 @@ def turn(ev, args, span, t, b, depth):
     name = label(Struct("turn", args))
     dur = seconds(ev, dur_term, b, span)
     joint = joint_arg(ev, part, b, span, "turn")
-    q = _turn_target(ev, joint, dir_term, b, span, t)
+    q, vec = _turn_target(ev, joint, dir_term, b, span, t)
     end = ev.check_end(t + dur, span)
     if joint is not None:
-        q, clamped = clamp_to_limits(joint, q)
-        if clamped:
-            ev.warn(f"{name} goes past the joint limits of '{joint.name}'; clamped to them", span)
+        named = b.deref(dir_term)
+        q = limited(ev, joint, q, vec, named.name if isinstance(named, Atom) else "", span)
         ev.timeline.schedule(joint_channel(ev, joint), t, end, q, span, name)
     return end
 

@@ -61,11 +61,14 @@ from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
 from .motion import quat
 from .motion.tracks import Animation, Caption, PositionTrack, RotationTrack
+from .resources import STDLIB_DIR
 from .step import vocabulary
 from .step.engine import Bindings, Engine, Limits
 from .step.library import Combined, TopLevel, combine, script_key
 from .step.syntax import NIL, Atom, Program, Struct, Term, Var, format_term
 from .timeline import Timeline, World
+
+_STDLIB_PREFIX = str(STDLIB_DIR)  # spans in these files are the library's, not the user's
 
 CAPTION_MIN_S = 1.5  # a caption stays at least this long...
 CAPTION_PER_WORD_S = 0.35  # ...or this long per word, until the next caption
@@ -102,6 +105,7 @@ class Evaluator:
         self.world.register(self.engine)
         self.handlers = {**actions.PRIMITIVES, **OPERATORS}
         self.direction_cache: dict[tuple, np.ndarray] = {}  # (joint, direction, current rotation) -> target
+        self.user_call: Span | None = None  # the innermost script call written outside the stdlib
 
     # ------------------------------------------------------------ reporting
 
@@ -119,6 +123,12 @@ class Evaluator:
             raise fail(f"unknown joint '{name}'{hint}", span)
         self.warn(f"the avatar '{self.humanoid.name}' has no joint '{name}'; the action only takes its time",
                   span, ("joint", name, span))
+
+    def user_span(self, span: Span | None) -> Span | None:
+        """Where to report something a stdlib script did: the user's call that led to it."""
+        if span is not None and not span.file.startswith(_STDLIB_PREFIX):
+            return span
+        return self.user_call or span
 
     def undefined_direction(self, joint, source: str, span: Span | None) -> None:
         how = "the direction from its parent toward it" if source == "parent" else "up (+Y)"
@@ -199,7 +209,13 @@ class Evaluator:
         if not self.engine.first(Struct("script", (term, action), span), b):
             return self.failed(f"no clause of script '{script_key(term)[0]}' applies to "
                                f"{actions.label(b.resolve(term))}", span)
-        return self.eval(action, t, b, depth + 1, span)
+        outer = self.user_call
+        if span is not None and not span.file.startswith(_STDLIB_PREFIX):
+            self.user_call = span
+        try:
+            return self.eval(action, t, b, depth + 1, span)
+        finally:
+            self.user_call = outer
 
     def run_goal(self, goal: Term, t: float, b: Bindings, span, message: str) -> float | None:
         """Solve a goal at time t; world changes of a failed goal are taken back."""
