@@ -26,6 +26,11 @@
   avatar starts at rest). A hand the next sign does not use (the left after
   a two-handed sign, both for NEG) goes back to rest, arm and fingers,
   during that sign's transition (`rest_unused`, stdlib/gsl/signing.step).
+- Captions: each item's caption is its words as the text writes them
+  (accents and case kept: Greek for a Greek text), with no gloss,
+  certainty or English; `SignResult.info` gives each item's certainty and
+  sources for the file's metadata (WorldInfo, JSON "info") and the comment
+  lines at the top of the program (which the gallery page shows).
 - `--speed` is the evaluator's tempo (60 x speed beats per minute): every
   duration of the signs is in beats.
 - Subtitles (`fit_cues`): each cue's items are measured at speed 1 (one
@@ -148,6 +153,19 @@ class Item:
                 return f"sign_under({h}, {self.value}, [{', '.join(features)}])"
             return f"sign({h}, {self.value})"
         return f"fingerspell({h}, {HAND}, '{self.value}')"
+
+    def caption(self, written: dict[str, str]) -> str:
+        """What the viewer reads while it is signed: the text's own words as written (Greek for a Greek
+        text), nothing else; certainty and sources go to the report and the file's metadata (`info`)."""
+        return " ".join(written.get(w, w) for w in self.words)
+
+    def info(self, lexicon: Lexicon) -> str:
+        """One metadata line: the words, what was signed, its certainty and sources."""
+        if self.kind == "sign":
+            entry = lexicon.entries[self.value]
+            sources = ", ".join(entry.sources) or "none"
+            return f"{' '.join(self.words)}: sign {normalize(entry.greek).upper()} ({self.certainty}; sources: {sources})"
+        return f"{' '.join(self.words)}: fingerspelled {'-'.join(self.value)}"
 
     def label(self, lexicon: Lexicon) -> str:
         if self.kind == "sign":
@@ -285,7 +303,18 @@ def markers_of(items: Sequence[Item], kinds: dict[int, str] | None = None) -> li
     return sorted(found.values(), key=lambda m: m.span)
 
 
-def marked_actions(items: Sequence[Item], lexicon: Lexicon, h: str = "h") -> list[str]:
+def written_words(text: str) -> dict[str, str]:
+    """Normalised word -> the word as the text first writes it (accents and case kept), for captions."""
+    out: dict[str, str] = {}
+    for word in _PUNCT.sub(" ", unicodedata.normalize("NFC", text)).split():
+        key = normalize(word)
+        if key and " " not in key:
+            out.setdefault(key, word)
+    return out
+
+
+def marked_actions(items: Sequence[Item], lexicon: Lexicon, h: str = "h",
+                   written: dict[str, str] | None = None) -> list[str]:
     """Each item's caption and action, markers switched on at their first item and off after their last."""
     actions: list[str] = []
     active: list[tuple[str, int]] = []
@@ -302,7 +331,7 @@ def marked_actions(items: Sequence[Item], lexicon: Lexicon, h: str = "h") -> lis
         action = item.action(h, [MARKERS[k].feature for k, _ in active])
         if starting:
             action = "par([" + ", ".join(f"nm_on({h}, {MARKERS[k].feature})" for k, _ in starting) + f", {action}])"
-        actions += [f"speak({_quote(item.label(lexicon))})", action]
+        actions += [f"speak({_quote(item.caption(written or {}))})", action]
     off(active)
     return actions
 
@@ -313,7 +342,7 @@ def marked_actions(items: Sequence[Item], lexicon: Lexicon, h: str = "h") -> lis
 def program_text(actions: Sequence[str], comment: str = "") -> str:
     """A STEP program: the actions in one sequence, then back to rest."""
     body = ",\n    ".join([*actions, "sign_rest(h)"])
-    head = f"% {comment}\n" if comment else ""
+    head = "".join(f"% {line}\n" for line in comment.splitlines())
     return f"{head}seq([\n    {body}\n]).\n"
 
 
@@ -409,6 +438,11 @@ class SignResult:
     cues: list[CueReport] = field(default_factory=list)
     markers: list[Marker] = field(default_factory=list)  # the grammar markers over what was signed
 
+    def info(self, lexicon: Lexicon) -> tuple[str, ...]:
+        """Metadata lines for the compiled file: each item's certainty and sources (not in the captions)."""
+        kept = [i for c in self.cues for i in c.items] if self.cues else self.items
+        return tuple(item.info(lexicon) for item in kept)
+
 
 def sign_text(text: str, humanoid: Humanoid, *, speed: float = 1.0, lexicon: Lexicon | None = None) -> SignResult:
     """Sign a Greek text on the humanoid: lexicon signs, fingerspelling for unknown words."""
@@ -416,7 +450,8 @@ def sign_text(text: str, humanoid: Humanoid, *, speed: float = 1.0, lexicon: Lex
     items, markers = analyse(text, lexicon)
     if not items:
         raise fail(f"nothing to sign in {text!r}: no Greek word in it")
-    program = program_text(marked_actions(items, lexicon), f"step2vrml sign: {' '.join(normalize_words(text))}")
+    head = "\n".join([f"step2vrml sign: {' '.join(normalize_words(text))}", *(i.info(lexicon) for i in items)])
+    program = program_text(marked_actions(items, lexicon, written=written_words(text)), head)
     return SignResult(items, program, run_program(program, humanoid, speed=speed), markers=markers)
 
 
@@ -439,10 +474,11 @@ def sign_cues(cues: Sequence[Cue], humanoid: Humanoid, *, speed: float = 1.0,
             actions.append(f"wait(time({gap:.3f}, second))")
             clock = report.cue.start
         actions.append(f"set_tempo({60.0 * report.compression:.4f})")
-        actions += marked_actions(report.items, lexicon)
+        actions += marked_actions(report.items, lexicon, written=written_words(report.cue.text))
         clock += sum(i.duration for i in report.items) / (speed * report.compression)
     actions.append("set_tempo(60)")
-    program = program_text(actions, f"step2vrml sign --srt: {len(cues)} cues")
     kept = [item for report in reports for item in report.items]
+    program = program_text(actions, "\n".join([f"step2vrml sign --srt: {len(cues)} cues",
+                                               *(i.info(lexicon) for i in kept)]))
     return SignResult(everything, program, run_program(program, humanoid, speed=speed), reports,
                       markers_of(kept))

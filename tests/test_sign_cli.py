@@ -48,11 +48,13 @@ def test_a_known_phrase_gives_the_expected_signs_and_letters():
     assert [i.priority for i in items if i.kind == "spell"] == [0, 0, 0, 1]  # function words lowest
 
 
-def test_signing_shows_certainty_and_spells_letter_by_letter():
+def test_signing_captions_the_words_as_written_and_keeps_certainty_in_the_metadata():
     result = sign_text("κοινωνία Νίκος", humanoid())
     texts = [c.text for c in result.animation.captions]
-    assert texts == ["ΚΟΙΝΩΝΙΑ (partial)", "ν-ι-κ-ο-σ (fingerspelled)"]
+    assert texts == ["κοινωνία", "Νίκος"]  # the words as written: the certainty is in the metadata
     assert "fingerspell(h, right, 'νικοσ')" in result.program
+    assert result.info(lexicon()) == ("κοινωνια: sign ΚΟΙΝΩΝΙΑ (partial; sources: S7)",
+                                      "νικοσ: fingerspelled ν-ι-κ-ο-σ")
 
 
 @functools.lru_cache(maxsize=None)

@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
 
     title = args.title or "GSL: " + (args.text or args.srt)
     text = emit(fmt, scene, humanoids[0], [result.animation],
-                EmitOptions(loop=args.loop, title=title), notes)
+                EmitOptions(loop=args.loop, title=title, info=result.info(lexicon)), notes)
     print_diagnostics(notes)
     _report(result, lexicon)
     if args.script:

@@ -11,7 +11,9 @@ writers spell them in VRML97, ClassicVRML or XML. Per clip:
   the joint's `set_rotation`; `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
   node (travel and turns in the scene), `..._Root_Pos` -> HumanoidRoot
   (motion within the body's frame);
-- per caption a Transform (`..._Caption<i>`) holding a Billboard with Text,
+- per caption a Transform (`..._Caption<i>`) holding a screen-aligned
+  Billboard with Text on a plate, its text height shrunk where needed so the
+  plate stays inside every viewpoint of the avatar (`caption_fit.py`),
   hidden by scale 0 outside its time window: a PositionInterpolator with step
   keys drives its scale from the clip's Timer, so no Script is needed;
 - per world object one marker for the whole file, `step2vrml_object_<name>`:
@@ -36,6 +38,7 @@ page script sets their startTime (the gallery does).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -43,6 +46,7 @@ import numpy as np
 
 from ..avatar.scene import Node, NodeList, Route
 from ..motion.tracks import Animation, Caption, PositionTrack, RotationTrack
+from .caption_fit import View, fitted_size, plate_extent
 from .common import (
     POSITION_DECIMALS, TIME_DECIMALS, EmitOptions, Names, id_part, key_items, number, numbers,
     position_items, rotation_items, vals,
@@ -53,7 +57,6 @@ LOADER_CYCLE = 10**12  # seconds: the load-time starter never begins a second cy
 CAPTION_COLOR = (1, 1, 1)  # white text...
 CAPTION_PLATE = (0.0, 0.0, 0.0)  # ...on a dark plate, like TV subtitles: readable on any background
 CAPTION_PLATE_TRANSPARENCY = 0.25
-CAPTION_CHAR_WIDTH = 0.6  # average glyph advance in text heights, to size the plate
 BALL_COLOR = (1, 0.45, 0)  # orange
 BALL_RADIUS = 0.11  # metres: a football
 OBJECT_COLOR = (0.6, 0.6, 0.6)  # neutral grey for any other object
@@ -69,6 +72,7 @@ class Targets:
     root: str | None  # DEF name of the HumanoidRoot joint; None when the humanoid has none
     caption_position: tuple[float, float, float] = (0.16, 1.75, 0.0)  # beside the head (assemble.py)
     caption_size: float = 0.09  # text height, metres
+    views: tuple[View, ...] = ()  # the avatar's viewpoints (world): every caption plate fits inside each
 
 
 @dataclass
@@ -160,8 +164,9 @@ def _position(def_name: str, track: PositionTrack, duration: float) -> Node:
 def _caption(def_name: str, caption: Caption, duration: float,
              targets: Targets) -> tuple[Node, Node]:
     """The hidden caption Transform and the step interpolator that shows it in its window."""
-    size = number(targets.caption_size, 4)
     lines = caption.text.splitlines() or [""]
+    fitted = fitted_size(targets.caption_position, lines, targets.caption_size, list(targets.views))
+    size = number(math.floor(fitted * 1e4) / 1e4, 4)  # rounded down: still inside every frame
     text = node("Text", None,
                 string=vals(lines, True),
                 fontStyle=node("FontStyle", None, size=vals([size]),
@@ -181,10 +186,11 @@ def _caption_display(def_name: str, text: Node, lines: list[str], size: float, t
     """The hidden Transform facing the viewer: the text starting at its origin, a dark plate behind it.
 
     Players have no text-extent query, so the plate's width is estimated
-    from the longest line (CAPTION_CHAR_WIDTH text heights a character).
+    from the longest line (caption_fit.CHAR_WIDTH text heights a character).
+    The Billboard is screen-aligned (axisOfRotation 0 0 0), so the caption
+    reads upright from every viewpoint, the top view too.
     """
-    width = CAPTION_CHAR_WIDTH * size * max(len(line) for line in lines) + size
-    height = size * (1.25 * len(lines) + 0.5)
+    width, height = plate_extent(lines, size)
     plate = node("Shape", None,
                  appearance=node("Appearance", None, material=node(
                      "Material", None, diffuseColor=vals(list(CAPTION_PLATE)),
@@ -196,7 +202,8 @@ def _caption_display(def_name: str, text: Node, lines: list[str], size: float, t
     return node("Transform", def_name,
                 translation=vals(numbers(targets.caption_position, 4)),
                 scale=vals([0, 0, 0]),
-                children=NodeList([node("Billboard", None, children=NodeList([behind, text]))]))
+                children=NodeList([node("Billboard", None, axisOfRotation=vals([0, 0, 0]),
+                                        children=NodeList([behind, text]))]))
 
 
 def object_markers(animations: list[Animation], names: Names) -> tuple[list[Node], dict[str, str]]:

@@ -25,15 +25,18 @@ cannot carry body travel: the humanoid is then wrapped in a Transform
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
 
 from ..avatar.model import Humanoid
-from ..avatar.scene import Node, NodeList, Scene
+from ..avatar.scene import Node, NodeList, Scene, Values
 from ..diagnostics import Diagnostic, fail, warning
+from ..motion import quat
 from ..motion.tracks import Animation
 from .animation_nodes import Targets, build_parts
+from .caption_fit import DEFAULT_FOV, View
 from .common import EmitOptions, Names, id_part
 from .convert import convert
 from .strip import strip_animation
@@ -68,6 +71,11 @@ def assemble(scene: Scene, humanoid: Humanoid, animations: list[Animation], opti
         _beside(scene, body, parts.markers)
     scene.statements.extend(parts.nodes)
     scene.statements.extend(parts.routes)
+    if options.info:  # metadata that is not for the viewer's eyes (the captions hold only the words)
+        fields = {"info": Values(list(options.info), True)}
+        if options.title:
+            fields = {"title": Values([options.title]), **fields}
+        scene.statements.insert(0, Node("WorldInfo", fields))
     return scene
 
 
@@ -125,7 +133,23 @@ def _targets(scene: Scene, mine: _Mine, humanoid: Humanoid, animations: list[Ani
         wrap = names.fresh("step2vrml_Body")
     root = _root_target(humanoid, mine, animations, names, has, warnings)
     position, size = _caption_place(humanoid, options)
-    return Targets(joints, wrap or humanoid_def, root, position, size), humanoid_def, wrap
+    return Targets(joints, wrap or humanoid_def, root, position, size, _views(humanoid)), humanoid_def, wrap
+
+
+def _views(humanoid: Humanoid) -> tuple[View, ...]:
+    """The humanoid's viewpoints in world coordinates (its translation and scale, as _caption_place)."""
+    out = []
+    for vp in humanoid.viewpoints:
+        position = np.asarray(humanoid.translation, float) + np.asarray(humanoid.scale, float) * vp.position
+        fov = vp.node.fields.get("fieldOfView") if vp.node is not None else None
+        try:
+            angle = float(fov.floats()[0]) if fov is not None else DEFAULT_FOV
+        except (AttributeError, IndexError, TypeError, ValueError):
+            angle = DEFAULT_FOV
+        if not 0 < angle < math.pi:
+            angle = DEFAULT_FOV
+        out.append(View(position, quat.from_axis_angle(vp.orientation[:3], vp.orientation[3]), angle))
+    return tuple(out)
 
 
 def _driven(animations: list[Animation]) -> list[str]:
@@ -155,7 +179,7 @@ def _ensure_def(node: Node, wanted: str, names: Names) -> str:
 
 
 def _caption_place(humanoid: Humanoid, options: EmitOptions) -> tuple[tuple[float, float, float], float]:
-    """Beside the top of the head, on the viewer's right in the front views (the humanoid's +X).
+    """Beside the head at eye level, on the viewer's right in the front views (the humanoid's +X).
 
     That spot is inside both the full-body Front_view and the head-to-waist
     signing framing (Best_view) of a standard avatar, and clear of the
@@ -165,7 +189,8 @@ def _caption_place(humanoid: Humanoid, options: EmitOptions) -> tuple[tuple[floa
     points = [j.center for j in humanoid.joints.values()] + [s.position for s in humanoid.sites.values()]
     top = max((float(p[1]) for p in points), default=1.75)
     height = max(top, 0.5)
-    local = np.array([0.09 * height, top, 0.0])
+    local = np.array([0.09 * height, top - 0.08 * height, 0.0])  # at eye level: the full-body views' frame
+    # top is about the head's top, too near it from the side (the plate's upper edge left the Side_view)
     world = np.asarray(humanoid.translation, float) + np.asarray(humanoid.scale, float) * local
     size = options.caption_size or 0.045 * height * float(np.mean(humanoid.scale))
     return tuple(float(v) for v in world), size

@@ -40,6 +40,8 @@ def emit(scene: Scene | None, humanoid: Humanoid, animations: Animation | list[A
          options: EmitOptions = EmitOptions(), warnings: list[Diagnostic] | None = None) -> str:
     clips = [animation_dict(a, humanoid) for a in clip_list(animations)]
     data = clips[0] if len(clips) == 1 else {"clips": clips}
+    if options.info:
+        data = {**data, "info": list(options.info)}
     return dumps(data) + "\n"
 
 

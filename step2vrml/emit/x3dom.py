@@ -13,6 +13,7 @@ them from a folder is the caller's job (the compile command does it).
 
 from __future__ import annotations
 
+import json
 from functools import lru_cache
 
 import jinja2
@@ -55,9 +56,20 @@ def emit(scene: Scene, humanoid: Humanoid, animations: Animation | list[Animatio
     note = ("Click the avatar to play the animation." if options.start == "click"
             else "The animation plays when the page loads.")
     note += " Drag to turn the view; the mouse wheel zooms."
+    captions = [{"start": round(c.start, 3), "end": round(c.end, 3), "text": c.text} for c in clips[0].captions]
     return _template().render(title=title, lang="en", x3dom_js=js, x3dom_css=css,
                               width=int(options.width), height=int(options.height),
-                              scene_fragment=fragment, note=note)
+                              scene_fragment=fragment, note=note,
+                              captions_json=json.dumps(captions, ensure_ascii=False),
+                              caption_lang=caption_language(c["text"] for c in captions))
+
+
+def caption_language(texts) -> str:
+    """'el' when the captions are written in Greek letters, else 'und' (not stated)."""
+    joined = "".join(texts)
+    greek = sum(1 for ch in joined if "\u0370" <= ch <= "\u03ff" or "\u1f00" <= ch <= "\u1fff")
+    letters = sum(1 for ch in joined if ch.isalpha())
+    return "el" if letters and greek * 2 >= letters else "und"
 
 
 def player_urls(x3dom: str | None) -> tuple[str, str]:

@@ -1,0 +1,79 @@
+"""A caption plate (anchor, text height, lines) and the avatar's viewpoints in, the largest text height whose plate stays inside every viewpoint's frame out.
+
+The plate is a screen-aligned Billboard (axisOfRotation 0 0 0: it faces the
+viewer with the viewer's up, from the top view too). Its text starts at the
+anchor and runs to the viewer's right (justify BEGIN); the plate spans
+[-size/2, width - size/2] across and height/2 either way, every extent in
+proportion to the text height, so a smaller height shrinks it toward the
+anchor. A viewpoint sees a point when it lies in front of it within
+MARGIN x its half field of view both across and up: fieldOfView applies to
+the smaller side of the window, so taking it for both is the conservative
+square frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..motion import quat
+
+CHAR_WIDTH = 0.6  # average glyph advance in text heights (players have no text-extent query)
+MARGIN = 0.9  # of the half field of view: the plate keeps clear of the frame's edge
+MIN_SHRINK = 0.35  # a caption is never made smaller than this fraction of the asked height
+DEFAULT_FOV = math.pi / 4  # the Viewpoint default
+
+
+@dataclass(frozen=True)
+class View:
+    """One viewpoint in world coordinates."""
+
+    position: np.ndarray  # (3,) metres
+    orientation: np.ndarray  # (4,) w x y z, unit: the camera looks along -Z of this frame, up +Y
+    field_of_view: float = DEFAULT_FOV  # radians
+
+
+def plate_extent(lines: list[str], size: float) -> tuple[float, float]:
+    """(width, height) in metres of the plate behind `lines` at text height `size`."""
+    width = CHAR_WIDTH * size * max((len(line) for line in lines), default=0) + size
+    return width, size * (1.25 * len(lines) + 0.5)
+
+
+def corners(lines: list[str], size: float) -> np.ndarray:
+    """(4, 2) plate corners (across, up) relative to the anchor, metres."""
+    width, height = plate_extent(lines, size)
+    x0, x1 = -size / 2, width - size / 2
+    return np.array([(x0, -height / 2), (x1, -height / 2), (x0, height / 2), (x1, height / 2)])
+
+
+def inside(view: View, anchor, lines: list[str], size: float) -> bool:
+    """Whether the whole plate at text height `size` lies inside the view's frame."""
+    local = quat.rotate(quat.conj(view.orientation), np.asarray(anchor, float) - view.position)
+    depth = -local[2]
+    if depth <= 1e-6:
+        return False
+    limit = MARGIN * math.tan(view.field_of_view / 2) * depth
+    pts = corners(lines, size) + local[:2]
+    return bool(np.all(np.abs(pts) <= limit))
+
+
+def fitted_size(anchor, lines: list[str], size: float, views: list[View]) -> float:
+    """The largest text height <= size (and >= MIN_SHRINK x size) whose plate every view sees whole.
+
+    A view that cannot see even the smallest plate (the anchor outside its
+    frame, or behind it) is left out: no height would help there.
+    """
+    low = MIN_SHRINK * size
+    usable = [v for v in views if inside(v, anchor, lines, low)]
+    if all(inside(v, anchor, lines, size) for v in usable):
+        return size
+    lo, hi = low, size
+    for _ in range(30):  # bisection: a deterministic 1e-9 of the range
+        mid = (lo + hi) / 2
+        if all(inside(v, anchor, lines, mid) for v in usable):
+            lo = mid
+        else:
+            hi = mid
+    return lo
