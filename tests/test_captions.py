@@ -52,18 +52,20 @@ def test_every_caption_plate_is_inside_each_viewpoint_frame(scene):
         anchor = np.array(floats(cap, "translation"))
         billboard = cap.find("Billboard")
         assert floats(billboard, "axisOfRotation") == [0, 0, 0]  # screen-aligned: upright from every view
-        text = billboard.find("Shape/Text")
+        text = billboard.find("Transform/Shape/Text")
         size = float(text.find("FontStyle").get("size"))
         n = len(text.get("string").strip('"'))
         width, height = CHAR_WIDTH * size * n + size, 1.75 * size
-        box = floats(billboard.find("Transform/Shape/Box"), "size")
+        box = floats(billboard.find("Transform/Transform/Shape/Box"), "size")
         assert box[:2] == pytest.approx([width, height], abs=2e-4)  # the plate is what the check measures
+        offset = floats(billboard.find("Transform"), "translation")[0]  # beside the head, in screen terms
+        assert offset > 0.1
         for name, eye, (ax, ay, az, angle), fov in views:
             q = quat.from_axis_angle((ax, ay, az), angle)
             local = quat.rotate(quat.conj(q), anchor - eye)
             depth = -local[2]
             half = math.tan(fov / 2) * depth
-            for dx, dy in ((-size / 2, -height / 2), (width - size / 2, height / 2)):
+            for dx, dy in ((offset - size / 2, -height / 2), (offset + width - size / 2, height / 2)):
                 assert abs(local[0] + dx) <= half and abs(local[1] + dy) <= half, (name, text.get("string"))
 
 
@@ -74,5 +76,5 @@ def test_the_first_avatar_viewpoints_would_cut_the_old_full_size_caption(scene):
     size, anchor = 0.045 * 1.75, np.array(floats(next(t for t in scene.iter("Transform")
                                                          if (t.get("DEF") or "").endswith("_Caption3")), "translation"))
     local = quat.rotate(quat.conj(quat.from_axis_angle(best.orientation[:3], best.orientation[3])), anchor - best.position)
-    right = local[0] + CHAR_WIDTH * size * len("ευχαριστώ") + size / 2
+    right = local[0] + 0.09 * 1.75 + CHAR_WIDTH * size * len("ευχαριστώ") + size / 2
     assert right > math.tan(math.pi / 8) * -local[2]

@@ -73,6 +73,7 @@ class Targets:
     caption_position: tuple[float, float, float] = (0.16, 1.75, 0.0)  # beside the head (assemble.py)
     caption_size: float = 0.09  # text height, metres
     views: tuple[View, ...] = ()  # the avatar's viewpoints (world): every caption plate fits inside each
+    caption_offset: float = 0.0  # metres to the viewer's right of the anchor where the text starts
 
 
 @dataclass
@@ -165,7 +166,8 @@ def _caption(def_name: str, caption: Caption, duration: float,
              targets: Targets) -> tuple[Node, Node]:
     """The hidden caption Transform and the step interpolator that shows it in its window."""
     lines = caption.text.splitlines() or [""]
-    fitted = fitted_size(targets.caption_position, lines, targets.caption_size, list(targets.views))
+    fitted = fitted_size(targets.caption_position, lines, targets.caption_size, list(targets.views),
+                         targets.caption_offset)
     size = number(math.floor(fitted * 1e4) / 1e4, 4)  # rounded down: still inside every frame
     text = node("Text", None,
                 string=vals(lines, True),
@@ -199,11 +201,13 @@ def _caption_display(def_name: str, text: Node, lines: list[str], size: float, t
                  geometry=node("Box", None, size=vals(numbers((width, height, 0.002), 4))))
     behind = node("Transform", None, translation=vals(numbers((width / 2 - size / 2, 0, -0.01), 4)),
                   children=NodeList([plate]))
+    beside = node("Transform", None, translation=vals(numbers((targets.caption_offset, 0, 0), 4)),
+                  children=NodeList([behind, text]))
     return node("Transform", def_name,
                 translation=vals(numbers(targets.caption_position, 4)),
                 scale=vals([0, 0, 0]),
                 children=NodeList([node("Billboard", None, axisOfRotation=vals([0, 0, 0]),
-                                        children=NodeList([behind, text]))]))
+                                        children=NodeList([beside]))]))
 
 
 def object_markers(animations: list[Animation], names: Names) -> tuple[list[Node], dict[str, str]]:

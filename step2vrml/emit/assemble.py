@@ -132,8 +132,9 @@ def _targets(scene: Scene, mine: _Mine, humanoid: Humanoid, animations: list[Ani
     if moves and not (has(humanoid.node, "translation") and has(humanoid.node, "rotation")):
         wrap = names.fresh("step2vrml_Body")
     root = _root_target(humanoid, mine, animations, names, has, warnings)
-    position, size = _caption_place(humanoid, options)
-    return Targets(joints, wrap or humanoid_def, root, position, size, _views(humanoid)), humanoid_def, wrap
+    position, size, offset = _caption_place(humanoid, options)
+    return (Targets(joints, wrap or humanoid_def, root, position, size, _views(humanoid), offset),
+            humanoid_def, wrap)
 
 
 def _views(humanoid: Humanoid) -> tuple[View, ...]:
@@ -178,8 +179,10 @@ def _ensure_def(node: Node, wanted: str, names: Names) -> str:
     return node.def_name
 
 
-def _caption_place(humanoid: Humanoid, options: EmitOptions) -> tuple[tuple[float, float, float], float]:
-    """Beside the head at eye level, on the viewer's right in the front views (the humanoid's +X).
+def _caption_place(humanoid: Humanoid, options: EmitOptions) -> tuple[tuple[float, float, float], float, float]:
+    """(anchor, text height, offset): the caption starts `offset` metres to the viewer's right of the
+    head's axis at eye level, in the screen-aligned Billboard's own frame, so from every viewpoint
+    (the side view too) it stands beside the face, never over it.
 
     That spot is inside both the full-body Front_view and the head-to-waist
     signing framing (Best_view) of a standard avatar, and clear of the
@@ -189,11 +192,12 @@ def _caption_place(humanoid: Humanoid, options: EmitOptions) -> tuple[tuple[floa
     points = [j.center for j in humanoid.joints.values()] + [s.position for s in humanoid.sites.values()]
     top = max((float(p[1]) for p in points), default=1.75)
     height = max(top, 0.5)
-    local = np.array([0.09 * height, top - 0.08 * height, 0.0])  # at eye level: the full-body views' frame
+    local = np.array([0.0, top - 0.08 * height, 0.0])  # the head's axis at eye level: the full-body views' frame
     # top is about the head's top, too near it from the side (the plate's upper edge left the Side_view)
     world = np.asarray(humanoid.translation, float) + np.asarray(humanoid.scale, float) * local
-    size = options.caption_size or 0.045 * height * float(np.mean(humanoid.scale))
-    return tuple(float(v) for v in world), size
+    scale = float(np.mean(humanoid.scale))
+    size = options.caption_size or 0.045 * height * scale
+    return tuple(float(v) for v in world), size, 0.09 * height * scale
 
 
 _NO_BODY = "cannot find the humanoid node in the output scene to attach the animation to"

@@ -1,9 +1,9 @@
 """A caption plate (anchor, text height, lines) and the avatar's viewpoints in, the largest text height whose plate stays inside every viewpoint's frame out.
 
 The plate is a screen-aligned Billboard (axisOfRotation 0 0 0: it faces the
-viewer with the viewer's up, from the top view too). Its text starts at the
-anchor and runs to the viewer's right (justify BEGIN); the plate spans
-[-size/2, width - size/2] across and height/2 either way, every extent in
+viewer with the viewer's up, from the top view too). Its text starts
+`offset` to the viewer's right of the anchor and runs on rightward (justify
+BEGIN); the plate spans offset + [-size/2, width - size/2] across and height/2 either way, every extent in
 proportion to the text height, so a smaller height shrinks it toward the
 anchor. A viewpoint sees a point when it lies in front of it within
 MARGIN x its half field of view both across and up: fieldOfView applies to
@@ -41,38 +41,39 @@ def plate_extent(lines: list[str], size: float) -> tuple[float, float]:
     return width, size * (1.25 * len(lines) + 0.5)
 
 
-def corners(lines: list[str], size: float) -> np.ndarray:
-    """(4, 2) plate corners (across, up) relative to the anchor, metres."""
+def corners(lines: list[str], size: float, offset: float = 0.0) -> np.ndarray:
+    """(4, 2) plate corners (across, up) relative to the anchor, metres; the text starts `offset` to the right."""
     width, height = plate_extent(lines, size)
-    x0, x1 = -size / 2, width - size / 2
+    x0, x1 = offset - size / 2, offset + width - size / 2
     return np.array([(x0, -height / 2), (x1, -height / 2), (x0, height / 2), (x1, height / 2)])
 
 
-def inside(view: View, anchor, lines: list[str], size: float) -> bool:
+def inside(view: View, anchor, lines: list[str], size: float, offset: float = 0.0) -> bool:
     """Whether the whole plate at text height `size` lies inside the view's frame."""
     local = quat.rotate(quat.conj(view.orientation), np.asarray(anchor, float) - view.position)
     depth = -local[2]
     if depth <= 1e-6:
         return False
     limit = MARGIN * math.tan(view.field_of_view / 2) * depth
-    pts = corners(lines, size) + local[:2]
+    pts = corners(lines, size, offset) + local[:2]
     return bool(np.all(np.abs(pts) <= limit))
 
 
-def fitted_size(anchor, lines: list[str], size: float, views: list[View]) -> float:
+def fitted_size(anchor, lines: list[str], size: float, views: list[View], offset: float = 0.0) -> float:
     """The largest text height <= size (and >= MIN_SHRINK x size) whose plate every view sees whole.
 
     A view that cannot see even the smallest plate (the anchor outside its
     frame, or behind it) is left out: no height would help there.
     """
+    fits = lambda v, s: inside(v, anchor, lines, s, offset)  # noqa: E731
     low = MIN_SHRINK * size
-    usable = [v for v in views if inside(v, anchor, lines, low)]
-    if all(inside(v, anchor, lines, size) for v in usable):
+    usable = [v for v in views if fits(v, low)]
+    if all(fits(v, size) for v in usable):
         return size
     lo, hi = low, size
     for _ in range(30):  # bisection: a deterministic 1e-9 of the range
         mid = (lo + hi) / 2
-        if all(inside(v, anchor, lines, mid) for v in usable):
+        if all(fits(v, mid) for v in usable):
             lo = mid
         else:
             hi = mid
