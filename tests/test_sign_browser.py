@@ -60,16 +60,21 @@ def test_the_x3dom_page_shows_the_greek_words_upright_in_one_piece_without_flash
         page.evaluate(_RECORD)
         page.wait_for_function(_WRAPPED, timeout=browserkit.LOAD_TIMEOUT_MS)  # past one loop's end
         seen = page.evaluate("() => window.__seen")
+        windows = page.evaluate("() => JSON.parse(document.getElementById('step2vrml-caption').dataset.captions)")
+        duration = float(page.evaluate("() => document.querySelector(\"timesensor[id$='_Timer']\")"
+                                       ".getAttribute('cycleInterval')"))
         page.wait_for_function("() => !document.getElementById('step2vrml-caption').firstElementChild.hidden")
         shape = page.evaluate(_SHAPE)
         assert not stage.errors, browserkit.page_errors_json(stage.errors)
     finally:
         page.close()
     words = PHRASE.split()
-    assert {text for _, text in seen} <= set(words)  # the words as written: no gloss, no certainty, no English
-    assert "" not in {text for _, text in seen}  # never blank while the clip plays, the loop included
-    runs = [text for i, (_, text) in enumerate(seen) if i == 0 or text != seen[i - 1][1]]
-    order = words * 3
-    start = order.index(runs[0])
-    assert runs == order[start:start + len(runs)]  # each caption once per pass, in order: no flashing back
+    assert [w["text"] for w in windows] == words  # the words as written: no gloss, no certainty, no English
+    assert windows[0]["start"] == 0 and windows[-1]["end"] == pytest.approx(duration, abs=1e-3)
+    assert all(a["end"] == b["start"] for a, b in zip(windows, windows[1:]))  # no gap to blank in
+    for fraction, text in seen:  # every frame, the loop's end and start too: the caption of that moment
+        t = min(fraction, 0.999999) * duration
+        want = next((w["text"] for w in windows if w["start"] <= t < w["end"]), windows[-1]["text"])
+        assert text == want, (fraction, text)
+    assert len({text for _, text in seen}) >= 2
     assert shape == {"lang": "el", "pieces": 1, "transform": "none", "inside": True, "lines": 1, "hidden3d": True}
