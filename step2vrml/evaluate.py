@@ -37,9 +37,11 @@ to a handler: primitives in actions.py, operators here.
   setPosition/4, setRotation/5 and the avatar's geometry) in timeline.py.
 - Every declared world object's position over the clip goes into
   Animation.objects (one key at t=0 unless a setPosition steps it).
-- Warnings (a joint the avatar lacks, overlapping motions, clamped limits,
-  a joint that cannot be moved, ...) go into Animation.warnings; with
-  `strict` every warning is an error.
+- Warnings (a joint the avatar lacks, overlapping motions, a turn past the
+  joint limits, a joint that cannot be moved, ...) go into
+  Animation.warnings; with `strict` every warning is an error. A warning
+  raised inside a stdlib script is reported at the user's innermost call
+  that led to it (`user_span`), not at the library's line.
 - Bounds (Limits): action nesting depth, inference steps (engine),
   repeat/until iterations, animation length and keyframe count, each a
   StepError at the action's span.
