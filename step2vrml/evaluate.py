@@ -37,9 +37,11 @@ to a handler: primitives in actions.py, operators here.
   setPosition/4, setRotation/5 and the avatar's geometry) in timeline.py.
 - Every declared world object's position over the clip goes into
   Animation.objects (one key at t=0 unless a setPosition steps it).
-- Warnings (a joint the avatar lacks, overlapping motions, clamped limits,
-  a joint that cannot be moved, ...) go into Animation.warnings; with
-  `strict` every warning is an error.
+- Warnings (a joint the avatar lacks, overlapping motions, a turn past the
+  joint limits, a joint that cannot be moved, ...) go into
+  Animation.warnings; with `strict` every warning is an error. A warning
+  raised inside a stdlib script is reported at the user's innermost call
+  that led to it (`user_span`), not at the library's line.
 - Bounds (Limits): action nesting depth, inference steps (engine),
   repeat/until iterations, animation length and keyframe count, each a
   StepError at the action's span.
@@ -60,11 +62,14 @@ from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
 from .motion.tracks import Animation, Caption, PositionTrack, RotationTrack
+from .resources import STDLIB_DIR
 from .step import vocabulary
 from .step.engine import Bindings, Engine, Limits
 from .step.library import Combined, TopLevel, combine, script_key
 from .step.syntax import NIL, Atom, Program, Struct, Term, Var, format_term
 from .timeline import Timeline, World
+
+_STDLIB_PREFIX = str(STDLIB_DIR)  # spans in these files are the library's, not the user's
 
 CAPTION_MIN_S = 1.5  # a caption stays at least this long...
 CAPTION_PER_WORD_S = 0.35  # ...or this long per word, until the next caption
@@ -98,6 +103,7 @@ class Evaluator:
         self.world = World(self, combined.clauses, combined.actions, objects or {})
         self.world.register(self.engine)
         self.handlers = {**actions.PRIMITIVES, **OPERATORS}
+        self.user_call: Span | None = None  # the innermost script call written outside the stdlib
 
     def select(self, agent: agents.Agent) -> None:
         """Make `agent` the humanoid the primitives drive (agents.py: a primitive selects its own)."""
@@ -130,6 +136,12 @@ class Evaluator:
             raise fail(f"unknown joint '{name}'{hint}", span)
         self.warn(f"the avatar '{self.humanoid.name}' has no joint '{name}'; the action only takes its time",
                   span, ("joint", name, span))
+
+    def user_span(self, span: Span | None) -> Span | None:
+        """Where to report something a stdlib script did: the user's call that led to it."""
+        if span is not None and not span.file.startswith(_STDLIB_PREFIX):
+            return span
+        return self.user_call or span
 
     def undefined_direction(self, joint, source: str, span: Span | None) -> None:
         how = "the direction from its parent toward it" if source == "parent" else "up (+Y)"
@@ -212,7 +224,13 @@ class Evaluator:
         if not self.engine.first(Struct("script", (term, action), span), b):
             return self.failed(f"no clause of script '{script_key(term)[0]}' applies to "
                                f"{actions.label(b.resolve(term))}", span)
-        return self.eval(action, t, b, depth + 1, span)
+        outer = self.user_call
+        if span is not None and not span.file.startswith(_STDLIB_PREFIX):
+            self.user_call = span
+        try:
+            return self.eval(action, t, b, depth + 1, span)
+        finally:
+            self.user_call = outer
 
     def run_goal(self, goal: Term, t: float, b: Bindings, span, message: str) -> float | None:
         """Solve a goal at time t; world changes of a failed goal are taken back."""

@@ -31,16 +31,19 @@ the first member (the members stand side by side in the world frame).
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
 
 from ..avatar.cast import Cast
 from ..avatar.model import Humanoid
-from ..avatar.scene import Node, NodeList, Scene
+from ..avatar.scene import Node, NodeList, Scene, Values
 from ..diagnostics import Diagnostic, fail, warning
+from ..motion import quat
 from ..motion.tracks import Animation
 from .animation_nodes import Targets, build_parts
+from .caption_fit import DEFAULT_FOV, View
 from .common import EmitOptions, Names, id_part
 from .convert import convert
 from .strip import strip_animation
@@ -80,6 +83,11 @@ def assemble(scene: Scene, humanoid: Humanoid | Cast, animations: list[Animation
         _beside(scene, body, parts.markers)
     scene.statements.extend(parts.nodes)
     scene.statements.extend(parts.routes)
+    if options.info:  # metadata that is not for the viewer's eyes (the captions hold only the words)
+        fields = {"info": Values(list(options.info), True)}
+        if options.title:
+            fields = {"title": Values([options.title]), **fields}
+        scene.statements.insert(0, Node("WorldInfo", fields))
     return scene
 
 
@@ -136,8 +144,25 @@ def _targets(scene: Scene, mine: _Mine, humanoid: Humanoid, animations: list[Ani
     if moves and not (has(humanoid.node, "translation") and has(humanoid.node, "rotation")):
         wrap = names.fresh("step2vrml_Body")
     root = _root_target(humanoid, mine, animations, names, has, warnings)
-    position, size = _caption_place(humanoid, options)
-    return Targets(joints, wrap or humanoid_def, root, position, size), humanoid_def, wrap
+    position, size, offset = _caption_place(humanoid, options)
+    return (Targets(joints, wrap or humanoid_def, root, position, size, _views(humanoid), offset),
+            humanoid_def, wrap)
+
+
+def _views(humanoid: Humanoid) -> tuple[View, ...]:
+    """The humanoid's viewpoints in world coordinates (its translation and scale, as _caption_place)."""
+    out = []
+    for vp in humanoid.viewpoints:
+        position = np.asarray(humanoid.translation, float) + np.asarray(humanoid.scale, float) * vp.position
+        fov = vp.node.fields.get("fieldOfView") if vp.node is not None else None
+        try:
+            angle = float(fov.floats()[0]) if fov is not None else DEFAULT_FOV
+        except (AttributeError, IndexError, TypeError, ValueError):
+            angle = DEFAULT_FOV
+        if not 0 < angle < math.pi:
+            angle = DEFAULT_FOV
+        out.append(View(position, quat.from_axis_angle(vp.orientation[:3], vp.orientation[3]), angle))
+    return tuple(out)
 
 
 def _cast_targets(scene: Scene, mine: _Mine, cast: Cast, animations: list[Animation], names: Names,
@@ -200,8 +225,10 @@ def _ensure_def(node: Node, wanted: str, names: Names) -> str:
     return node.def_name
 
 
-def _caption_place(humanoid: Humanoid, options: EmitOptions) -> tuple[tuple[float, float, float], float]:
-    """Beside the top of the head, on the viewer's right in the front views (the humanoid's +X).
+def _caption_place(humanoid: Humanoid, options: EmitOptions) -> tuple[tuple[float, float, float], float, float]:
+    """(anchor, text height, offset): the caption starts `offset` metres to the viewer's right of the
+    head's axis at eye level, in the screen-aligned Billboard's own frame, so from every viewpoint
+    (the side view too) it stands beside the face, never over it.
 
     That spot is inside both the full-body Front_view and the head-to-waist
     signing framing (Best_view) of a standard avatar, and clear of the
@@ -211,10 +238,12 @@ def _caption_place(humanoid: Humanoid, options: EmitOptions) -> tuple[tuple[floa
     points = [j.center for j in humanoid.joints.values()] + [s.position for s in humanoid.sites.values()]
     top = max((float(p[1]) for p in points), default=1.75)
     height = max(top, 0.5)
-    local = np.array([0.09 * height, top, 0.0])
+    local = np.array([0.0, top - 0.08 * height, 0.0])  # the head's axis at eye level: the full-body views' frame
+    # top is about the head's top, too near it from the side (the plate's upper edge left the Side_view)
     world = np.asarray(humanoid.translation, float) + np.asarray(humanoid.scale, float) * local
-    size = options.caption_size or 0.045 * height * float(np.mean(humanoid.scale))
-    return tuple(float(v) for v in world), size
+    scale = float(np.mean(humanoid.scale))
+    size = options.caption_size or 0.045 * height * scale
+    return tuple(float(v) for v in world), size, 0.09 * height * scale
 
 
 _NO_BODY = "cannot find the humanoid node in the output scene to attach the animation to"
