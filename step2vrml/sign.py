@@ -5,7 +5,11 @@
   the lexicon's keys are normalised the same way.
 - Lookup (`plan_words`): at each word the longest lexicon key (in words)
   wins, so multi-word entries come first; a word with no entry is
-  fingerspelled (`fingerspell/3`, stdlib/gsl/alphabet.step).
+  fingerspelled (`fingerspell/3`, stdlib/gsl/alphabet.step). With a
+  notation lexicon (`--lexicon`, signlex.py) its glosses are looked up
+  first and win over the built-in lexicon; such a sign is realised from its
+  HamNoSys/SiGML on the humanoid (notation/realise.py), and its source (the
+  lexicon's name and the entry's id) goes to the metadata, not the caption.
 - Grammar markers (`analyse`, gsl-reference §4): the text is cut into
   sentences (. ! ? ; …) and clauses (, · :). A sentence ending in '?' or
   the Greek question mark ';' gets the question brows over all its signs:
@@ -55,6 +59,7 @@ from .avatar.model import Humanoid
 from .diagnostics import SOURCES, fail
 from .motion.tracks import Animation
 from .resources import STDLIB_DIR
+from .signlex import NotationSigns
 from .srt import Cue
 
 GSL_DIR = STDLIB_DIR / "gsl"
@@ -105,6 +110,13 @@ class Lexicon:
     question_words: frozenset[str] = frozenset()  # normalised; [grammar] of lexicon.toml
     future_particles: frozenset[str] = frozenset()
     negators: frozenset[str] = frozenset()
+    notation: "NotationSigns | None" = None  # a notation lexicon whose signs win (signlex.py)
+
+    def with_notation(self, path: str | Path) -> "Lexicon":
+        """This lexicon with the signs of a notation lexicon in front of its own."""
+        from dataclasses import replace
+
+        return replace(self, notation=NotationSigns.load(path, normalize_words))
 
     @classmethod
     def load(cls, path: Path | None = None) -> "Lexicon":
@@ -138,16 +150,20 @@ class Lexicon:
 class Item:
     """One unit of the utterance: a lexicon sign, or a fingerspelled word."""
 
-    kind: str  # "sign" or "spell"
-    value: str  # the gloss, or the normalised word to spell
+    kind: str  # "sign" (built-in lexicon), "notation" (a --lexicon sign) or "spell"
+    value: str  # the gloss, the notation entry's id, or the normalised word to spell
     words: tuple[str, ...]  # the text's words it stands for
     priority: int  # 0 = a function word (dropped first)
     certainty: str  # the sign's, or "fingerspelled"
     duration: float = 0.0  # seconds at speed 1, filled by measuring
     marks: tuple[tuple[str, int], ...] = ()  # the grammar markers over this item: (MARKERS key, span id)
+    entry: object = None  # kind "notation": the notation LexEntry
+    performed: str = ""  # kind "notation": its realised STEP action on the humanoid (`perform`)
 
     def action(self, h: str = "h", features: Sequence[str] = ()) -> str:
         """The item's STEP action; under markers holding `features`, a sign leaves out its own on their channels."""
+        if self.kind == "notation":
+            return self.performed  # notation signs carry no built-in non-manual part to leave out
         if self.kind == "sign":
             if features:
                 return f"sign_under({h}, {self.value}, [{', '.join(features)}])"
@@ -161,6 +177,8 @@ class Item:
 
     def info(self, lexicon: Lexicon) -> str:
         """One metadata line: the words, what was signed, its certainty and sources."""
+        if self.kind == "notation":
+            return f"{' '.join(self.words)}: sign {self.entry.gloss} (source: {lexicon.notation.name}, {self.value})"
         if self.kind == "sign":
             entry = lexicon.entries[self.value]
             sources = ", ".join(entry.sources) or "none"
@@ -168,6 +186,8 @@ class Item:
         return f"{' '.join(self.words)}: fingerspelled {'-'.join(self.value)}"
 
     def label(self, lexicon: Lexicon) -> str:
+        if self.kind == "notation":
+            return f"{self.entry.gloss} ({lexicon.notation.name} {self.value})"
         if self.kind == "sign":
             entry = lexicon.entries[self.value]
             return f"{normalize(entry.greek).upper()} ({self.certainty})"
@@ -179,6 +199,11 @@ def plan_words(words: Sequence[str], lexicon: Lexicon) -> list[Item]:
     items: list[Item] = []
     i = 0
     while i < len(words):
+        found = _notation_item(words, i, lexicon)
+        if found is not None:
+            items.append(found)
+            i += len(found.words)
+            continue
         for n in range(min(lexicon.longest, len(words) - i), 0, -1):
             gloss = lexicon.index.get(tuple(words[i:i + n]))
             if gloss is not None:
@@ -195,6 +220,29 @@ def plan_words(words: Sequence[str], lexicon: Lexicon) -> list[Item]:
                 items.append(Item("spell", spellable, (word,), priority, "fingerspelled"))
             i += 1
     return items
+
+
+def _notation_item(words: Sequence[str], i: int, lexicon: Lexicon) -> Item | None:
+    """The notation lexicon's sign for the longest gloss starting at word i, if any."""
+    signs = lexicon.notation
+    if signs is None:
+        return None
+    for n in range(min(signs.longest, len(words) - i), 0, -1):
+        entry = signs.index.get(tuple(words[i:i + n]))
+        if entry is not None:
+            priority = 0 if n == 1 and words[i] in lexicon.function_words else 3
+            return Item("notation", entry.id, tuple(words[i:i + n]), priority, "lexicon", entry=entry)
+    return None
+
+
+def perform(items: Sequence[Item], lexicon: Lexicon, humanoid: Humanoid) -> list:
+    """Realise the notation signs among `items` on the humanoid; the symbols they left out, as warnings."""
+    notes: list = []
+    for item in items:
+        if item.kind == "notation":
+            item.performed, left_out = lexicon.notation.perform(item.entry, humanoid)
+            notes += [n for n in left_out if n not in notes]
+    return notes
 
 
 def plan_text(text: str, lexicon: Lexicon) -> list[Item]:
@@ -450,9 +498,12 @@ def sign_text(text: str, humanoid: Humanoid, *, speed: float = 1.0, lexicon: Lex
     items, markers = analyse(text, lexicon)
     if not items:
         raise fail(f"nothing to sign in {text!r}: no Greek word in it")
+    notes = perform(items, lexicon, humanoid)
     head = "\n".join([f"step2vrml sign: {' '.join(normalize_words(text))}", *(i.info(lexicon) for i in items)])
     program = program_text(marked_actions(items, lexicon, written=written_words(text)), head)
-    return SignResult(items, program, run_program(program, humanoid, speed=speed), markers=markers)
+    animation = run_program(program, humanoid, speed=speed)
+    animation.warnings[:0] = notes
+    return SignResult(items, program, animation, markers=markers)
 
 
 def sign_cues(cues: Sequence[Cue], humanoid: Humanoid, *, speed: float = 1.0,
@@ -464,6 +515,7 @@ def sign_cues(cues: Sequence[Cue], humanoid: Humanoid, *, speed: float = 1.0,
     everything = [item for items in planned for item in items]
     if not everything:
         raise fail("nothing to sign: the subtitles have no Greek word")
+    notes = perform(everything, lexicon, humanoid)
     measure(everything, humanoid)
     reports = [fit_cue(c, items, speed, max_compression) for c, items in zip(cues, planned)]
     actions: list[str] = []
@@ -480,5 +532,6 @@ def sign_cues(cues: Sequence[Cue], humanoid: Humanoid, *, speed: float = 1.0,
     kept = [item for report in reports for item in report.items]
     program = program_text(actions, "\n".join([f"step2vrml sign --srt: {len(cues)} cues",
                                                *(i.info(lexicon) for i in kept)]))
-    return SignResult(everything, program, run_program(program, humanoid, speed=speed), reports,
-                      markers_of(kept))
+    animation = run_program(program, humanoid, speed=speed)
+    animation.warnings[:0] = notes
+    return SignResult(everything, program, animation, reports, markers_of(kept))

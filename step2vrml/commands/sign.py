@@ -35,6 +35,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--srt", metavar="FILE", help="fit the signing to the cues of a SubRip subtitle file")
     parser.add_argument("--max-compression", type=float, default=None, metavar="X",
                         help="with --srt: the most a cue may be sped up before words are dropped (default 1.6)")
+    parser.add_argument("--lexicon", metavar="LEXICON",
+                        help="a notation lexicon (HamNoSys JSON like the Dicta-Sign GSL one, or a folder of "
+                             ".sigml) whose glosses win over the built-in lexicon; its signs are realised "
+                             "from their notation on the avatar")
     parser.add_argument("--script", metavar="FILE", help="also write the generated STEP program to FILE")
     parser.add_argument("--loop", action=argparse.BooleanOptionalAction, default=True,
                         help="loop the animation (default: --loop)")
@@ -60,6 +64,8 @@ def run(args: argparse.Namespace) -> int:
     check_player(args, fmt)
     scene, humanoids = load_standalone_avatar(args.avatar)
     lexicon = Lexicon.load()
+    if args.lexicon:
+        lexicon = lexicon.with_notation(args.lexicon)
     if args.srt:
         from ..srt import read_srt
 

@@ -122,8 +122,9 @@ def _num(x: float) -> str:
 class Realiser(Postures):
     """Walks one sign's model, keeping each hand's state, and writes the script's steps."""
 
-    def __init__(self, humanoid: Humanoid, sign: m.Sign) -> None:
+    def __init__(self, humanoid: Humanoid, sign: m.Sign, in_utterance: bool = False) -> None:
         self.h, self.sign = humanoid, sign
+        self.in_utterance = in_utterance
         self.body = space.body(humanoid)
         self.w = self.body.width
         self.hands = {"right": Hand("right", space.hand_frame(humanoid, "r"), -1.0),
@@ -370,6 +371,9 @@ class Realiser(Postures):
                 hand.active = True
                 actions += self.shape(hand, P.DEFAULTS["transition"]) + self.place(hand, P.DEFAULTS["transition"])
                 said.append(hand.describe())
+            elif self.in_utterance:  # in a phrase, the hand this sign does not use goes back to rest
+                actions.append(f"hand_rest_moving(h, {hand.name})")
+                said.append(f"{hand.name}: back to rest")
         self.step(P.DEFAULTS["transition"], actions, "; ".join(said))
 
     def manual_items(self, manual: m.SignManual) -> None:
@@ -395,8 +399,9 @@ class Realiser(Postures):
         self.manual_items(man)
         self.step(P.DEFAULTS["hold"], [f"wait({_num(P.DEFAULTS['hold'])})"], "hold the last posture")
         manual_time = self.clock
-        rest = _num(P.DEFAULTS["rest"])
-        self.step(P.DEFAULTS["rest"], [f"pose_reset(h, {rest})", f"finger_reset(h, {rest})"], "back to rest")
+        if not self.in_utterance:  # in a phrase the next sign starts from here (co-articulation)
+            rest = _num(P.DEFAULTS["rest"])
+            self.step(P.DEFAULTS["rest"], [f"pose_reset(h, {rest})", f"finger_reset(h, {rest})"], "back to rest")
         nm = self.nonmanual(manual_time)
         head, action = self.text(nm)
         return Realisation(head + action + ".\n", action, self.problems, self.movements, self.clock)
@@ -445,6 +450,10 @@ class Realiser(Postures):
         return "\n".join(lines) + "\n", program
 
 
-def realise(sign: m.Sign, humanoid: Humanoid) -> Realisation:
-    """The STEP script performing `sign` on `humanoid`, the symbols left out and the movements (module docstring)."""
-    return Realiser(humanoid, sign).run()
+def realise(sign: m.Sign, humanoid: Humanoid, *, in_utterance: bool = False) -> Realisation:
+    """The STEP script performing `sign` on `humanoid`, the symbols left out and the movements (module docstring).
+
+    `in_utterance`: the sign is one of a phrase (`step2vrml sign --lexicon`): it starts from wherever
+    the hands are, a hand it does not use goes back to rest meanwhile (stdlib/gsl/signing.step
+    `hand_rest_moving`), and it ends at its held posture, not at rest, so the next sign goes straight on."""
+    return Realiser(humanoid, sign, in_utterance).run()
