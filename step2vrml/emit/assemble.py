@@ -191,9 +191,9 @@ def _cast_caption_place(cast: Cast, options: EmitOptions) -> tuple[tuple[float, 
     half the size of one humanoid's captions so a line fits across the cast's view (avatar/cast.py
     frames the members from the hips up), leaving faces and signing space clear."""
     places = [_caption_place(h, options) for h in cast.members.values()]
-    size = options.caption_size or 0.5 * max(size for _, size in places)
+    size = options.caption_size or 0.5 * max(size for _, size, _ in places)
     xs = [float(h.translation[0]) for h in cast.members.values()]
-    top = max(p[1] for p, _ in places)
+    top = max(p[1] for p, _, _ in places)
     front = max(float(h.translation[2]) for h in cast.members.values())
     middle = (max(xs) + min(xs)) / 2
     return (middle - 0.5 * (max(xs) - min(xs)), 0.54 * top, front + 0.55), size
