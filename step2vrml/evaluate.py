@@ -55,7 +55,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from . import actions
+from . import actions, gaits
 from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
@@ -100,7 +100,7 @@ class Evaluator:
         self.engine = Engine(combined.clauses, limits=limits)
         self.world = World(self, combined.clauses, combined.actions, objects or {})
         self.world.register(self.engine)
-        self.handlers = {**actions.PRIMITIVES, **OPERATORS}
+        self.handlers = {**actions.PRIMITIVES, **gaits.PRIMITIVES, **OPERATORS}
         self.direction_cache: dict[tuple, np.ndarray] = {}  # (joint, direction, current rotation) -> target
 
     # ------------------------------------------------------------ reporting

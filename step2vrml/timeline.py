@@ -5,7 +5,9 @@ rotation or translation, HumanoidRoot's translation, or an object's
 position. Every `turn`/`move` schedules one `Segment` on its channel: from
 the channel's value at the segment's start to an absolute target, with the
 ease-in/ease-out profile (`motion.timing.ease`), slerp for rotations and a
-straight line for positions.
+straight line for positions; a `linear` segment (the gait's solved keys,
+`gait.py`) has no easing and is kept as its two ends, since the player's
+own interpolation between them is the motion.
 
 Overlaps: a channel's segments are ordered by start time (ties: the one
 scheduled later). Where a segment starts before the previous one has ended,
@@ -96,6 +98,7 @@ class Segment:
     span: Span | None  # the action that scheduled it
     label: str  # the action as written, for warnings
     order: int  # global scheduling order: breaks ties between equal starts
+    linear: bool = False  # True: no easing (a gait's densely solved keys), played as the player interpolates
 
 
 def _interp(kind: str, a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
@@ -139,8 +142,8 @@ class Channel:
         seg = self.segments[i]
         if t >= seg.end or seg.end - seg.start <= _EPS_T:
             return seg.target
-        u = ease((t - seg.start) / (seg.end - seg.start))
-        return _interp(self.kind, self._froms[i], seg.target, u)
+        u = (t - seg.start) / (seg.end - seg.start)
+        return _interp(self.kind, self._froms[i], seg.target, u if seg.linear else ease(u))
 
     def _resolve(self, upto: int) -> None:
         for i in range(self._valid, upto + 1):
@@ -166,8 +169,11 @@ class Channel:
     def _piece(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Dense samples of segment i's eased curve, cut where the next segment takes over."""
         seg = self.segments[i]
-        sampler = sample_eased_rotation if self.kind == ROTATION else sample_eased_position
-        ts, vs = sampler(self._froms[i], seg.target, seg.start, seg.end, SAMPLES_PER_SECOND)
+        if seg.linear:  # the player's own interpolation between the two ends is the motion
+            ts, vs = np.array([seg.start, seg.end]), np.vstack([self._froms[i], seg.target])
+        else:
+            sampler = sample_eased_rotation if self.kind == ROTATION else sample_eased_position
+            ts, vs = sampler(self._froms[i], seg.target, seg.start, seg.end, SAMPLES_PER_SECOND)
         cut = self._cut(i)
         if cut < seg.end - _EPS_T:
             keep = ts < cut - _EPS_T
@@ -216,8 +222,11 @@ class Reducer:
     def piece(self, ch: Channel, i: int) -> tuple[np.ndarray, np.ndarray, int]:
         """(kept times relative to the segment's start, kept values, dense sample count) of segment i."""
         seg = ch.segments[i]
+        if seg.linear:  # kept as its two ends: nothing to reduce
+            ts, vs = ch._piece(i)
+            return ts - seg.start, vs, len(ts)
         key = (ch.kind, ch._froms[i].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
-               round(ch._cut(i) - seg.start, 9))
+               round(ch._cut(i) - seg.start, 9), seg.linear)
         hit = self._cache.get(key)
         if hit is None:
             ts, vs = ch._piece(i)
@@ -275,11 +284,12 @@ class Timeline:
         """Record how to take back a change made outside the timeline (world objects, tempo)."""
         self._log.append(undo)
 
-    def schedule(self, ch: Channel, start: float, end: float, target, span: Span | None, label: str) -> Segment:
-        estimate = int((end - start) * SAMPLES_PER_SECOND) + 2
+    def schedule(self, ch: Channel, start: float, end: float, target, span: Span | None, label: str,
+                 linear: bool = False) -> Segment:
+        estimate = 2 if linear else int((end - start) * SAMPLES_PER_SECOND) + 2
         if self._estimated_keys + estimate > self.max_keys:
             raise fail(f"the animation needs more than {self.max_keys} keyframes (the limit)", span)
-        seg = Segment(start, end, np.asarray(target, dtype=float), span, label, next(self._order))
+        seg = Segment(start, end, np.asarray(target, dtype=float), span, label, next(self._order), linear)
         ch.insert(seg)
         self._estimated_keys += estimate
 

@@ -1,0 +1,440 @@
+"""Gait synthesis: a humanoid's legs at rest and a step length, count and time in, the sampled joint rotations and body offsets of a walk or a run out.
+
+The feet come first. Each foot has plants (where it stands, from when to
+when) and swings between them; step k (k = 1..N) puts a foot k*L ahead of
+where the body started, the feet alternating from the right, and a last
+closing step brings the trailing foot beside the leading one, so the body
+advances exactly N*L and stops standing. A planted foot rolls over its heel
+after it lands (heel strike) and over the ball of the foot (or its tip,
+without a toe joint) before it lifts (toe-off), the toes staying on the
+ground; in the air the foot's lowest point follows a clearance bump. The body
+(the Humanoid node) moves at the walking speed between a constant-
+acceleration start and stop; its height is the highest the legs allow
+(each hip within reach of its ankle with a little knee flexion, the two-link
+leg of the avatar's own thigh and shank), so the hips drop where the legs
+spread, and in the run a stance compression lowers it further. The legs
+are then solved by inverse kinematics (knee hinge about the hip's X axis,
+the thigh turned the shortest way onto the hip-ankle line, the foot set to
+its pitch), so the planted ankle stays where it was put. Pelvis rotation and
+list, a lateral sway, the trunk's lean and the arms' counter-swing (with a
+bent elbow; the run's forearms about 90 degrees forward) ride on top.
+
+Conventions: humanoid coordinates (+Z front, +Y up, +X the humanoid's left),
+metres, seconds from the gait's start; rotations are local H-Anim joint
+rotations, (4,) w x y z. Positive rotation about +X turns a segment that
+hangs down toward the back: knee flexion is positive, hip flexion and the
+forward arm swing negative.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..avatar.extent import foot_joints, segment_points, sole_height
+from ..avatar.model import Humanoid
+from ..diagnostics import fail
+from . import quat
+
+SAMPLE_RATE = 40.0  # samples per second before key reduction
+ROTATION_TOL_DEG = 0.4  # key reduction: a little finer than the timeline's, the feet must not slide
+POSITION_TOL_M = 0.0005
+X = np.array([1.0, 0.0, 0.0])
+MAX_STEPS = 10_000
+SWING_SLACK = 0.15  # how much a swinging leg may lack of reaching its ankle target, times the leg length
+
+
+@dataclass(frozen=True)
+class Style:
+    """The numbers of one gait; times are fractions of the step time T, angles radians."""
+
+    stance: float  # how long a foot is planted (walk > 1: double support; run < 1: flight)
+    rise: float  # heel rise before the toe leaves
+    roll: float  # heel rocker after the heel strikes
+    heel_strike: float  # toe-up pitch at heel strike
+    toe_off: float  # heel-up pitch when the toe leaves
+    clearance: float  # peak lift of the swinging foot's lowest point, times the leg length
+    behind: float  # how far behind the landing foot the body is at heel strike, times L
+    knee: float  # knee flexion (from rest) the height rule leaves in a stance leg
+    compression: float  # extra drop in mid-stance, times the leg length (the run's bounce)
+    yaw: float  # pelvis rotation amplitude
+    list_: float  # pelvis drop on the swing side
+    sway: float  # lateral body shift toward the stance foot, times the hip width
+    lean: float  # trunk lean forward (vl5)
+    arm: float  # shoulder swing amplitude
+    elbow: float  # elbow flexion at rest of the swing (forward, positive)
+    elbow_swing: float  # extra flexion as the arm swings forward
+
+
+WALK = Style(stance=1.2, rise=0.3, roll=0.15, heel_strike=math.radians(12), toe_off=math.radians(25),
+             clearance=0.07, behind=0.5, knee=math.radians(1), compression=0.0, yaw=math.radians(7),
+             list_=math.radians(3), sway=0.12, lean=math.radians(2), arm=math.radians(24),
+             elbow=math.radians(15), elbow_swing=math.radians(12))
+RUN = Style(stance=0.7, rise=0.2, roll=0.08, heel_strike=math.radians(6), toe_off=math.radians(30),
+            clearance=0.22, behind=0.3, knee=math.radians(12), compression=0.05, yaw=math.radians(7),
+            list_=math.radians(2), sway=0.06, lean=math.radians(8), arm=math.radians(30),
+            elbow=math.radians(90), elbow_swing=math.radians(10))
+STYLES = {"walk": WALK, "run": RUN}
+
+
+@dataclass(frozen=True, eq=False)
+class Leg:
+    """One leg at rest (humanoid coordinates) and the floor points its foot rolls over."""
+
+    hip: str  # joint `name`s
+    knee: str
+    ankle: str
+    toe: str | None  # the toe joint (l_metatarsal), or None: the foot is rigid
+    hip_c: np.ndarray  # (3,) rest centers
+    knee_c: np.ndarray
+    ankle_c: np.ndarray
+    heel: np.ndarray  # (3,) floor point the heel lands on
+    ball: np.ndarray  # (3,) floor point the foot rolls over at toe-off (under the toe joint, or the tip)
+    tip: np.ndarray  # (3,) floor point at the front of the foot
+    toe_c: np.ndarray | None  # (3,) toe joint center
+
+    def reach(self, knee: float) -> float:
+        """Hip-to-ankle distance with the knee flexed by `knee` radians from rest."""
+        return float(np.linalg.norm(self._leg_vector(knee)))
+
+    def _leg_vector(self, knee: float) -> np.ndarray:
+        shank = _turn_x(self.ankle_c - self.knee_c, knee)
+        return (self.knee_c - self.hip_c) + shank
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """A foot on the ground: z offset from where it stood at rest, from `land` to `lift` seconds."""
+
+    z: float
+    land: float  # -inf: standing there from the start
+    lift: float  # +inf: stays to the end
+
+
+@dataclass(frozen=True, eq=False)
+class Gait:
+    """Sampled gait, before it is put on a timeline."""
+
+    times: np.ndarray  # (n,) seconds from the gait's start
+    rotations: dict[str, np.ndarray]  # joint `name` -> (n, 4) w x y z local rotations
+    offsets: np.ndarray  # (n, 3) body offset in the body's own frame at the start, metres
+    duration: float  # seconds
+
+
+# ---------------------------------------------------------------- the avatar's legs
+
+
+def _need(humanoid: Humanoid, name: str, what: str):
+    joint = humanoid.joint(name)
+    if joint is None:
+        raise fail(f"{what} needs the joint '{name}', which the avatar '{humanoid.name}' lacks")
+    return joint
+
+
+def legs(humanoid: Humanoid, what: str = "the gait") -> dict[str, Leg]:
+    """The two legs, 'l' and 'r', with floor points from the feet's skin (or estimated from the leg)."""
+    floor = sole_height(humanoid)
+    out = {}
+    for side in "lr":
+        hip, knee, ankle = (_need(humanoid, f"{side}_{n}", what) for n in ("hip", "knee", "ankle"))
+        toe = humanoid.joint(f"{side}_metatarsal")
+        a = np.asarray(ankle.center, float)
+        pts = segment_points(humanoid, foot_joints(humanoid, side))
+        leg_len = float(hip.center[1]) - floor
+        if len(pts):
+            heel_z, tip_z = float(pts[:, 2].min()), float(pts[:, 2].max())
+        else:
+            heel_z = float(a[2]) - 0.07 * leg_len
+            tip_z = heel_z + 0.28 * leg_len
+        heel_z += 0.1 * (tip_z - heel_z)  # the rounded heel lands a little in front of its back
+        toe_c = np.asarray(toe.center, float) if toe is not None else None
+        ball_z = float(toe_c[2]) if toe_c is not None else tip_z
+        out[side] = Leg(hip.name, knee.name, ankle.name, toe.name if toe else None,
+                        np.asarray(hip.center, float), np.asarray(knee.center, float), a,
+                        np.array([a[0], floor, heel_z]), np.array([a[0], floor, ball_z]),
+                        np.array([a[0], floor, tip_z]), toe_c)
+    return out
+
+
+# ---------------------------------------------------------------- the feet
+
+
+def _rx(angle: float) -> np.ndarray:
+    """The quaternion of a turn about +X (cheaper than quat.from_axis_angle, called per sample)."""
+    return np.array([math.cos(0.5 * angle), math.sin(0.5 * angle), 0.0, 0.0])
+
+
+def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of two (4,) quaternions (quat.mul handles batches, at a cost per call)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
+
+
+def ease(u: float) -> float:
+    """timing.ease for one number (smootherstep, clipped to [0, 1])."""
+    u = min(1.0, max(0.0, u))
+    return u * u * u * (u * (6.0 * u - 15.0) + 10.0)
+
+
+def _turn_x(v: np.ndarray, angle: float) -> np.ndarray:
+    """v turned about +X by angle (y toward z)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([v[0], c * v[1] - s * v[2], s * v[1] + c * v[2]])
+
+
+def _about(pivot: np.ndarray, point: np.ndarray, pitch: float) -> np.ndarray:
+    return pivot + _turn_x(point - pivot, pitch)
+
+
+def plants(n: int, step: float, T: float, style: Style) -> tuple[dict[str, list[Plant]], float, float]:
+    """Each foot's plants, the first landing time and the last landing time."""
+    swing = (2.0 - style.stance) * T
+    first = style.rise * T + swing
+    out: dict[str, list[Plant]] = {"l": [], "r": []}
+    lands = {"l": -math.inf, "r": -math.inf}
+    zs = {"l": 0.0, "r": 0.0}
+    for k in range(1, n + 2):
+        side = "r" if k % 2 else "l"
+        land = first + (k - 1) * T
+        out[side].append(Plant(zs[side], lands[side], land - swing))
+        lands[side], zs[side] = land, min(k, n) * step
+    for side in "lr":
+        out[side].append(Plant(zs[side], lands[side], math.inf))
+    return out, first, first + n * T
+
+
+def _stance_pose(leg: Leg, p: Plant, t: float, T: float, style: Style) -> tuple[np.ndarray, float, float]:
+    """(ankle position, foot pitch, toe angle) of a planted foot."""
+    shift = np.array([0.0, 0.0, p.z])
+    roll, rise = style.roll * T, style.rise * T
+    if t < p.land + roll:
+        pitch = -style.heel_strike * (1.0 - ease((t - p.land) / roll))
+        return _about(leg.heel + shift, leg.ankle_c + shift, pitch), pitch, 0.0
+    if t > p.lift - rise:
+        pitch = style.toe_off * ease((t - (p.lift - rise)) / rise)
+        return _about(leg.ball + shift, leg.ankle_c + shift, pitch), pitch, (-pitch if leg.toe else 0.0)
+    return leg.ankle_c + shift, 0.0, 0.0
+
+
+def _lowest(leg: Leg, pitch: float, toe: float) -> float:
+    """Height of the foot's lowest point above the ankle (negative) for a pitch and toe angle."""
+    ys = [_turn_x(p - leg.ankle_c, pitch)[1] for p in (leg.heel, leg.ball)]
+    if leg.toe is not None:
+        tip = _turn_x(leg.toe_c - leg.ankle_c, pitch) + _turn_x(leg.tip - leg.toe_c, pitch + toe)
+        ys.append(tip[1])
+    else:
+        ys.append(_turn_x(leg.tip - leg.ankle_c, pitch)[1])
+    return float(min(ys))
+
+
+def foot_pose(leg: Leg, ps: list[Plant], t: float, T: float, style: Style, leg_len: float):
+    """(ankle position, foot pitch, toe angle, planted) of one foot at time t (walking frame)."""
+    for i, p in enumerate(ps):
+        if t <= p.lift:
+            if t >= p.land:
+                return (*_stance_pose(leg, p, t, T, style), True)
+            a, b = ps[i - 1], p
+            break
+    u = (t - a.lift) / (b.land - a.lift)
+    start, _, _ = _stance_pose(leg, a, a.lift, T, style)
+    end, _, _ = _stance_pose(leg, b, b.land, T, style)
+    pitch = style.toe_off + (-style.heel_strike - style.toe_off) * ease(min(1.0, u / 0.85))
+    toe = -style.toe_off * (1.0 - ease(min(1.0, u / 0.3))) if leg.toe else 0.0
+    lift = style.clearance * leg_len * math.sin(math.pi * u ** 0.75)
+    floor = float(leg.heel[1])
+    ankle = start + (end - start) * ease(u)
+    ankle[1] = floor - _lowest(leg, pitch, toe) + lift
+    return ankle, pitch, toe, False
+
+
+# ---------------------------------------------------------------- the body
+
+
+def _advance(t: float, n: int, step: float, T: float, first: float, end: float, style: Style) -> float:
+    """Forward body offset: constant acceleration, the walking speed L/T, constant deceleration to N*L."""
+    total = n * step
+    v = step / T
+    tau0 = first - T + style.behind * T  # where the steady line crosses 0
+    tau_e = end - tau0 - n * T
+    decel = end - 2.0 * tau_e
+    if tau0 <= 0 or tau_e <= 0 or decel < 2.0 * tau0:
+        return total * ease(t / end)
+    if t < 2.0 * tau0:
+        return v * t * t / (4.0 * tau0)
+    if t > decel:
+        return total - v * (end - t) ** 2 / (4.0 * tau_e)
+    return v * (t - tau0)
+
+
+def _envelope(t: float, first: float, last: float, end: float) -> float:
+    return ease(t / first) * ease((end - t) / (end - last + 0.3 * (end - last)))
+
+
+class _Solver:
+    """The per-sample work: pelvis, height, leg IK, arms."""
+
+    def __init__(self, humanoid: Humanoid, style: Style, n: int, step: float, T: float, elbow: float) -> None:
+        self.h, self.style, self.n, self.step, self.T = humanoid, style, n, step, T
+        self.legs = legs(humanoid)
+        self.plants, self.first, self.last = plants(n, step, T, style)
+        self.end = self.last + 0.5 * T
+        self.leg_len = float(np.mean([lg.hip_c[1] - lg.heel[1] for lg in self.legs.values()]))
+        self.elbow = elbow
+        self.sac = humanoid.joint("sacroiliac")
+        self.hip_width = float(abs(self.legs["l"].hip_c[0] - self.legs["r"].hip_c[0]))
+        # knee angle -> reach, for the inverse (reach decreases as the knee flexes from straight)
+        self.table = {s: self._table(leg) for s, leg in self.legs.items()}
+        self.reach = {s: leg.reach(self.table[s][0][0] + style.knee) for s, leg in self.legs.items()}
+
+    @staticmethod
+    def _table(leg: Leg) -> tuple[np.ndarray, np.ndarray]:
+        ks = np.radians(np.linspace(-40.0, 150.0, 381))
+        ds = np.array([leg.reach(k) for k in ks])
+        i = int(np.argmax(ds))  # straight: the most a leg reaches; flex only from there on
+        return ks[i:], ds[i:]
+
+    def knee_for(self, side: str, d: float) -> float:
+        ks, ds = self.table[side]
+        return float(np.interp(d, ds[::-1], ks[::-1]))
+
+    def sample(self, t: float) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        s, T = self.style, self.T
+        env = _envelope(t, self.first, self.last, self.end)
+        phase = math.pi * (t - self.first) / T
+        rots: dict[str, np.ndarray] = {}
+        pelvis = quat.identity()
+        if self.sac is not None:
+            yaw, roll = 0.5 * s.yaw * env * math.cos(phase), -0.5 * s.list_ * env * math.sin(phase)
+            pelvis = _mul(np.array([math.cos(yaw), 0.0, math.sin(yaw), 0.0]),
+                              np.array([math.cos(roll), 0.0, 0.0, math.sin(roll)]))
+            rots[self.sac.name] = pelvis
+        sac_c = np.asarray(self.sac.center, float) if self.sac is not None else np.zeros(3)
+        feet = {side: foot_pose(leg, self.plants[side], t, T, s, self.leg_len) for side, leg in self.legs.items()}
+        hips = {side: sac_c + quat.rotate(pelvis, leg.hip_c - sac_c) for side, leg in self.legs.items()}
+        offset = np.array([-s.sway * self.hip_width * env * math.sin(phase), 0.0,
+                           _advance(t, self.n, self.step, T, self.first, self.end, s)])
+        offset[1] = self._height(t, feet, hips, offset, env)
+        for side, leg in self.legs.items():
+            ankle, pitch, toe, _ = feet[side]
+            rots.update(self._leg(side, leg, hips[side], ankle - offset, pitch, toe, pelvis))
+        rots.update(self._arms(env, phase))
+        return rots, offset
+
+    def _height(self, t, feet, hips, offset, env) -> float:
+        s = self.style
+        cap = 0.0
+        if s.compression:
+            for side in "lr":
+                for p in self.plants[side]:
+                    if p.land < t < p.lift and math.isfinite(p.land) and math.isfinite(p.lift):
+                        cap -= s.compression * self.leg_len * math.sin(math.pi * (t - p.land) / (p.lift - p.land))
+            cap -= 0.5 * s.compression * self.leg_len * env
+        best = cap
+        for side, leg in self.legs.items():
+            ankle, _, _, planted = feet[side]
+            reach = self.reach[side]
+            if not planted:  # a swinging leg constrains the height only near its lift and landing
+                reach += SWING_SLACK * self.leg_len * math.sqrt(math.sin(math.pi * self._swing_u(side, t)))
+            dx, dz = ankle[0] - offset[0] - hips[side][0], ankle[2] - offset[2] - hips[side][2]
+            flat = max(reach * reach - dx * dx - dz * dz, (0.5 * reach) ** 2)
+            best = min(best, ankle[1] - hips[side][1] + math.sqrt(flat))
+        return best
+
+    def _swing_u(self, side: str, t: float) -> float:
+        ps = self.plants[side]
+        for a, b in zip(ps, ps[1:]):
+            if a.lift < t < b.land:
+                return (t - a.lift) / (b.land - a.lift)
+        return 0.0
+
+    def _leg(self, side, leg: Leg, hip, ankle, pitch, toe, pelvis) -> dict[str, np.ndarray]:
+        w = ankle - hip
+        knee = self.knee_for(side, float(np.linalg.norm(w)))
+        thigh = quat.between(leg._leg_vector(knee), w)
+        shank = _mul(thigh, _rx(knee))
+        out = {leg.hip: _mul(quat.conj(pelvis), thigh), leg.knee: _rx(knee),
+               leg.ankle: _mul(quat.conj(shank), _rx(pitch))}
+        if leg.toe is not None:
+            out[leg.toe] = _rx(toe)
+        return out
+
+    def _arms(self, env: float, phase: float) -> dict[str, np.ndarray]:
+        s, h = self.style, self.h
+        out = {}
+        swing = s.arm * env * math.cos(phase)  # the left arm forward when the right foot is
+        for side, sign in (("l", 1.0), ("r", -1.0)):
+            shoulder, elbow = h.joint(f"{side}_shoulder"), h.joint(f"{side}_elbow")
+            forward = sign * swing
+            if shoulder is not None:
+                out[shoulder.name] = _rx(-forward)
+            if elbow is not None:
+                bend = env * (self.elbow + s.elbow_swing * max(0.0, forward) / max(s.arm, 1e-9))
+                out[elbow.name] = _rx(-bend)
+        spine = h.joint("vl5")
+        if spine is not None:
+            out[spine.name] = _rx(s.lean * env)
+        return out
+
+
+def synthesize(humanoid: Humanoid, kind: str, step: float, n: int, step_time: float,
+               elbow: float | None = None) -> Gait:
+    """The gait `kind` ('walk' or 'run') of n steps of `step` metres, `step_time` seconds each.
+
+    `elbow` is the elbows' forward flexion in radians (None: the style's).
+    """
+    style = STYLES[kind]
+    if not (0 < n <= MAX_STEPS):
+        raise ValueError(f"the step count must be 1..{MAX_STEPS}")
+    solver = _Solver(humanoid, style, n, step, step_time, style.elbow if elbow is None else elbow)
+    count = max(2, int(math.ceil(solver.end * SAMPLE_RATE)) + 1)
+    times = np.linspace(0.0, solver.end, count)
+    samples = [solver.sample(float(t)) for t in times]
+    names = list(samples[0][0])
+    rotations = {name: quat.same_hemisphere(np.array([r[name] for r, _ in samples])) for name in names}
+    offsets = np.array([o for _, o in samples])
+    return Gait(times, rotations, offsets, solver.end)
+
+
+def _thin(times: np.ndarray, values: np.ndarray, tol: float, rotation: bool) -> np.ndarray:
+    """Kept indices (Douglas-Peucker) so interpolating between them stays within tol of every sample.
+
+    The error of a rotation span is measured against the normalised linear
+    interpolation, which for spans this short (well under 10 degrees) is the
+    player's slerp to a few thousandths of a degree; one vectorised pass per split.
+    """
+    n = len(times)
+    keep = np.zeros(n, dtype=bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, n - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        u = ((times[i + 1:j] - times[i]) / max(times[j] - times[i], 1e-12))[:, None]
+        interp = values[i] * (1.0 - u) + values[j] * u
+        if rotation:
+            interp /= np.linalg.norm(interp, axis=1)[:, None]
+            dots = np.abs(np.einsum("ij,ij->i", interp, values[i + 1:j]))
+            err = 2.0 * np.arccos(np.minimum(1.0, dots))
+        else:
+            err = np.linalg.norm(interp - values[i + 1:j], axis=1)
+        worst = int(np.argmax(err))
+        if err[worst] > tol:
+            k = i + 1 + worst
+            keep[k] = True
+            stack += [(i, k), (k, j)]
+    return np.flatnonzero(keep)
+
+
+def reduced(gait: Gait) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, np.ndarray]]:
+    """The gait's keys thinned for a player's interpolation: per joint (times, quats), and the body's offsets."""
+    joints = {}
+    for name, qs in gait.rotations.items():
+        keep = _thin(gait.times, qs, math.radians(ROTATION_TOL_DEG), True)
+        joints[name] = (gait.times[keep], qs[keep])
+    keep = _thin(gait.times, gait.offsets, POSITION_TOL_M, False)
+    return joints, (gait.times[keep], gait.offsets[keep])
