@@ -19,7 +19,6 @@ from step2vrml.avatar.extent import foot_joints, segment_points, sole_height
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.evaluate import evaluate
 from step2vrml.motion import quat
-from step2vrml.motion.kinematics import world_positions, world_rotations
 from step2vrml.step.library import stdlib_programs
 from step2vrml.step.parser import parse
 
@@ -47,10 +46,35 @@ def run_script(text: str, avatar: str, library):
     return h, evaluate(parse(text, "<gait>"), h, library=library)
 
 
+def chain_fk(h, pose, trans, rot, names):
+    """World (rotation, position) of the named joints only (a walk drives the legs; the full FK is slower)."""
+    out = {}
+
+    def visit(name):
+        if name not in out:
+            joint = h.joints[name]
+            local = pose.get(name, quat.identity())
+            if joint.parent is None:
+                w = quat.mul(rot, local) if rot is not None else local
+                p = trans + (quat.rotate(rot, joint.center) if rot is not None else joint.center)
+            else:
+                pw, pp = visit(joint.parent)
+                w = quat.mul(pw, local)
+                p = pp + quat.rotate(pw, joint.center - h.joints[joint.parent].center)
+            out[name] = (w, p)
+        return out[name]
+
+    for name in names:
+        visit(name)
+    return out
+
+
 def frames(h, anim):
-    """(times, ankle positions {side: (n, 3)}, lowest foot-skin height above the floor {side: (n,)}, body (n, 3))."""
+    """(times, then per side: ankle positions (n, 3), foot tilt from flat in degrees (n,), lowest foot-skin
+    height above the floor (n,); body translation (n, 3))."""
     ts = np.arange(0.0, anim.duration + 1e-9, 1.0 / FPS)
     ankles = {s: [] for s in "lr"}
+    tilt = {s: [] for s in "lr"}  # degrees the foot is turned from flat
     skin = {s: [] for s in "lr"}
     body = []
     floor = sole_height(h)
@@ -58,23 +82,27 @@ def frames(h, anim):
     pts = {s: {j: segment_points(h, [j]) for j in feet[s]} for s in "lr"}
     for t in ts:
         pose, trans, rot = state_at(anim, t)
-        pos = world_positions(h, pose, trans, rot)
-        rots = world_rotations(h, pose)
+        fk = chain_fk(h, pose, trans, rot, feet["l"] + feet["r"])
         body.append(trans)
         for s in "lr":
-            ankles[s].append(pos[h.joint(f"{s}_ankle").name])
-            low = []
-            for j, p in pts[s].items():
-                if len(p):
-                    w = quat.mul(rot, rots[j]) if rot is not None else rots[j]
-                    low.append(np.min((pos[j] + quat.rotate(w, p - h.joints[j].center))[:, 1]))
+            w, p = fk[h.joint(f"{s}_ankle").name]
+            ankles[s].append(p)
+            tilt[s].append(np.degrees(quat.angle_between(w, rot if rot is not None else quat.identity())))
+            low = [np.min((fk[j][1] + quat.rotate(fk[j][0], p - h.joints[j].center))[:, 1])
+                   for j, p in pts[s].items() if len(p)]
             skin[s].append(min(low) - floor if low else np.nan)
-    return ts, {s: np.array(v) for s, v in ankles.items()}, {s: np.array(v) for s, v in skin.items()}, np.array(body)
+    arrays = [{s: np.array(v) for s, v in d.items()} for d in (ankles, tilt, skin)]
+    return ts, *arrays, np.array(body)
 
 
-def planted_slides(ankle: np.ndarray, rest_y: float) -> list[float]:
-    """Horizontal extent (m) of the ankle over each run of frames where it is within 5 mm of its rest height."""
-    down = np.abs(ankle[:, 1] - rest_y) < 0.005
+def planted_slides(ankle: np.ndarray, tilt: np.ndarray, rest_y: float) -> list[float]:
+    """Horizontal extent (m) of the ankle over each run of frames where the foot is planted.
+
+    Planted: flat on the floor, the ankle within 5 mm of its rest height and
+    the foot within 3 degrees of level (a foot rolling over its heel or ball
+    moves its ankle by design: that is not sliding).
+    """
+    down = (np.abs(ankle[:, 1] - rest_y) < 0.005) & (tilt < 3.0)
     out, start = [], None
     for i, d in enumerate(np.append(down, False)):
         if d and start is None:
@@ -89,12 +117,12 @@ def planted_slides(ankle: np.ndarray, rest_y: float) -> list[float]:
 @pytest.mark.parametrize("avatar", AVATARS)
 def test_walk_plants_the_stance_foot_and_advances(avatar, library):
     h, anim = run_script("walk_forward(h, 0.7, 4).", avatar, library)
-    ts, ankles, _, body = frames(h, anim)
+    ts, ankles, tilt, _, body = frames(h, anim)
     rest = {s: float(h.joint(f"{s}_ankle").center[1]) for s in "lr"}
     lower = np.minimum(ankles["l"][:, 1] - rest["l"], ankles["r"][:, 1] - rest["r"])
     assert np.max(np.abs(lower)) < 0.03, f"lower ankle off its rest height by {np.max(np.abs(lower)):.3f} m"
     for s in "lr":
-        slides = planted_slides(ankles[s], rest[s])
+        slides = planted_slides(ankles[s], tilt[s], rest[s])
         assert len(slides) >= 3  # each foot stands at the start, between its steps and at the end
         assert max(slides) < 0.02, f"{s} foot slides {max(slides):.3f} m while planted"
     assert abs(body[-1][2] - body[0][2] - 4 * 0.7) < 0.02
@@ -109,7 +137,7 @@ def test_walk_plants_the_stance_foot_and_advances(avatar, library):
 @pytest.mark.parametrize("avatar", AVATARS)
 def test_run_has_flight_and_never_goes_through_the_floor(avatar, library):
     h, anim = run_script("run(h, 0.9, 4).", avatar, library)
-    ts, _, skin, body = frames(h, anim)
+    ts, _, _, skin, body = frames(h, anim)
     both_off = (skin["l"] > 0.01) & (skin["r"] > 0.01)
     assert both_off.sum() >= 4, "no flight phase"
     lowest = min(np.nanmin(skin["l"]), np.nanmin(skin["r"]))

@@ -68,7 +68,7 @@ class Style:
     elbow_swing: float  # extra flexion as the arm swings forward
 
 
-WALK = Style(stance=1.2, rise=0.3, roll=0.15, heel_strike=math.radians(12), toe_off=math.radians(25),
+WALK = Style(stance=1.2, rise=0.3, roll=0.15, heel_strike=math.radians(12), toe_off=math.radians(40),
              clearance=0.07, behind=0.5, knee=math.radians(1), compression=0.0, yaw=math.radians(7),
              list_=math.radians(3), sway=0.12, lean=math.radians(2), arm=math.radians(24),
              elbow=math.radians(15), elbow_swing=math.radians(12))
