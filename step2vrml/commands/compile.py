@@ -54,6 +54,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="add a named clip compiled from another script (repeatable)")
     parser.add_argument("--strip-animation", action="store_true",
                         help="remove the avatar's own TimeSensors, interpolators, Scripts and ROUTEs")
+    parser.add_argument("--no-floor", dest="floor", action="store_false",
+                        help="leave out the floor under the avatar's feet (the viewpoints stay fixed in the world)")
     parser.add_argument("--object", action="append", default=[], metavar="NAME=X,Y,Z",
                         help="a world object's position in metres (repeatable)")
     parser.add_argument("--no-stdlib", action="store_true", help="do not load the standard library")
@@ -93,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     for animation in animations:
         notes.extend(animation.warnings)
     options = EmitOptions(loop=args.loop, start=args.start, strip_animation=args.strip_animation,
-                          title=args.title, x3dom=args.x3dom)
+                          title=args.title, x3dom=args.x3dom, floor=args.floor)
     from ..emit import emit
 
     text = emit(fmt, scene, humanoid, animations, options, notes)

@@ -9,7 +9,9 @@ The steps, the same for every encoding:
    name if it has none (`hanim_<name>`, numbered on a collision), since
    ROUTEs need one; DEF names the avatar has are used as they are (2.0 files,
    other prefixes);
-3. strip the avatar's own animation when asked (`strip.py`);
+3. move the humanoid's viewpoints out into the world and add a floor and
+   a path view (`world.py`); strip the avatar's own animation when asked
+   (`strip.py`);
 4. convert to the target's node set (`convert.py`, `x3dom_tree.py`);
 5. add the clips' nodes and ROUTEs (`animation_nodes.py`), and, to start on
    click, put a TouchSensor beside the humanoid in a new Group;
@@ -37,6 +39,7 @@ from .animation_nodes import Targets, build_parts
 from .common import EmitOptions, Names, id_part
 from .convert import convert
 from .strip import strip_animation
+from .world import add_world
 from .tree import Memo, clone, clone_scene, find_def, insert_after, replace
 from .x3dom_tree import to_x3dom
 
@@ -53,6 +56,7 @@ def assemble(scene: Scene, humanoid: Humanoid, animations: list[Animation], opti
     scene = clone_scene(scene, memo)
     names = Names.of(scene)
     targets, humanoid_def, wrap = _targets(scene, _Mine(memo), humanoid, animations, names, options, warnings)
+    add_world(scene, _Mine(memo)(humanoid.node), humanoid, animations, options, names)
     if options.strip_animation:
         strip_animation(scene)
     if target == "x3dom":

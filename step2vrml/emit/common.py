@@ -48,6 +48,7 @@ class EmitOptions:
     width: int = 640  # X3DOM page: canvas size in CSS pixels
     height: int = 480
     caption_size: float | None = None  # caption text height in metres; None: 4.5 % of the avatar's height
+    floor: bool = True  # a floor under the feet (emit/world.py); False: --no-floor
 
 
 def number(value: float, decimals: int) -> int | float:
