@@ -9,8 +9,9 @@
   names, descriptions) are kept, so pages and scripts bind them as before.
 - Path view: when a clip moves the body more than PATH_VIEW_MIN_M, a
   `Path_view` viewpoint fixed in the world frames the whole path from the
-  humanoid's left, a little ahead and above; it comes first, so players bind
-  it at load. (It does not follow the body: no view does.)
+  humanoid's left, a little ahead and above; it comes first among the
+  viewpoints (their sibling, so a page can still start at another), so
+  players bind it at load. It does not follow the body: no view does.
 - Floor: unless `EmitOptions.floor` is off, a thin neutral Box with a 0.5 m
   grid of lines just above it, at the avatar's sole height (its feet's
   lowest point at rest, `avatar.extent.sole_height`), covering the body's
@@ -36,8 +37,8 @@ FLOOR_MARGIN_M = 1.5  # beyond the path and the objects on every side
 FLOOR_THICKNESS_M = 0.02
 GRID_STEP_M = 0.5
 GRID_LIFT_M = 0.002  # the grid lines sit this far above the floor's top, so they are never hidden in it
-FLOOR_COLOR = (0.62, 0.62, 0.6)
-GRID_COLOR = (0.42, 0.42, 0.4)
+FLOOR_COLOR = (0.6, 0.6, 0.57)
+GRID_COLOR = (0.36, 0.36, 0.34)
 PATH_VIEW_MIN_M = 1.0
 FIELD_OF_VIEW = 0.785398  # VRML's default; the path view is fitted to it
 DECIMALS = 4
@@ -52,9 +53,9 @@ def add_world(scene: Scene, humanoid_node: Node, humanoid: Humanoid, animations:
     """Put the world's nodes at the head of the scene (after its PROTO declarations)."""
     world: list[Node] = []
     path = _path(humanoid, animations)
-    if float(np.max(np.linalg.norm(path[:, [0, 2]] - path[0, [0, 2]], axis=1))) > PATH_VIEW_MIN_M:
-        world.append(_path_view(humanoid, path, names))
     views = _take_viewpoints(humanoid_node)
+    if float(np.max(np.linalg.norm(path[:, [0, 2]] - path[0, [0, 2]], axis=1))) > PATH_VIEW_MIN_M:
+        views.insert(0, _path_view(humanoid, path, names))  # first: bound at load; beside the others (pages)
     if views:
         world.append(_holder(humanoid, views, names))
     if options.floor:
@@ -89,7 +90,11 @@ def _holder(humanoid: Humanoid, views: list, names: Names) -> Node:
 
 
 def _shape(geometry: Node, color: tuple[float, float, float], emissive: bool = False) -> Node:
-    material = Node("Material", {("emissiveColor" if emissive else "diffuseColor"): _vals(color)})
+    # A headlight grazes a floor seen from eye height: half the colour is emitted so the floor never goes black.
+    glow = color if emissive else tuple(0.5 * c for c in color)
+    fields = {"emissiveColor": _vals(numbers(glow, 3))} if emissive else {
+        "diffuseColor": _vals(numbers(color, 3)), "emissiveColor": _vals(numbers(glow, 3))}
+    material = Node("Material", fields)
     return Node("Shape", {"appearance": Node("Appearance", {"material": material}), "geometry": geometry})
 
 
@@ -135,15 +140,22 @@ def _path_view(humanoid: Humanoid, path: np.ndarray, names: Names) -> Node:
     middle = (start + far) / 2.0
     target = np.array([middle[0], float(start[1]) + 0.5 * top, middle[2]])
     span = max(length + 1.5, 1.2 * top)
-    distance = span / (2.0 * math.tan(FIELD_OF_VIEW / 2.0)) / 1.2
-    eye = target + distance * (0.87 * left + 0.5 * ahead) + np.array([0.0, 0.35 * top, 0.0])
+    distance = span / (2.0 * math.tan(FIELD_OF_VIEW / 2.0)) / 1.4
+    eye = target + distance * (0.87 * left + 0.5 * ahead) + np.array([0.0, 0.25 * top, 0.0])
     look = target - eye
     yaw = math.atan2(-look[0], -look[2])
     pitch = math.atan2(look[1], math.hypot(look[0], look[2]))
     q = quat.mul(quat.from_axis_angle((0.0, 1.0, 0.0), yaw), quat.from_axis_angle((1.0, 0.0, 0.0), pitch))
-    axis, angle = quat.to_axis_angle(q)
+    # expressed in the holder's frame (the humanoid's rest transform), where it stands beside the others
+    inverse = quat.conj(_rotation(humanoid))
+    eye = quat.rotate(inverse, eye - np.asarray(humanoid.translation, float)) / float(np.mean(humanoid.scale))
+    axis, angle = quat.to_axis_angle(quat.mul(inverse, q))
     return Node("Viewpoint", {"position": _vals(numbers(eye, DECIMALS)),
                               "orientation": _vals(numbers([*axis, angle], DECIMALS)),
                               "description": _vals(["Path_view"])},
                 def_name=names.fresh("step2vrml_Path_view"))
 
+
+def _rotation(humanoid: Humanoid) -> np.ndarray:
+    r = humanoid.rotation
+    return quat.from_axis_angle(r[:3], r[3]) if np.linalg.norm(r[:3]) > 0 else quat.identity()
