@@ -70,7 +70,7 @@ def test_every_movement_runs_on_every_avatar(avatar):
 
 
 def test_user_scripts_shadow_the_library(humanoid):
-    user = "script(walk_pose(H), Action) :- Action = turn(H, l_shoulder, up, fast).\nwalk_forward(h, 0.7, 2)."
+    user = "script(basic_run_pose(H), Action) :- Action = turn(H, l_shoulder, up, fast).\nrun_pose(h, 0)."
     anim = run(user, humanoid)
     assert set(anim.tracks) == {humanoid.joint("l_shoulder").name}
     # shadowing is by name/arity: a failing user clause does not fall back to the library's
@@ -151,7 +151,8 @@ def test_shrug_raises_the_shoulders(humanoid):
 def test_walk_forward_moves_along_the_facing(humanoid):
     anim = run("turn_body(h, left, fast), walk_forward(h, 0.5, 3).", humanoid)
     assert np.allclose(anim.translation.positions[-1], (1.5, 0, 0), atol=1e-6)
-    assert anim.duration == pytest.approx(1 + 3 * 2)
+    # three 0.6-beat steps, the first one's weight shift and swing (1.1 steps) and the closing half step
+    assert anim.duration == pytest.approx(1 + (3 + 1.1 + 0.5) * 0.6)
 
 
 # ---------------------------------------------------------------- interaction: look_at, run_to
