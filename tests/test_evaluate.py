@@ -27,6 +27,7 @@ from step2vrml.avatar.loader import load_avatar
 from step2vrml.diagnostics import StepError, format_diagnostic
 from step2vrml.evaluate import OPERATORS, evaluate
 from step2vrml.actions import PRIMITIVES
+from step2vrml.gaits import PRIMITIVES as GAIT_PRIMITIVES
 from step2vrml.motion import quat
 from step2vrml.motion.directions import BASE_DIRECTIONS, DIRECTION_NAMES, direction
 from step2vrml.motion.kinematics import segment_direction
@@ -167,7 +168,7 @@ def test_every_golden_has_a_case():
 
 
 def test_every_form_has_a_handler_and_back():
-    handlers = {**PRIMITIVES, **OPERATORS}
+    handlers = {**PRIMITIVES, **GAIT_PRIMITIVES, **OPERATORS}
     assert set(handlers) == set(VOCABULARY)
 
 
