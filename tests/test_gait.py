@@ -169,3 +169,64 @@ def test_bad_gait_arguments_are_located_errors(text, message, library):
     with pytest.raises(StepError) as err:
         run_script(text, "default", library)
     assert message in str(err.value)
+
+
+# ---------------------------------------------------------------- the world: floor and fixed viewpoints
+
+
+def _compiled(tmp_path, *extra, script="walk_forward(h, 0.7, 2).", suffix=".wrl"):
+    from step2vrml.avatar.vrml_reader import parse_vrml
+    from step2vrml.cli import main
+
+    src = tmp_path / "walk.step"
+    src.write_text(script, encoding="utf-8")
+    out = tmp_path / f"out{suffix}"
+    assert main([str(src), "default", "-o", str(out), *extra]) == 0
+    text = out.read_text(encoding="utf-8")
+    return text, (parse_vrml(text, out.name) if suffix == ".wrl" else None)
+
+
+def _under(node, kind: str) -> list:
+    from step2vrml.avatar.scene import Node, NodeList
+
+    found = []
+    for value in node.fields.values():
+        for child in value.nodes if isinstance(value, NodeList) else [value] if isinstance(value, Node) else []:
+            if isinstance(child, Node):
+                found += ([child] if child.type == kind else []) + _under(child, kind)
+    return found
+
+
+def test_floor_at_the_soles_and_off_with_no_floor(tmp_path):
+    text, scene = _compiled(tmp_path)
+    floor = next(n for n in scene.nodes() if n.def_name == "step2vrml_Floor")
+    slab = next(n for n in _under(floor, "Transform"))
+    box = _under(slab, "Box")[0]
+    y = slab.fields["translation"].floats()[1] + box.fields["size"].floats()[1] / 2
+    assert abs(y - sole_height(humanoid_of("default"))) < 1e-3
+    width, _, depth = box.fields["size"].floats()
+    assert depth > 1.4 + 2.0 and width >= 2.0  # the path (2 x 0.7 m) and a margin
+    text, scene = _compiled(tmp_path, "--no-floor")
+    assert "step2vrml_Floor" not in text and not any(n.type == "Box" for n in scene.nodes())
+
+
+@pytest.mark.parametrize("suffix", [".wrl", ".x3d"])
+def test_viewpoints_stay_in_the_world_while_the_body_walks(tmp_path, suffix):
+    text, scene = _compiled(tmp_path, suffix=suffix)
+    if scene is None:
+        from step2vrml.avatar.x3d_reader import parse_x3d
+
+        scene = parse_x3d(text, "out.x3d")
+    humanoid = next(n for n in scene.nodes() if n.type in ("Humanoid", "HAnimHumanoid"))
+    assert not _under(humanoid, "Viewpoint")  # nothing inside the node the walk moves
+    views = {v.fields["description"].items[0]: v for v in scene.nodes() if v.type == "Viewpoint"}
+    assert list(views)[0] == "Path_view"  # bound at load: the whole walk in view
+    rest = {v.description: v.position for v in humanoid_of("default").viewpoints}
+    for name, position in rest.items():
+        assert np.allclose(views[name].fields["position"].floats(), position, atol=1e-4)
+
+
+def test_no_path_view_for_a_clip_that_stays(tmp_path):
+    text, scene = _compiled(tmp_path, script="nod(h).")
+    descriptions = [v.fields["description"].items[0] for v in scene.nodes() if v.type == "Viewpoint"]
+    assert descriptions[0] == "Front_view" and "Path_view" not in descriptions
