@@ -208,7 +208,9 @@ def test_entry_page_has_player_controls_source_and_figures(built):
     speed = doc.get_element_by_id("speed")
     assert (speed.get("min"), speed.get("max")) == ("0.25", "2")
     views = [b.get("data-viewpoint") for b in doc.find_class("viewpoint")]
-    assert len(views) == 5 and all(f"<Viewpoint DEF='{v}'" in text for v in views)
+    # the avatar's five, and first the world-fixed view of the walk's whole path (emit/world.py)
+    assert len(views) == 6 and views[0] == "step2vrml_Path_view"
+    assert all(f"<Viewpoint DEF='{v}'" in text for v in views)
     assert [a.text for a in doc.get_element_by_id("avatars").iter("a")] == ["second"]
     assert len(doc.find_class("highlight")) == 1 and doc.find_class("linenos")
     assert {a.get("href").rsplit(".", 1)[1] for a in doc.iter("a") if a.get("download") is not None} \

@@ -5,8 +5,8 @@
     python tools/gait_contact_sheet.py gallery/body/run.step gallery/body/run-contact-sheet.png --frames 12
 
 The script is compiled onto the avatar (VRML97, started on click so nothing
-plays by itself); for each moment every interpolator of the clip is set to
-that fraction, and the camera looks from the humanoid's left at where the
+plays by itself); for each moment, evenly spaced while the body moves, every
+interpolator of the clip is set to that fraction, and the camera looks from the humanoid's left at where the
 body is then (the floor's grid shows the ground passing); the last picture
 is the whole path through the world-fixed Path_view at the clip's middle.
 The stills are laid out with Pillow, each labelled with its time.
@@ -15,6 +15,7 @@ The stills are laid out with Pillow, each labelled with its time.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 import subprocess
@@ -34,36 +35,44 @@ _SET = """([names, f]) => {
 }"""
 
 
-def compile_clip(script: Path, avatar: str, out: Path) -> tuple[str, float]:
-    """The compiled .wrl's text and the clip's length in seconds."""
+def compile_clip(script: Path, avatar: str, out: Path, strip: bool) -> tuple[str, float, float]:
+    """The compiled .wrl's text, the clip's length and when the body stops moving, in seconds."""
     run = [sys.executable, "-m", "step2vrml", str(script), avatar, "--start", "click", "--no-loop"]
+    run += ["--strip-animation"] if strip else []
     subprocess.run(run + ["-o", str(out)], check=True)
     json_out = out.with_suffix(".json")
     subprocess.run(run + ["-o", str(json_out), "--format", "json"], check=True)
-    duration = float(re.search(r'"duration": ([0-9.]+)', json_out.read_text()).group(1))
-    return out.read_text(encoding="utf-8"), duration
+    clip = json.loads(json_out.read_text(encoding="utf-8"))
+    moving = clip.get("translation") or {"times": [0.0], "positions": [[0.0, 0.0, 0.0]]}
+    times, places = moving["times"], moving["positions"]
+    stops = next((times[i] for i in range(len(times) - 1, 0, -1) if places[i - 1] != places[-1]), 0.0)
+    return out.read_text(encoding="utf-8"), float(clip["duration"]), float(stops)
 
 
-def shoot(script: Path, avatar: str, frames: int, size: int) -> list[tuple[str, bytes]]:
+def shoot(script: Path, avatar: str, frames: int, size: int, strip: bool = False) -> list[tuple[str, bytes]]:
     stills = []
     with tempfile.TemporaryDirectory() as tmp, x_ite_stage(size, size) as stage:
         wrl = Path(tmp) / "clip.wrl"
-        text, duration = compile_clip(script, avatar, wrl)
+        text, duration, stops = compile_clip(script, avatar, wrl, strip)
+        span = stops if stops > 0 else duration  # the moments the body moves (a pose_reset after is idle)
         names = _INTERPOLATOR.findall(text)
         body = re.search(r"DEF (\S+) Humanoid \{", text).group(1)
         page = stage.x_ite_page(stage.add(wrl))
         for k in range(frames):
-            f = k / (frames - 1)
+            f = k / (frames - 1) * span / duration
             page.page.evaluate(_SET, [names, f])
             page.frames(3)
             x, y, z = page.field(body, "translation")
             page.look((x + 2.4, 0.95, z + 0.6), (0.0, 1.0, 0.0, math.atan2(2.4, 0.6)))
             stills.append((f"{f * duration:.2f} s", page.screenshot()))
-        page.page.evaluate(_SET, [names, 0.5])
+        middle = 0.5 * span / duration
+        page.page.evaluate(_SET, [names, middle])
         page.bind("step2vrml_Path_view")
-        stills.append((f"{0.5 * duration:.2f} s, Path_view", page.screenshot()))
-        if stage.errors:
-            raise SystemExit(f"browser errors: {stage.errors}")
+        stills.append((f"{middle * duration:.2f} s, Path_view", page.screenshot()))
+        # a texture the avatar names and does not ship (nancy's logo) is a 404, not a broken scene
+        errors = [e for e in stage.errors if not (e.startswith("http 404") or "Failed to load resource" in e)]
+        if errors:
+            raise SystemExit(f"browser errors: {errors}")
     return stills
 
 
@@ -91,13 +100,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--avatar", default="default")
     parser.add_argument("--frames", type=int, default=11, help="moments from start to end (default 11)")
     parser.add_argument("--size", type=int, default=360, help="pixels per still in the browser")
+    parser.add_argument("--strip", action="store_true", help="compile with --strip-animation (the avatar's own "
+                        "Scripts and TimeSensors out: nancy's load a file we do not have)")
     parser.add_argument("--thumb", type=int, default=220, help="pixels per still on the sheet")
     args = parser.parse_args(argv)
     problem = missing_requirements()
     if problem:
         print(f"gait_contact_sheet: {problem}", file=sys.stderr)
         return 2
-    sheet(shoot(args.script, args.avatar, max(2, args.frames), args.size), args.out, 4, args.thumb)
+    sheet(shoot(args.script, args.avatar, max(2, args.frames), args.size, args.strip), args.out, 4, args.thumb)
     print(f"wrote {args.out}")
     return 0
 

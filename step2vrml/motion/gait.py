@@ -43,6 +43,7 @@ ROTATION_TOL_DEG = 0.4  # key reduction: a little finer than the timeline's, the
 POSITION_TOL_M = 0.0005
 X = np.array([1.0, 0.0, 0.0])
 MAX_STEPS = 10_000
+SMOOTH_STEPS = 0.1  # the body's height is smoothed over +- twice this many step times
 SWING_SLACK = 0.15  # how much a swinging leg may lack of reaching its ankle target, times the leg length
 
 
@@ -148,7 +149,7 @@ def legs(humanoid: Humanoid, what: str = "the gait") -> dict[str, Leg]:
         else:
             heel_z = float(a[2]) - 0.07 * leg_len
             tip_z = heel_z + 0.28 * leg_len
-        heel_z += 0.1 * (tip_z - heel_z)  # the rounded heel lands a little in front of its back
+        heel_z += 0.04 * (tip_z - heel_z)  # the rounded heel lands a little in front of its back
         toe_c = np.asarray(toe.center, float) if toe is not None else None
         ball_z = float(toe_c[2]) if toe_c is not None else tip_z
         out[side] = Leg(hip.name, knee.name, ankle.name, toe.name if toe else None,
@@ -301,28 +302,34 @@ class _Solver:
         ks, ds = self.table[side]
         return float(np.interp(d, ds[::-1], ks[::-1]))
 
-    def sample(self, t: float) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    def place(self, t: float) -> tuple:
+        """The first pass at time t: pelvis rotation, feet, hips, body offset with its highest allowed height."""
         s, T = self.style, self.T
         env = _envelope(t, self.first, self.last, self.end)
         phase = math.pi * (t - self.first) / T
-        rots: dict[str, np.ndarray] = {}
         pelvis = quat.identity()
         if self.sac is not None:
             yaw, roll = 0.5 * s.yaw * env * math.cos(phase), -0.5 * s.list_ * env * math.sin(phase)
             pelvis = _mul(np.array([math.cos(yaw), 0.0, math.sin(yaw), 0.0]),
-                              np.array([math.cos(roll), 0.0, 0.0, math.sin(roll)]))
-            rots[self.sac.name] = pelvis
+                          np.array([math.cos(roll), 0.0, 0.0, math.sin(roll)]))
         sac_c = np.asarray(self.sac.center, float) if self.sac is not None else np.zeros(3)
         feet = {side: foot_pose(leg, self.plants[side], t, T, s, self.leg_len) for side, leg in self.legs.items()}
         hips = {side: sac_c + quat.rotate(pelvis, leg.hip_c - sac_c) for side, leg in self.legs.items()}
         offset = np.array([-s.sway * self.hip_width * env * math.sin(phase), 0.0,
                            _advance(t, self.n, self.step, T, self.first, self.end, s)])
         offset[1] = self._height(t, feet, hips, offset, env)
+        return env, phase, pelvis, feet, hips, offset
+
+    def solve(self, placed: tuple, height: float) -> dict[str, np.ndarray]:
+        """The second pass: the joint rotations for a placement with the body at `height`."""
+        env, phase, pelvis, feet, hips, offset = placed
+        offset = np.array([offset[0], height, offset[2]])
+        rots: dict[str, np.ndarray] = {self.sac.name: pelvis} if self.sac is not None else {}
         for side, leg in self.legs.items():
             ankle, pitch, toe, _ = feet[side]
             rots.update(self._leg(side, leg, hips[side], ankle - offset, pitch, toe, pelvis))
         rots.update(self._arms(env, phase))
-        return rots, offset
+        return rots
 
     def _height(self, t, feet, hips, offset, env) -> float:
         s = self.style
@@ -392,11 +399,32 @@ def synthesize(humanoid: Humanoid, kind: str, step: float, n: int, step_time: fl
     solver = _Solver(humanoid, style, n, step, step_time, style.elbow if elbow is None else elbow)
     count = max(2, int(math.ceil(solver.end * SAMPLE_RATE)) + 1)
     times = np.linspace(0.0, solver.end, count)
-    samples = [solver.sample(float(t)) for t in times]
-    names = list(samples[0][0])
-    rotations = {name: quat.same_hemisphere(np.array([r[name] for r, _ in samples])) for name in names}
-    offsets = np.array([o for _, o in samples])
+    placed = [solver.place(float(t)) for t in times]
+    heights = smooth_below(np.array([p[5][1] for p in placed]), max(1, round(SMOOTH_STEPS * step_time * SAMPLE_RATE)))
+    samples = [solver.solve(p, y) for p, y in zip(placed, heights)]
+    rotations = {name: quat.same_hemisphere(np.array([r[name] for r in samples])) for name in samples[0]}
+    offsets = np.array([[p[5][0], y, p[5][2]] for p, y in zip(placed, heights)])
     return Gait(times, rotations, offsets, solver.end)
+
+
+def smooth_below(y: np.ndarray, w: int) -> np.ndarray:
+    """A smooth curve never above y: the moving minimum over +-2w samples, then two moving averages over +-w.
+
+    The averages reach at most 2w samples away, and every value they take
+    near i is a minimum over a window holding i, so the result is <= y[i]:
+    the legs still reach, and the body's rises and falls are spread out
+    instead of jumping where a foot lifts.
+    """
+    def padded(v: np.ndarray, k: int) -> np.ndarray:
+        return np.concatenate([np.full(k, v[0]), v, np.full(k, v[-1])])
+
+    n = len(y)
+    pad = padded(y, 2 * w)
+    low = np.array([pad[i:i + 4 * w + 1].min() for i in range(n)])
+    kernel = np.ones(2 * w + 1) / (2 * w + 1)
+    for _ in range(2):
+        low = np.convolve(padded(low, w), kernel, mode="valid")
+    return np.minimum(low, y)
 
 
 def _thin(times: np.ndarray, values: np.ndarray, tol: float, rotation: bool) -> np.ndarray:
