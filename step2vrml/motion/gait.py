@@ -43,7 +43,6 @@ ROTATION_TOL_DEG = 0.4  # key reduction: a little finer than the timeline's, the
 POSITION_TOL_M = 0.0005
 X = np.array([1.0, 0.0, 0.0])
 MAX_STEPS = 10_000
-SMOOTH_STEPS = 0.1  # the body's height is smoothed over +- twice this many step times
 SWING_SLACK = 0.15  # how much a swinging leg may lack of reaching its ankle target, times the leg length
 
 
@@ -67,16 +66,17 @@ class Style:
     arm: float  # shoulder swing amplitude
     elbow: float  # elbow flexion at rest of the swing (forward, positive)
     elbow_swing: float  # extra flexion as the arm swings forward
+    smooth: float  # the body's height is smoothed over +- twice this many step times
 
 
 WALK = Style(stance=1.2, rise=0.3, roll=0.15, heel_strike=math.radians(12), toe_off=math.radians(40),
              clearance=0.07, behind=0.5, knee=math.radians(1), compression=0.0, yaw=math.radians(7),
              list_=math.radians(3), sway=0.12, lean=math.radians(2), arm=math.radians(24),
-             elbow=math.radians(15), elbow_swing=math.radians(12))
+             elbow=math.radians(15), elbow_swing=math.radians(12), smooth=0.1)
 RUN = Style(stance=0.7, rise=0.2, roll=0.08, heel_strike=math.radians(6), toe_off=math.radians(30),
-            clearance=0.22, behind=0.3, knee=math.radians(12), compression=0.05, yaw=math.radians(7),
+            clearance=0.22, behind=0.3, knee=math.radians(8), compression=0.03, yaw=math.radians(7),
             list_=math.radians(2), sway=0.06, lean=math.radians(8), arm=math.radians(30),
-            elbow=math.radians(90), elbow_swing=math.radians(10))
+            elbow=math.radians(90), elbow_swing=math.radians(10), smooth=0.04)
 STYLES = {"walk": WALK, "run": RUN}
 
 
@@ -339,7 +339,7 @@ class _Solver:
                 for p in self.plants[side]:
                     if p.land < t < p.lift and math.isfinite(p.land) and math.isfinite(p.lift):
                         cap -= s.compression * self.leg_len * math.sin(math.pi * (t - p.land) / (p.lift - p.land))
-            cap -= 0.5 * s.compression * self.leg_len * env
+            cap -= 0.3 * s.compression * self.leg_len * env
         best = cap
         for side, leg in self.legs.items():
             ankle, _, _, planted = feet[side]
@@ -400,7 +400,7 @@ def synthesize(humanoid: Humanoid, kind: str, step: float, n: int, step_time: fl
     count = max(2, int(math.ceil(solver.end * SAMPLE_RATE)) + 1)
     times = np.linspace(0.0, solver.end, count)
     placed = [solver.place(float(t)) for t in times]
-    heights = smooth_below(np.array([p[5][1] for p in placed]), max(1, round(SMOOTH_STEPS * step_time * SAMPLE_RATE)))
+    heights = smooth_below(np.array([p[5][1] for p in placed]), max(1, round(style.smooth * step_time * SAMPLE_RATE)))
     samples = [solver.solve(p, y) for p, y in zip(placed, heights)]
     rotations = {name: quat.same_hemisphere(np.array([r[name] for r in samples])) for name in samples[0]}
     offsets = np.array([[p[5][0], y, p[5][2]] for p, y in zip(placed, heights)])
