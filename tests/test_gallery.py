@@ -234,7 +234,7 @@ def test_plot_is_svg_with_one_line_per_driven_joint(built):
     titles = sorted(line.findtext("{http://www.w3.org/2000/svg}title") for line in lines)
     # the solved walk drives more than plots.MAX_LINES joints: the ten that move most, the legs' among them
     assert len(titles) == 10 == len(set(titles))
-    assert {"l_hip", "r_hip", "l_knee", "r_knee", "l_shoulder", "r_shoulder"} <= set(titles)
+    assert {"l_hip", "r_hip", "l_knee", "r_knee", "l_elbow", "r_elbow"} <= set(titles)
 
 
 def test_rebuild_without_changes_rewrites_nothing(built, tmp_path):
