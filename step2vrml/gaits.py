@@ -34,7 +34,7 @@ MAX_STEP_LEGS = {"walk": 1.2, "run": 2.0}  # the longest step, times the leg len
 
 
 def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
-    h, length_term, steps_term, dur_term = args[:4]
+    _, length_term, steps_term, dur_term = args[:4]
     name = actions.label(Struct(f"gait_{kind}", args))
     length = actions.number(ev, length_term, b, span, "the step length")
     steps = actions.count(ev, steps_term, b, span, "the step count")
@@ -58,8 +58,8 @@ def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
         raise fail(f"the step length {length:g} m is out of range for this avatar: {kind} steps are "
                    f"more than 0 and at most {longest:.2f} m ({MAX_STEP_LEGS[kind]:g} times the leg length)",
                    b.deref(length_term).span or span)
+    end = ev.check_end(t + gait.duration(kind, steps, step_s), span)  # before the work, which grows with it
     solved = gait.synthesize(ev.humanoid, kind, length, steps, step_s, elbow)
-    end = ev.check_end(t + solved.duration, span)
     joints, (body_times, offsets) = gait.reduced(solved)
     for joint_name, (times, rots) in joints.items():
         ch = actions.joint_channel(ev, ev.humanoid.joints[joint_name])

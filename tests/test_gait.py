@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from animkit import state_at
+
 from step2vrml.avatar.extent import foot_joints, segment_points, sole_height
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.evaluate import evaluate
@@ -117,7 +117,7 @@ def planted_slides(ankle: np.ndarray, tilt: np.ndarray, rest_y: float) -> list[f
 @pytest.mark.parametrize("avatar", AVATARS)
 def test_walk_plants_the_stance_foot_and_advances(avatar, library):
     h, anim = run_script("walk_forward(h, 0.7, 4).", avatar, library)
-    ts, ankles, tilt, _, body = frames(h, anim)
+    _, ankles, tilt, _, body = frames(h, anim)
     rest = {s: float(h.joint(f"{s}_ankle").center[1]) for s in "lr"}
     lower = np.minimum(ankles["l"][:, 1] - rest["l"], ankles["r"][:, 1] - rest["r"])
     assert np.max(np.abs(lower)) < 0.03, f"lower ankle off its rest height by {np.max(np.abs(lower)):.3f} m"
@@ -137,7 +137,7 @@ def test_walk_plants_the_stance_foot_and_advances(avatar, library):
 @pytest.mark.parametrize("avatar", AVATARS)
 def test_run_has_flight_and_never_goes_through_the_floor(avatar, library):
     h, anim = run_script("run(h, 0.9, 4).", avatar, library)
-    ts, _, _, skin, body = frames(h, anim)
+    _, _, _, skin, body = frames(h, anim)
     both_off = (skin["l"] > 0.01) & (skin["r"] > 0.01)
     assert both_off.sum() >= 4, "no flight phase"
     lowest = min(np.nanmin(skin["l"]), np.nanmin(skin["r"]))
@@ -147,13 +147,13 @@ def test_run_has_flight_and_never_goes_through_the_floor(avatar, library):
 
 
 def test_walk_follows_a_turned_body(library):
-    h, anim = run_script("turn_body(h, left, time(0.5, second)), walk_forward(h, 0.5, 2).", "default", library)
+    _, anim = run_script("turn_body(h, left, time(0.5, second)), walk_forward(h, 0.5, 2).", "default", library)
     trans = anim.translation.positions
     assert abs(trans[-1][0] - trans[0][0] - 1.0) < 0.02 and abs(trans[-1][2] - trans[0][2]) < 0.02
 
 
 def test_run_to_reaches_the_object(library):
-    h, anim = run_script("object(ball, position(1.2, 0.1, 2.0)).\nrun_to(h, ball, 3).", "default", library)
+    _, anim = run_script("object(ball, position(1.2, 0.1, 2.0)).\nrun_to(h, ball, 3).", "default", library)
     end = anim.translation.positions[-1]
     assert np.hypot(end[0] - 1.2, end[2] - 2.0) < 0.03
 
@@ -221,13 +221,20 @@ def test_viewpoints_stay_in_the_world_while_the_body_walks(tmp_path, suffix):
     humanoid = next(n for n in scene.nodes() if n.type in ("Humanoid", "HAnimHumanoid"))
     assert not _under(humanoid, "Viewpoint")  # nothing inside the node the walk moves
     views = {v.fields["description"].items[0]: v for v in scene.nodes() if v.type == "Viewpoint"}
-    assert list(views)[0] == "Path_view"  # bound at load: the whole walk in view
+    assert next(iter(views)) == "Path_view"  # bound at load: the whole walk in view
     rest = {v.description: v.position for v in humanoid_of("default").viewpoints}
     for name, position in rest.items():
         assert np.allclose(views[name].fields["position"].floats(), position, atol=1e-4)
 
 
 def test_no_path_view_for_a_clip_that_stays(tmp_path):
-    text, scene = _compiled(tmp_path, script="nod(h).")
+    _, scene = _compiled(tmp_path, script="nod(h).")
     descriptions = [v.fields["description"].items[0] for v in scene.nodes() if v.type == "Viewpoint"]
     assert descriptions[0] == "Front_view" and "Path_view" not in descriptions
+
+
+def test_a_gait_longer_than_the_limit_fails_before_it_is_solved(library):
+    from step2vrml.diagnostics import StepError
+
+    with pytest.raises(StepError, match="would last more than"):
+        run_script("gait_walk(h, 0.7, 9000, time(1, second)).", "default", library)

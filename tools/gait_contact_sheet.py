@@ -62,7 +62,7 @@ def shoot(script: Path, avatar: str, frames: int, size: int, strip: bool = False
             f = k / (frames - 1) * span / duration
             page.page.evaluate(_SET, [names, f])
             page.frames(3)
-            x, y, z = page.field(body, "translation")
+            x, _, z = page.field(body, "translation")
             page.look((x + 2.4, 0.95, z + 0.6), (0.0, 1.0, 0.0, math.atan2(2.4, 0.6)))
             stills.append((f"{f * duration:.2f} s", page.screenshot()))
         middle = 0.5 * span / duration

@@ -28,6 +28,7 @@ forward arm swing negative.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -98,9 +99,9 @@ class Leg:
 
     def reach(self, knee: float) -> float:
         """Hip-to-ankle distance with the knee flexed by `knee` radians from rest."""
-        return float(np.linalg.norm(self._leg_vector(knee)))
+        return float(np.linalg.norm(self.leg_vector(knee)))
 
-    def _leg_vector(self, knee: float) -> np.ndarray:
+    def leg_vector(self, knee: float) -> np.ndarray:
         shank = _turn_x(self.ankle_c - self.knee_c, knee)
         return (self.knee_c - self.hip_c) + shank
 
@@ -272,7 +273,7 @@ def _advance(t: float, n: int, step: float, T: float, first: float, end: float, 
 
 
 def _envelope(t: float, first: float, last: float, end: float) -> float:
-    return ease(t / first) * ease((end - t) / (end - last + 0.3 * (end - last)))
+    return ease(t / first) * ease((end - t) / (1.3 * (end - last)))
 
 
 class _Solver:
@@ -282,7 +283,7 @@ class _Solver:
         self.h, self.style, self.n, self.step, self.T = humanoid, style, n, step, T
         self.legs = legs(humanoid)
         self.plants, self.first, self.last = plants(n, step, T, style)
-        self.end = self.last + 0.5 * T
+        self.end = self.last + 0.5 * T  # = duration(...)
         self.leg_len = float(np.mean([lg.hip_c[1] - lg.heel[1] for lg in self.legs.values()]))
         self.elbow = elbow
         self.sac = humanoid.joint("sacroiliac")
@@ -341,7 +342,7 @@ class _Solver:
                         cap -= s.compression * self.leg_len * math.sin(math.pi * (t - p.land) / (p.lift - p.land))
             cap -= 0.3 * s.compression * self.leg_len * env
         best = cap
-        for side, leg in self.legs.items():
+        for side in self.legs:
             ankle, _, _, planted = feet[side]
             reach = self.reach[side]
             if not planted:  # a swinging leg constrains the height only near its lift and landing
@@ -353,7 +354,7 @@ class _Solver:
 
     def _swing_u(self, side: str, t: float) -> float:
         ps = self.plants[side]
-        for a, b in zip(ps, ps[1:]):
+        for a, b in itertools.pairwise(ps):
             if a.lift < t < b.land:
                 return (t - a.lift) / (b.land - a.lift)
         return 0.0
@@ -361,7 +362,7 @@ class _Solver:
     def _leg(self, side, leg: Leg, hip, ankle, pitch, toe, pelvis) -> dict[str, np.ndarray]:
         w = ankle - hip
         knee = self.knee_for(side, float(np.linalg.norm(w)))
-        thigh = quat.between(leg._leg_vector(knee), w)
+        thigh = quat.between(leg.leg_vector(knee), w)
         shank = _mul(thigh, _rx(knee))
         out = {leg.hip: _mul(quat.conj(pelvis), thigh), leg.knee: _rx(knee),
                leg.ankle: _mul(quat.conj(shank), _rx(pitch))}
@@ -385,6 +386,13 @@ class _Solver:
         if spine is not None:
             out[spine.name] = _rx(s.lean * env)
         return out
+
+
+def duration(kind: str, n: int, step_time: float) -> float:
+    """Seconds the gait of n steps takes: the first step's weight shift and swing, n steps, the settling."""
+    style = STYLES[kind]
+    _, _, last = plants(n, 1.0, step_time, style)
+    return last + 0.5 * step_time
 
 
 def synthesize(humanoid: Humanoid, kind: str, step: float, n: int, step_time: float,
