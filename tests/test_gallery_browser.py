@@ -99,11 +99,12 @@ def test_index_lists_every_entry_and_every_link_resolves(site, browser):
 @pytest.mark.parametrize("rel", PAGES)
 def test_entry_page_plays_without_errors(browser, rel):
     page = open_page(browser, rel)
-    joint = page.eval_on_selector("#step2vrml-player", "e => e.dataset.joints.split(' ')[0]")
-    first = page.evaluate(_JS_ROTATION, joint)
+    # every driven joint: a walk's planted ankle, say, holds still for a while and that is right
+    joints = page.eval_on_selector("#step2vrml-player", "e => e.dataset.joints.split(' ')")
+    first = [page.evaluate(_JS_ROTATION, joint) for joint in joints]
     page.wait_for_timeout(500)
-    second = page.evaluate(_JS_ROTATION, joint)
-    assert first != second, f"{joint} did not move in 0.5 s"
+    second = [page.evaluate(_JS_ROTATION, joint) for joint in joints]
+    assert first != second, f"none of {joints} moved in 0.5 s"
     page.close()
     assert not browser.errors, page_errors_json(browser.errors)
 
