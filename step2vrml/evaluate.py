@@ -57,7 +57,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from . import actions, agents
+from . import actions, agents, gaits
 from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
@@ -102,7 +102,7 @@ class Evaluator:
         self.engine = Engine(combined.clauses, limits=limits)
         self.world = World(self, combined.clauses, combined.actions, objects or {})
         self.world.register(self.engine)
-        self.handlers = {**actions.PRIMITIVES, **OPERATORS}
+        self.handlers = {**actions.PRIMITIVES, **gaits.PRIMITIVES, **OPERATORS}
         self.user_call: Span | None = None  # the innermost script call written outside the stdlib
 
     def select(self, agent: agents.Agent) -> None:

@@ -208,7 +208,9 @@ def test_entry_page_has_player_controls_source_and_figures(built):
     speed = doc.get_element_by_id("speed")
     assert (speed.get("min"), speed.get("max")) == ("0.25", "2")
     views = [b.get("data-viewpoint") for b in doc.find_class("viewpoint")]
-    assert len(views) == 5 and all(f"<Viewpoint DEF='{v}'" in text for v in views)
+    # the avatar's five, and first the world-fixed view of the walk's whole path (emit/world.py)
+    assert len(views) == 6 and views[0] == "step2vrml_Path_view"
+    assert all(f"<Viewpoint DEF='{v}'" in text for v in views)
     assert [a.text for a in doc.get_element_by_id("avatars").iter("a")] == ["second"]
     assert len(doc.find_class("highlight")) == 1 and doc.find_class("linenos")
     assert {a.get("href").rsplit(".", 1)[1] for a in doc.iter("a") if a.get("download") is not None} \
@@ -232,7 +234,9 @@ def test_plot_is_svg_with_one_line_per_driven_joint(built):
     svg = etree.parse(str(site / "entries" / "walk" / "angles-default.svg")).getroot()
     lines = svg.findall("{http://www.w3.org/2000/svg}polyline")
     titles = sorted(line.findtext("{http://www.w3.org/2000/svg}title") for line in lines)
-    assert titles == ["l_hip", "l_shoulder", "r_hip", "r_shoulder"]
+    # the solved walk drives more than plots.MAX_LINES joints: the ten that move most, the legs' among them
+    assert len(titles) == 10 == len(set(titles))
+    assert {"l_hip", "r_hip", "l_knee", "r_knee", "l_elbow", "r_elbow"} <= set(titles)
 
 
 def test_rebuild_without_changes_rewrites_nothing(built, tmp_path):

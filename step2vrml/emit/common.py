@@ -50,6 +50,7 @@ class EmitOptions:
     caption_size: float | None = None  # caption text height in metres; None: 4.5 % of the avatar's height
     fps: float = 30.0  # frame formats (BVH): frames per second sampled from the tracks
     info: tuple[str, ...] = ()  # metadata lines (a signed text's certainty and sources): WorldInfo info, JSON "info"
+    floor: bool = True  # a floor under the feet (emit/world.py); False: --no-floor
 
 
 def number(value: float, decimals: int) -> int | float:
