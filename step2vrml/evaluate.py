@@ -102,6 +102,7 @@ class Evaluator:
         self.world.register(self.engine)
         self.handlers = {**actions.PRIMITIVES, **OPERATORS}
         self.direction_cache: dict[tuple, np.ndarray] = {}  # (joint, direction, current rotation) -> target
+        self.iterations = 0  # repeat/until iterations so far, all loops together (Limits.max_iterations)
 
     # ------------------------------------------------------------ reporting
 
@@ -140,6 +141,7 @@ class Evaluator:
         """Run one action starting at t; its end time, or None when it fails."""
         term = b.deref(term)
         span = term.span or where
+        self.engine.tick(span, "an action")  # every action is a step, a zero-length one too
         if depth > self.limits.max_depth:
             raise fail(f"actions nested deeper than {self.limits.max_depth} levels (a script that never stops "
                        f"calling itself?)", span, hint="the limit is Limits.max_depth")
@@ -242,7 +244,6 @@ class Evaluator:
     def _run_group(self, group: TopLevel, t: float) -> float:
         head = self.fresh_copy(Struct("$group", tuple(group.items)), Bindings(), group.span)
         b = Bindings()
-        self.engine.reset_steps()
         for item, original in zip(head.args, group.items):
             self.failure = None
             end = self.eval(item, t, b, 0, original.span or group.span)
@@ -331,6 +332,7 @@ def _repeat(ev: Evaluator, args, span, t, b, depth):
     if n > ev.limits.max_iterations:
         raise fail(f"repeat count {n} is more than the limit of {ev.limits.max_iterations} iterations", span)
     for _ in range(n):
+        _count_iteration(ev, span)
         out = ev.eval(ev.fresh_copy(args[0], b, span), t, b, depth + 1, span)
         if out is None:
             return None
@@ -338,8 +340,16 @@ def _repeat(ev: Evaluator, args, span, t, b, depth):
     return t
 
 
+def _count_iteration(ev: Evaluator, span) -> None:
+    ev.iterations += 1
+    if ev.iterations > ev.limits.max_iterations:
+        raise fail(f"more than {ev.limits.max_iterations} repeat/until iterations in all (loops inside loops "
+                   f"multiply)", span, hint="the limit is Limits.max_iterations")
+
+
 def _until(ev: Evaluator, args, span, t, b, depth):
     for _ in range(ev.limits.max_iterations):
+        _count_iteration(ev, span)
         action, goal = ev.fresh_copy(Struct("$until", args), b, span).args
         ev.world.now = t
         if not ev.engine.first(goal, b):

@@ -304,12 +304,15 @@ def test_steps_count_inferences_and_reset() -> None:
     assert engine.steps == 0
 
 
-def test_the_step_limit_is_per_top_level_solve() -> None:
+def test_the_step_limit_is_one_budget_until_reset() -> None:
     engine = engine_for("p(N) :- between(1, N, _), fail.\np(_).\n", Limits(max_steps=1000))
-    for _ in range(5):  # each solve gets its own budget
-        assert engine.first(parse_term("p(400)"), Bindings())
-    error = step_error(lambda: engine.first(parse_term("p(5000)"), Bindings()))
+    assert engine.first(parse_term("p(400)"), Bindings())
+    assert engine.first(parse_term("p(400)"), Bindings())  # 2 x ~400 steps: within the one budget
+    error = step_error(lambda: engine.first(parse_term("p(400)"), Bindings()))
     assert error.diagnostics[0].message == "more than 1000 inference steps, at 'between/3': an endless loop?"
+    assert "--max-steps" in error.diagnostics[0].hint
+    engine.reset_steps()  # a new evaluation: a new budget
+    assert engine.first(parse_term("p(400)"), Bindings())
 
 
 # ---------------------------------------------------------------- the solve / first contract

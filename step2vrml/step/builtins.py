@@ -40,9 +40,10 @@ def builtin(name: str, arity: int):
     return register
 
 
-# Lists, compounds and texts a builtin builds from a number are capped, so a
-# slip like numlist(1, 10 ** 12, L) is a StepError rather than a hung compiler.
-MAX_BUILT_SIZE = 1_000_000
+# Every atom, string, list and compound a builtin builds is counted against the
+# engine's Limits (max_term_size for one term, max_built in all), so a slip like
+# numlist(1, 10 ** 12, L) or atom_concat doubling in a loop is a StepError
+# rather than a hung compiler or gigabytes of memory.
 
 # ---------------------------------------------------------------- term helpers
 
@@ -83,10 +84,18 @@ def need_text(name, args, n, b, span) -> str:
     return text
 
 
-def check_size(size: int, name: str, args, span) -> None:
-    if size > MAX_BUILT_SIZE:
-        goal = describe(goal_of(name, args, span))
-        raise fail(f"'{goal}' would build {size} elements (at most {MAX_BUILT_SIZE})", span)
+def check_size(engine, size: int, name: str, args, span) -> None:
+    """Count a term of `size` characters or items that `name` is about to build (Engine.check_built)."""
+    if size > 256 or engine.built + size > engine.limits.max_built:  # small terms: just count them
+        engine.check_built(size, f"'{describe(goal_of(name, args, span))}'", span)
+    else:
+        engine.built += size
+
+
+def built_text(engine, text: str, name: str, args, span) -> str:
+    """`text`, once counted as a term the builtin `name` builds."""
+    check_size(engine, len(text), name, args, span)
+    return text
 
 
 def need_int(name, args, n, b, span, unbound_ok: bool = False) -> int | None:
@@ -230,7 +239,7 @@ def _functor(engine, args, b, span) -> Result:
         raise unbound_error("functor", args, 2, span)
     if arity < 0:
         raise type_error("functor", args, 3, "a non-negative integer", span, args[2])
-    check_size(arity, "functor", args, span)
+    check_size(engine, arity, "functor", args, span)
     if arity == 0:
         return b.unify(term, name)
     if type(name) is not Atom:
@@ -261,6 +270,7 @@ def _enumerate_args(args, term: Struct, b) -> Iterator[None]:
 def _univ(engine, args, b, span) -> Result:
     term = b.deref(args[0])
     if type(term) is Struct:
+        check_size(engine, len(term.args) + 1, "=..", args, span)
         return b.unify(args[1], make_list([Atom(term.functor), *term.args]))
     if type(term) is not Var:
         return b.unify(args[1], make_list([term]))
@@ -356,11 +366,13 @@ def _text_builtin(
             text = _text(first)
             if text is None:
                 raise type_error(name, args, 1, "an atom", span, first)
+            check_size(engine, len(text), name, args, span)
             return b.unify(args[1], make_list(to_items(text)))
         items = [b.deref(i) for i in proper_list(name, args, 2, b, span)]
         text = from_items(items)
         if text is None:
             raise type_error(name, args, 2, "a list of characters or codes", span, args[1])
+        check_size(engine, len(text), name, args, span)
         value = make(text)
         if value is None:
             raise fail(f"'{text}' is not a number in '{describe(goal_of(name, args, span))}'", span)
@@ -417,14 +429,16 @@ def _atom_concat(engine, args, b, span) -> Result:
     x, y = b.deref(args[0]), b.deref(args[1])
     if type(x) is not Var and type(y) is not Var:
         left, right = need_text("atom_concat", args, 1, b, span), need_text("atom_concat", args, 2, b, span)
+        check_size(engine, len(left) + len(right), "atom_concat", args, span)
         return b.unify(args[2], Atom(left + right))
     whole = need_text("atom_concat", args, 3, b, span)
-    return _splits(args, whole, b)
+    return _splits(engine, args, whole, b, span)
 
 
-def _splits(args, whole: str, b) -> Iterator[None]:
+def _splits(engine, args, whole: str, b, span) -> Iterator[None]:
     mark = b.mark()
     for i in range(len(whole) + 1):
+        check_size(engine, len(whole), "atom_concat", args, span)
         if b.unify(args[0], Atom(whole[:i])) and b.unify(args[1], Atom(whole[i:])):
             yield
         b.undo(mark)
@@ -442,6 +456,8 @@ def _sub_atom(engine, args, b, span) -> Iterator[None]:
         places = ((i, k) for i in range(n + 1) for k in range(n - i + 1))
     mark = b.mark()
     for i, k in places:
+        engine.tick(span, "'sub_atom/5'")  # the places that fail to unify cost steps too
+        check_size(engine, k, "sub_atom", args, span)
         if (
             b.unify(args[1], Number(i)) and b.unify(args[2], Number(k))
             and b.unify(args[3], Number(n - i - k)) and b.unify(args[4], Atom(text[i : i + k]))
@@ -455,8 +471,8 @@ def _text_pair(name: str, make_second: Callable[[str], Term], make_first: Callab
 
     def convert(engine, args, b, span) -> Result:
         if type(b.deref(args[0])) is not Var or make_first is None:
-            return b.unify(args[1], make_second(need_text(name, args, 1, b, span)))
-        value = make_first(need_text(name, args, 2, b, span))
+            return b.unify(args[1], make_second(built_text(engine, need_text(name, args, 1, b, span), name, args, span)))
+        value = make_first(built_text(engine, need_text(name, args, 2, b, span), name, args, span))
         return value is not None and b.unify(args[0], value)
 
     BUILTINS[(name, 2)] = convert
@@ -478,32 +494,36 @@ def _atom_number(engine, args, b, span) -> Result:
         raise unbound_error("atom_number", args, 1, span)
     if type(number) is not Number:
         raise type_error("atom_number", args, 2, "a number", span, number)
-    return b.unify(args[0], Atom(str(number.value)))
+    return b.unify(args[0], Atom(built_text(engine, str(number.value), "atom_number", args, span)))
 
 
 @builtin("atomic_list_concat", 2)
 def _atomic_list_concat(engine, args, b, span) -> Result:
-    return b.unify(args[1], Atom(_join("atomic_list_concat", args, "", b, span)))
+    return b.unify(args[1], Atom(_join(engine, "atomic_list_concat", args, "", b, span)))
 
 
 @builtin("atomic_list_concat", 3)
 def _atomic_list_concat3(engine, args, b, span) -> Result:
     sep = need_text("atomic_list_concat", args, 2, b, span)
     if type(b.deref(args[2])) is Var or partial_list(args[0], b)[1] == NIL:
-        return b.unify(args[2], Atom(_join("atomic_list_concat", args, sep, b, span)))
+        return b.unify(args[2], Atom(_join(engine, "atomic_list_concat", args, sep, b, span)))
     if not sep:
         raise type_error("atomic_list_concat", args, 2, "a non-empty separator", span, args[1])
-    whole = need_text("atomic_list_concat", args, 3, b, span)
-    return b.unify(args[0], make_list(Atom(part) for part in whole.split(sep)))
+    parts = need_text("atomic_list_concat", args, 3, b, span).split(sep)
+    check_size(engine, len(parts), "atomic_list_concat", args, span)
+    return b.unify(args[0], make_list(Atom(part) for part in parts))
 
 
-def _join(name, args, sep: str, b, span) -> str:
+def _join(engine, name, args, sep: str, b, span) -> str:
     parts = []
+    size = 0
     for item in proper_list(name, args, 1, b, span):
         text = _text(b.deref(item))
         if text is None:
             raise type_error(name, args, 1, "a list of atomic terms", span, item)
         parts.append(text)
+        size += len(text) + len(sep)
+    check_size(engine, size, name, args, span)
     return sep.join(parts)
 
 
@@ -535,7 +555,7 @@ def _format_atom(engine, args, b, span) -> Result:
     text = _DIRECTIVE.sub(expand, fmt)
     if queue:
         raise fail(f"too many arguments for '{fmt}' in '{describe(goal)}'", span)
-    return b.unify(args[2], Atom(text))
+    return b.unify(args[2], Atom(built_text(engine, text, "format_atom", args, span)))
 
 
 def _directive(code: str, digits: str, value: Term, goal: Struct, b) -> str:

@@ -46,17 +46,24 @@ Builtin = Callable[["Engine", tuple[Term, ...], "Bindings", Span | None], Iterat
 MAX_NESTING = 1_000
 _RECURSION_LIMIT = 8_000  # a few Python frames per nested solve, plus the caller's own
 
+STEPS_HINT = "the limit is Limits.max_steps (raise it with --max-steps N)"
+
 _FAIL = object()  # "no continuation": backtrack
 _CP_GOAL, _CP_CLAUSES, _CP_GEN, _CP_FINDALL = range(4)
 
 
 @dataclass(frozen=True)
 class Limits:
-    """Resource bounds; the engine enforces depth and steps, the evaluator the rest."""
+    """Resource bounds, each one evaluation's in all (never per goal or per loop, so nesting
+    cannot multiply them); the engine enforces depth, steps and built sizes, the evaluator the rest."""
 
     max_depth: int = 2_000  # nested goal/script depth (each clause body is one level)
-    max_steps: int = 2_000_000  # inference steps (calls and retries) per top-level solve
+    # inference steps (calls and retries) plus actions run; the real scripts take under
+    # 3,000, and 200,000 stop a runaway in about 2 s (bench/engine_limits.py)
+    max_steps: int = 200_000
     max_iterations: int = 10_000  # repeat/until iterations (evaluator)
+    max_term_size: int = 1_000_000  # characters of one built atom/string, items of one built list
+    max_built: int = 20_000_000  # characters and items built by builtins in all
     max_duration_s: float = 3_600.0  # animation length in seconds (evaluator)
     max_keys: int = 1_000_000  # total keyframes (evaluator)
 
@@ -95,11 +102,12 @@ class Engine:
     ) -> None:
         self.limits = limits
         self.steps = 0
+        self.built = 0  # characters and list items the builtins have built (Limits.max_built)
         self._builtins: dict[tuple[str, int], Callable] = dict(BUILTINS)
         self._fresh = 0
         self._nesting = 0  # solves running right now (suspended ones do not count)
         self._commit = 0  # > 0 while closing solves whose bindings must survive (cut, first())
-        self._step_limit = limits.max_steps
+        self._step_limit = limits.max_steps  # steps since reset_steps(): one budget per evaluation
         self._control = {
             (",", 2): self._conj, (";", 2): self._disj, ("->", 2): self._if_then,
             ("!", 0): self._cut_goal, ("\\+", 1): self._naf, ("not", 1): self._naf,
@@ -179,13 +187,27 @@ class Engine:
         return f"#{self._fresh}"
 
     def reset_steps(self) -> None:
+        """Start a new budget: steps and built sizes count from zero again."""
         self.steps = 0
+        self.built = 0
 
-    def tick(self, span: Span | None) -> None:
-        """Count one inference step for a builtin that loops internally (the step limit applies)."""
+    def tick(self, span: Span | None, what: str | None = None) -> None:
+        """Count one step for a builtin that loops internally or an action run (the step limit applies)."""
         self.steps += 1
-        if self.steps > self._step_limit:
-            raise fail(f"more than {self.limits.max_steps} inference steps: an endless loop?", span)
+        if self.steps > self.limits.max_steps:
+            at = f", at {what}" if what else ""
+            raise fail(f"more than {self.limits.max_steps} inference steps{at}: an endless loop?", span,
+                       hint=STEPS_HINT)
+
+    def check_built(self, size: int, what: str, span: Span | None) -> None:
+        """Count a term a builtin is about to build (`size` characters or list items); past a bound, a StepError."""
+        if size > self.limits.max_term_size:
+            raise fail(f"{what} would build {size} elements (at most {self.limits.max_term_size} in one term)",
+                       span, hint="the limit is Limits.max_term_size")
+        self.built += size
+        if self.built > self.limits.max_built:
+            raise fail(f"{what}: more than {self.limits.max_built} characters and list items built in all "
+                       f"(the limit is Limits.max_built)", span)
 
     @property
     def committing(self) -> bool:
@@ -218,7 +240,6 @@ class Engine:
 
     def _run(self, goal: Term, b: Bindings, depth: int) -> Iterator[None]:
         if self._nesting == 0:
-            self._step_limit = self.steps + self.limits.max_steps
             _ensure_recursion_limit()
         elif self._nesting >= MAX_NESTING:
             raise fail(f"solves nested deeper than {MAX_NESTING} levels in '{describe(goal)}'", goal.span)
@@ -263,6 +284,7 @@ class Engine:
             self._cut(cps, goal.height)
             return nxt
         elif kind is _Collect:
+            self.built += 1  # a runaway findall is stopped by the step limit; this keeps max_built whole
             goal.results.append(b.copy(goal.template, self))
             return _FAIL
         else:
@@ -460,7 +482,7 @@ class Engine:
         return fail(
             f"more than {self.limits.max_steps} inference steps, at '{_indicator(goal)}': an endless loop?",
             goal.span,
-            hint="the limit is Limits.max_steps",
+            hint=STEPS_HINT,
         )
 
     def _unknown(self, goal: Term, key: tuple[str, int]) -> StepError:

@@ -41,6 +41,7 @@ def _memberchk(engine, args, b, span) -> Result:
 def _append(engine, args, b, span) -> Result:
     items, tail = partial_list(args[0], b)
     if tail == NIL:
+        check_size(engine, len(items), "append", args, span)
         return b.unify(args[2], make_list(items, args[1]))
     if type(tail) is not Var:
         return False
@@ -74,7 +75,7 @@ def _length(engine, args, b, span) -> Result:
         return False
     if n is not None:
         extra = n - len(items)
-        check_size(extra, "length", args, span)
+        check_size(engine, extra, "length", args, span)
         return extra >= 0 and b.unify(tail, make_list(engine.fresh_var() for _ in range(extra)))
     return _grow_list(engine, args, items, tail, b, span)
 
@@ -84,6 +85,7 @@ def _grow_list(engine, args, items, tail, b, span) -> Iterator[None]:
     extra = 0
     while True:
         engine.tick(span)
+        check_size(engine, extra, "length", args, span)
         if not b.unify(tail, make_list(engine.fresh_var() for _ in range(extra))):
             break
         if b.unify(args[1], Number(len(items) + extra)):
@@ -122,7 +124,9 @@ BUILTINS[("nth1", 3)] = _nth(1)
 
 @builtin("reverse", 2)
 def _reverse(engine, args, b, span) -> Result:
-    return b.unify(args[1], make_list(reversed(proper_list("reverse", args, 1, b, span))))
+    items = proper_list("reverse", args, 1, b, span)
+    check_size(engine, len(items), "reverse", args, span)
+    return b.unify(args[1], make_list(reversed(items)))
 
 
 @builtin("last", 2)
@@ -131,8 +135,9 @@ def _last(engine, args, b, span) -> Result:
     return bool(items) and b.unify(args[1], items[-1])
 
 
-def _sorted(name, args, b, span, dedupe: bool) -> list[Term]:
+def _sorted(engine, name, args, b, span, dedupe: bool) -> list[Term]:
     items = [b.deref(t) for t in proper_list(name, args, 1, b, span)]
+    check_size(engine, len(items), name, args, span)
     keys = [atomic_order_key(t) for t in items]
     if None not in keys:  # the common case, sorted by plain keys
         pairs = sorted(zip(keys, items), key=lambda pair: pair[0])
@@ -145,8 +150,8 @@ def _sorted(name, args, b, span, dedupe: bool) -> list[Term]:
     return items
 
 
-BUILTINS[("msort", 2)] = lambda e, args, b, span: b.unify(args[1], make_list(_sorted("msort", args, b, span, False)))
-BUILTINS[("sort", 2)] = lambda e, args, b, span: b.unify(args[1], make_list(_sorted("sort", args, b, span, True)))
+BUILTINS[("msort", 2)] = lambda e, args, b, span: b.unify(args[1], make_list(_sorted(e, "msort", args, b, span, False)))
+BUILTINS[("sort", 2)] = lambda e, args, b, span: b.unify(args[1], make_list(_sorted(e, "sort", args, b, span, True)))
 
 
 def _numbers(name, args, b, span) -> list[int | float]:
@@ -177,5 +182,5 @@ _extreme("min_list", min)
 @builtin("numlist", 3)
 def _numlist(engine, args, b, span) -> Result:
     low, high = need_int("numlist", args, 1, b, span), need_int("numlist", args, 2, b, span)
-    check_size(high - low + 1, "numlist", args, span)
+    check_size(engine, high - low + 1, "numlist", args, span)
     return low <= high and b.unify(args[2], make_list(Number(i) for i in range(low, high + 1)))
