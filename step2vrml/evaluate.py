@@ -246,7 +246,11 @@ class Evaluator:
         b = Bindings()
         for item, original in zip(head.args, group.items):
             self.failure = None
-            end = self.eval(item, t, b, 0, original.span or group.span)
+            try:
+                end = self.eval(item, t, b, 0, original.span or group.span)
+            except RecursionError:  # a term built at run time nested past what Python can walk
+                raise fail(f"actions or terms nested too deeply (more than Python can follow; the limit is "
+                           f"{self.limits.max_depth})", original.span or group.span) from None
             if end is None:
                 message, span = self.failure or (f"{actions.label(original)} failed", None)
                 where = original.span or group.span

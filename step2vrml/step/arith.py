@@ -27,8 +27,9 @@ from .terms import describe, plain_name
 
 Num = int | float
 
-# Results beyond this many bits are refused: 2 ** 10_000_000 would hang the compiler.
-MAX_INT_BITS = 100_000
+# Results beyond this many bits are refused: 2 ** 10_000_000 would hang the compiler,
+# and Python prints integers of at most 4,300 digits (14,000 bits is about 4,215).
+MAX_INT_BITS = 14_000
 
 
 class _Eval:

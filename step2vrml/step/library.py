@@ -36,7 +36,7 @@ from ..diagnostics import Diagnostic, Span, StepError, fail, warning
 from ..resources import STDLIB_DIR
 from . import vocabulary
 from .engine import Clause
-from .syntax import Atom, Program, Sentence, Struct, Term, format_term
+from .syntax import Atom, Program, Sentence, Struct, Term, deepest, format_term
 
 TRUE = Atom("true")
 
@@ -113,8 +113,24 @@ def is_action_term(term: Term, scripts: dict[tuple[str, int], Span]) -> bool:
     return name in vocabulary.NAMES or any(k[0] == name for k in scripts)
 
 
+# A clause is compiled by walks that recurse along its lists too: each list
+# literal in a rule or fact is at most this long (top-level action lists are not bounded).
+MAX_CLAUSE_LIST = 2_000
+
+
 def classify(sentence: Sentence, scripts: dict[tuple[str, int], Span]) -> Clause | TopLevel | Diagnostic:
     """What one sentence is: a clause, a top-level action group, or an error about it."""
+    kind = _classify(sentence, scripts)
+    if isinstance(kind, Clause):
+        inner = deepest(sentence.term, MAX_CLAUSE_LIST, list_tails=True)
+        if inner is not None:
+            return Diagnostic("error", f"a list in a rule or fact longer than {MAX_CLAUSE_LIST} items (or a term "
+                              f"nested that deep)", inner.span or sentence.span,
+                              hint="build a long list at run time (numlist/3, findall/3), or split it")
+    return kind
+
+
+def _classify(sentence: Sentence, scripts: dict[tuple[str, int], Span]) -> Clause | TopLevel | Diagnostic:
     term = sentence.term
     if isinstance(term, Struct) and term.functor == ":-" and len(term.args) == 2:
         head, body = term.args

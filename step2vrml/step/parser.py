@@ -62,9 +62,12 @@ from lark.parsers.lalr_analysis import Shift
 from ..diagnostics import SOURCES, Diagnostic, Span, StepError
 from . import lexhints
 from .lexhints import LOOKALIKES, SYMBOL_OPS, TERM_END, WORD_OPS
-from .syntax import NIL, Atom, Number, Program, Sentence, String, Struct, Term, Var, make_list
+from .syntax import NIL, Atom, Number, Program, Sentence, String, Struct, Term, Var, deepest, make_list
 
 MAX_ERRORS = 10
+# Terms nest at most this deep (a list's items count, its length does not): every
+# walk over a term may then recurse in Python; real scripts nest under 40.
+MAX_TERM_DEPTH = 200
 PUNCT = {"(": "LPAR", ")": "RPAR", "[": "LBRACK", "]": "RBRACK", ",": "COMMA", "|": "BAR",
          "!": "CUT", ";": "SEMI"}
 
@@ -184,9 +187,10 @@ class _Tokenizer:
     def _number(self, text: str, start: int, end: int) -> None:
         start = self._take_sign(start)
         text = self.text[start:end]
-        try:
-            ok = len(text) <= 400 and not math.isinf(_number_value(text))
-        except ValueError:
+        try:  # integers are exact (arith.MAX_INT_BITS bounds what they become); floats must be finite
+            value = _number_value(text) if len(text) <= 400 else None
+            ok = value is not None and not (type(value) is float and math.isinf(value))
+        except (ValueError, OverflowError):
             ok = False
         if ok:
             self._emit("NUMBER", text, start, end)
@@ -447,8 +451,13 @@ def _sentences(lexed: _Tokenizer, builder: _Builder) -> tuple[list[Sentence], bo
             i = stop
             continue
         try:
-            sentences.append(driver.run(tokens, i, stop, "sentence", builder))
+            sentence = driver.run(tokens, i, stop, "sentence", builder)
             i = stop
+            too_deep = _too_deep(sentence.term, lexed.filename)
+            if too_deep is not None:
+                diagnostics.append(too_deep)
+            else:
+                sentences.append(sentence)
         except _Refused as refused:
             diag, i = lexhints.explain(tokens, i, stop, refused.index, lexed.filename)
             diagnostics.append(diag)
@@ -486,4 +495,16 @@ def parse_term(text: str, filename: str = "<string>") -> Term:
         raise StepError(lexhints.explain(tokens, 0, len(tokens), refused.index, filename)[0])
     if builder.diagnostics:
         raise StepError(builder.diagnostics[0])
+    too_deep = _too_deep(term, filename)
+    if too_deep is not None:
+        raise StepError(too_deep)
     return term
+
+
+def _too_deep(term: Term, filename: str) -> Diagnostic | None:
+    inner = deepest(term, MAX_TERM_DEPTH)
+    if inner is None:
+        return None
+    return Diagnostic("error", f"term nested more than {MAX_TERM_DEPTH} levels deep",
+                      inner.span or term.span or Span(filename, 1, 1),
+                      hint="write it with fewer nested parentheses (a list may be as long as you like)")

@@ -94,6 +94,28 @@ def list_items(term: Term) -> tuple[list[Term], Term]:
     return items, term
 
 
+_CHAINS = frozenset((CONS, ",", ";"))  # right-nested like a list: `a, b, c` is a chain, not a tower
+
+
+def deepest(term: Term, limit: int, list_tails: bool = False) -> Term | None:
+    """The first subterm nested more than `limit` levels deep, or None (iteratively: any depth is fine).
+
+    A list's tail is at its list's own level unless `list_tails`, so a long
+    list is shallow (so is a conjunction `a, b, c`); with `list_tails` every cell is one level deeper."""
+    stack = [(term, 1)]
+    while stack:
+        t, d = stack.pop()
+        if d > limit:
+            return t
+        if type(t) is Struct:
+            if t.functor in _CHAINS and len(t.args) == 2 and not list_tails:
+                stack.append((t.args[1], d))
+                stack.append((t.args[0], d + 1))
+            else:
+                stack.extend((a, d + 1) for a in t.args)
+    return None
+
+
 def span_of(term: Term) -> Span | None:
     return term.span
 
@@ -109,6 +131,13 @@ def format_term(term: Term) -> str:
             return f"[{inner}]"
         if len(term.args) == 2 and not term.functor[0].isalnum():
             sep = ", " if term.functor == "," else f" {term.functor} "
+            parts = []
+            while isinstance(term, Struct) and term.functor in (",", ";") and len(term.args) == 2 \
+                    and sep.strip() == term.functor:  # a long chain, iteratively
+                parts.append(format_term(term.args[0]))
+                term = term.args[1]
+            if parts:
+                return sep.join([*parts, format_term(term)])
             return f"{format_term(term.args[0])}{sep}{format_term(term.args[1])}"
         return f"{term.functor}({', '.join(format_term(a) for a in term.args)})"
     return str(term)
