@@ -235,10 +235,7 @@ class Evaluator:
         if entry is not None:
             return [entry_group(entry, self.combined)]
         if not self.combined.actions:
-            scripts = ", ".join(self.combined.user_scripts[:8]) or "none defined"
-            near = [d for d in self.combined.problems if "is read as a fact" in d.message]
-            raise StepError([Diagnostic("error", "nothing to run: the script has no top-level actions "
-                                        f"(use --entry NAME to run a defined script: {scripts})"), *near])
+            raise StepError(nothing_to_run(self.combined))
         return self.combined.actions
 
     def _run_group(self, group: TopLevel, t: float) -> float:
@@ -423,6 +420,23 @@ def _captions(entries, duration: float) -> list[Caption]:
             end = min(end, duration)
         out.append(Caption(entry.start, max(end, entry.start), entry.text, entry.span))
     return out
+
+
+def nothing_to_run(combined: Combined) -> list[Diagnostic]:
+    """The error for a program without top-level actions, at its lone fact (a mistyped action?) or line 1."""
+    from .step.library import closest_action
+
+    scripts = ", ".join(combined.user_scripts[:8]) or "none defined"
+    use = f"use --entry NAME to run a defined script: {scripts}"
+    if combined.lone_facts:
+        fact = combined.lone_facts[0]
+        key = script_key(fact.head)
+        name = f"{key[0]}/{key[1]}"
+        return [Diagnostic("error", f"nothing to run: '{name}' is neither a script nor a primitive"
+                           f"{closest_action(key, combined.scripts)}", fact.head.span or fact.span,
+                           hint=f"a term that names no action is read as a fact; {use}")]
+    return [Diagnostic("error", f"nothing to run: the script has no top-level actions ({use})",
+                       Span(combined.filename, 1, 1))]
 
 
 def entry_group(entry: str, combined: Combined) -> TopLevel:

@@ -78,12 +78,6 @@ def parse_srt(text: str, filename: str = "<srt>") -> list[Cue]:
 
 def read_srt(path: str | Path) -> list[Cue]:
     """The cues of an SRT file (UTF-8); a StepError when it cannot be read."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise fail(f"cannot read subtitles '{path}': no such file") from None
-    except UnicodeDecodeError:
-        raise fail(f"cannot read subtitles '{path}': not UTF-8 text") from None
-    except OSError as exc:
-        raise fail(f"cannot read subtitles '{path}': {exc.strerror or exc}") from None
-    return parse_srt(text, str(path))
+    from .inputs import read_text
+
+    return parse_srt(read_text(path, "subtitle file"), str(path))

@@ -150,7 +150,7 @@ def test_command_syntax_error_and_missing_file(tmp_path, capsys):
     assert main(["check", str(script)]) == 2
     assert "error:" in capsys.readouterr().err
     assert main(["check", str(tmp_path / "none.step")]) == 2
-    assert "no such STEP script" in capsys.readouterr().err
+    assert "cannot read script" in capsys.readouterr().err
 
 
 def test_command_no_stdlib_and_include(tmp_path, capsys):

@@ -335,10 +335,19 @@ def test_fresh_names_never_collide():
 
 
 @pytest.mark.parametrize("path, fmt", [("x.wrl", "wrl"), ("x.X3D", "x3d"), ("x.x3dv", "x3dv"),
-                                       ("x.html", "html"), ("x.json", "json"), ("x.txt", "wrl"),
+                                       ("x.html", "html"), ("x.json", "json"),
                                        (None, "wrl"), ("-", "wrl")])
 def test_format_follows_extension(path, fmt):
     assert format_for_path(path) == fmt
+
+
+@pytest.mark.parametrize("path, words", [("walk.glb", "'.glb' names no format"), ("walk.foo", "'.foo'"),
+                                         ("walk", "no extension")])
+def test_an_extension_naming_no_format_is_an_error(path, words):
+    with pytest.raises(StepError) as caught:
+        format_for_path(path)
+    message = caught.value.diagnostics[0].message
+    assert words in message and ".wrl, .x3d" in message
 
 
 # ------------------------------------------------------------------ the tiny avatar: golden + round trip

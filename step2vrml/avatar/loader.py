@@ -63,13 +63,18 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
 def resolve_avatar(path_or_name: str) -> Path:
     """The file an avatar argument means; a StepError with suggestions when there is none."""
     path = Path(path_or_name)
-    if path.is_file():
-        return path
+    try:
+        if path.is_file():
+            return path
+        exists = path.exists()
+    except OSError as exc:  # a name the system refuses (too long...): say so, never a traceback
+        raise fail(f"cannot read avatar '{path_or_name[:80]}{'...' if len(path_or_name) > 80 else ''}': "
+                   f"{exc.strerror or exc}") from None
     shipped = shipped_avatars()
     is_short_name = not path.suffix and len(path.parts) == 1
     if is_short_name and path_or_name in shipped:
         return shipped[path_or_name]
-    if path.exists():
+    if exists:
         raise fail(f"avatar '{path_or_name}' is not a file")
     names = ", ".join(shipped) or "none"
     if is_short_name:

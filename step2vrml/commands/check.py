@@ -28,14 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _read_script(path: str) -> tuple[str, str]:
-    if path == "-":
-        return sys.stdin.read(), "<stdin>"
-    try:
-        return Path(path).read_text(encoding="utf-8"), path
-    except FileNotFoundError:
-        raise fail(f"no such STEP script: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise fail(f"cannot read STEP script {path}: {exc}") from None
+    from .compile import read_script
+
+    return read_script(path)
 
 
 def _humanoid(avatar: str | None):

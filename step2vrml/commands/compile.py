@@ -65,6 +65,46 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="html: link X3DOM from URL, or copy x3dom.js/x3dom.css from DIR "
                              "beside the page (default: expect them beside the page)")
     parser.add_argument("--title", help="html: the page title (default: the clip names)")
+    add_limit_arguments(parser)
+
+
+def add_limit_arguments(parser: argparse.ArgumentParser) -> None:
+    """--max-steps and --max-input-bytes, shared by the commands that run scripts."""
+    from .. import inputs
+    from ..step.engine import Limits
+
+    parser.add_argument("--max-steps", type=_positive_int, default=Limits.max_steps, metavar="N",
+                        help=f"inference steps plus actions one clip may take (default {Limits.max_steps:,}; "
+                             "real scripts take a few thousand)")
+    parser.add_argument("--max-input-bytes", type=_positive_int, metavar="N",
+                        help=f"largest input file, after gunzip (default {inputs.LIMITS.max_script_bytes >> 20} MiB "
+                             f"for scripts, subtitles and manifests, {inputs.LIMITS.max_avatar_bytes >> 20} MiB "
+                             "for avatars)")
+    parser.set_defaults(apply_limits=_apply_limits)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text.replace("_", ""))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, not '{text}'") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, not '{text}'")
+    return value
+
+
+def _apply_limits(args: argparse.Namespace) -> None:
+    from .. import inputs
+
+    if getattr(args, "max_input_bytes", None):
+        inputs.set_max_input_bytes(args.max_input_bytes)
+
+
+def limits_of(args: argparse.Namespace):
+    """The engine/evaluator Limits the options ask for."""
+    from ..step.engine import Limits
+
+    return Limits(max_steps=getattr(args, "max_steps", None) or Limits.max_steps)
 
 
 @dataclass
@@ -79,6 +119,7 @@ class ClipSource:
 def run(args: argparse.Namespace) -> int:
     from ..cli import print_diagnostics
 
+    _apply_limits(args)
     avatar, scripts = _positionals(args)
     fmt = args.format or format_for_path(args.output)
     _check_destination(args, fmt)
@@ -164,21 +205,16 @@ def load_standalone_avatar(avatar: str):
 
 
 def read_script(script: str) -> tuple[str, str]:
-    """(text, file name) of a script path, or of standard input for '-'."""
+    """(text, file name) of a script path, or of standard input for '-' (bounded, UTF-8, located errors)."""
+    from .. import inputs
+
     if script == "-":
-        return sys.stdin.read(), "<stdin>"
-    path = Path(script)
-    try:
-        return path.read_text(encoding="utf-8"), str(path)
-    except FileNotFoundError:
-        raise fail(f"cannot read script '{script}': no such file") from None
-    except IsADirectoryError:
-        raise fail(f"cannot read script '{script}': it is a folder") from None
-    except UnicodeDecodeError as exc:
-        raise fail(f"cannot read script '{script}': not UTF-8 text (byte 0x{exc.object[exc.start]:02x} "
-                   f"at offset {exc.start})") from None
-    except OSError as exc:
-        raise fail(f"cannot read script '{script}': {exc.strerror or exc}") from None
+        data = sys.stdin.buffer.read(inputs.LIMITS.max_script_bytes + 1)
+        if len(data) > inputs.LIMITS.max_script_bytes:
+            raise fail(f"the script on standard input is larger than {inputs.LIMITS.max_script_bytes} bytes",
+                       hint="raise the limit with --max-input-bytes N")
+        return inputs.decode_utf8(data, "<stdin>", "script"), "<stdin>"
+    return inputs.read_text(script, "script"), str(Path(script))
 
 
 def _evaluate(clips: list[ClipSource], humanoid, args: argparse.Namespace):
@@ -197,7 +233,7 @@ def _evaluate(clips: list[ClipSource], humanoid, args: argparse.Namespace):
             programs[clip.script] = parse(text, filename)
         animations.append(evaluate(programs[clip.script], humanoid, entry=clip.entry, seed=args.seed,
                                    tempo=args.tempo, objects=objects, library=library,
-                                   strict=args.strict, name=clip.name))
+                                   strict=args.strict, name=clip.name, limits=limits_of(args)))
     return animations
 
 

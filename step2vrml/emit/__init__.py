@@ -37,10 +37,21 @@ def emit(fmt: str, scene, humanoid, animations, options: EmitOptions = EmitOptio
 
 
 def format_for_path(path: str | Path | None, default: str = "wrl") -> str:
-    """The format an output path's extension names (`.wrl` -> wrl), else `default`."""
+    """The format an output path's extension names (`.wrl` -> wrl); `default` for stdout (None or '-').
+
+    EXTENSIONS is the one table that decides: an extension it lacks is a
+    StepError naming the known ones (never a silent VRML97 file called walk.glb)."""
     if path is None or str(path) == "-":
         return default
-    return EXTENSIONS.get(Path(path).suffix.lower(), default)
+    suffix = Path(path).suffix.lower()
+    fmt = EXTENSIONS.get(suffix)
+    if fmt is None:
+        what = f"the extension '{suffix}'" if suffix else "no extension"
+        known = ", ".join(EXTENSIONS)
+        raise fail(f"cannot tell the output format of '{path}': {what} names no format "
+                   f"(known: {known}){did_you_mean(suffix, EXTENSIONS) if suffix else ''}",
+                   hint="use one of those extensions, or give --format")
+    return fmt
 
 
 # Where the compiler's own nodes start in each format: every DEF we add starts with step2vrml_;

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..diagnostics import SOURCES, Diagnostic, Span, did_you_mean, fail
+from ..inputs import read_text
 
 # category key -> heading on the index, in index order
 CATEGORIES: dict[str, str] = {
@@ -81,19 +82,19 @@ def load_manifests(files: list[Path]) -> list[Entry]:
 
 def load_manifest(path: Path) -> list[Entry]:
     """The entries of one manifest file (a StepError when it is not valid TOML)."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise fail(f"cannot read manifest '{path}': {exc}") from None
+    text = read_text(path, "manifest")
     SOURCES.add(str(path), text)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise fail(f"manifest is not valid TOML: {_toml_message(exc)}", _toml_span(path, exc)) from None
+    except RecursionError:  # tomllib recurses into nested arrays and inline tables
+        raise fail("manifest values are nested too deeply to read", _deepest_line(path, text)) from None
     tables = data.get("entry", [])
     lines = _entry_lines(text)
-    if not isinstance(tables, list):
-        raise fail("'entry' must be an array of tables: write each as [[entry]]", Span(str(path), 1, 1))
+    if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
+        line = next((i for i, ln in enumerate(text.splitlines(), 1) if ln.lstrip().startswith("entry")), 1)
+        raise fail("'entry' must be an array of tables: write each as [[entry]]", Span(str(path), line, 1))
     shared = data.get("include", [])
     return [_entry(path, table, Span(str(path), lines[i] if i < len(lines) else 1, 1), shared)
             for i, table in enumerate(tables)]
@@ -204,6 +205,24 @@ def _unique_ids(entries: list[Entry]) -> None:
 def _entry_lines(text: str) -> list[int]:
     """1-based line of each `[[entry]]` header, in order."""
     return [i for i, line in enumerate(text.splitlines(), 1) if line.strip().startswith("[[entry]]")]
+
+
+def _deepest_line(path: Path, text: str) -> Span:
+    """Where the brackets nest deepest: the place to point at for a manifest nested too deeply."""
+    depth = best = 0
+    where = (1, 1)
+    line, column = 1, 0
+    for ch in text:
+        column += 1
+        if ch == "\n":
+            line, column = line + 1, 0
+        elif ch in "[{":
+            depth += 1
+            if depth > best:
+                best, where = depth, (line, column)
+        elif ch in "]}":
+            depth -= 1
+    return Span(str(path), *where)
 
 
 def _toml_message(exc: tomllib.TOMLDecodeError) -> str:

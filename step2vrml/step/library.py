@@ -59,6 +59,8 @@ class Combined:
     scripts: dict[tuple[str, int], Span]  # every defined script name/arity -> its first head's span
     user_scripts: list[str]  # 'name/arity' of the scripts the user program defines, in order
     problems: list[Diagnostic] = field(default_factory=list)  # malformed sentences (errors), ignored items
+    lone_facts: list[Clause] = field(default_factory=list)  # user facts no rule reads (mistyped actions?)
+    filename: str = "<string>"  # the user program's file
 
 
 def script_key(term: Term) -> tuple[str, int] | None:
@@ -164,6 +166,18 @@ def near_miss(term: Term, scripts: dict[tuple[str, int], Span]) -> str | None:
     return close[0] if close else None
 
 
+def closest_action(key: tuple[str, int], scripts: dict[tuple[str, int], Span]) -> str:
+    """'; did you mean 'walk_forward/3'?' for an action name/arity nothing defines, or ''."""
+    known = vocabulary.indicators() + [f"{n}/{a}" for n, a in scripts]
+    name = key[0]
+    # walk/2 -> walk_forward/3: the shortest longer name taking at least the arguments written
+    longer = sorted((k for k in known if k.startswith(name + "_")),
+                    key=lambda k: (int(k.rsplit("/", 1)[1]) < key[1], len(k), k))
+    close = difflib.get_close_matches(f"{name}/{key[1]}", known, n=1, cutoff=0.75) or longer[:1] or \
+        difflib.get_close_matches(f"{name}/{key[1]}", known, n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
 def _clause_key(clause: Clause) -> tuple:
     inner = _script_head(clause.head)
     if inner is not None:
@@ -202,16 +216,18 @@ def combine(program: Program, library: Sequence[Program] = ()) -> Combined:
     for fact in facts:
         counts[_clause_key(fact)] = counts.get(_clause_key(fact), 0) + 1
     used = _mentioned(clauses) if facts else set()
+    lone: list[Clause] = []
     for fact in facts:
         if script_key(fact.head) in used:  # a helper fact that some rule reads, not a mistyped action
             continue
+        lone.append(fact)
         close = near_miss(fact.head, scripts) if counts[_clause_key(fact)] == 1 else None
         if close is not None:
             name = "/".join(map(str, script_key(fact.head)))
             problems.append(warning(f"'{format_term(fact.head)}' is read as a fact: no action is called "
                                     f"'{name}'; did you mean '{close}'?", fact.head.span or fact.span))
     user = defined_scripts([program])
-    return Combined(clauses, actions, scripts, [f"{n}/{a}" for n, a in user], problems)
+    return Combined(clauses, actions, scripts, [f"{n}/{a}" for n, a in user], problems, lone, program.filename)
 
 
 # Library sentences -> the Clause made for them, so that every combine() hands the
@@ -306,11 +322,9 @@ def _atom_calls(terms: list[Term]) -> tuple[tuple[tuple[str, int], str], ...]:
 def _parse_file(path: Path) -> Program:
     from .parser import parse
 
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise fail(f"cannot read STEP library file {path}: {exc}") from None
-    return parse(text, str(path))
+    from ..inputs import read_text
+
+    return parse(read_text(path, "STEP library file"), str(path))
 
 
 @functools.lru_cache(maxsize=1)
