@@ -92,6 +92,7 @@ _RULES = [
     ("other", r"[\s\S]"),
 ]
 _MASTER = re.compile("|".join(f"(?P<{name}>{rx})" for name, rx in _RULES))
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff\ud800-\udfff]")
 _LAYOUT = frozenset({"ws", "comment", "block"})
 _ESCAPE_RX = {q: re.compile(r"\\(x[0-9a-fA-F]+\\?|[0-7]+\\?|\r\n|[\s\S])|" + q + q) for q in "'\""}
 
@@ -231,14 +232,24 @@ class _Tokenizer:
             return None
         return value
 
+    def _control(self, value: str, text: str, start: int, end: int, what: str) -> bool:
+        """Report a character XML cannot hold (C0 controls but tab and line breaks): such text
+        could never be written to an .x3d or .html file, so it is refused where it is written."""
+        bad = _NOT_XML.search(value)
+        if bad is None:
+            return False
+        self._error(f"{what} holds the control character U+{ord(bad.group()):04X}, which X3D (XML) cannot hold",
+                    start, end, "remove it, or write a visible character")
+        return True
+
     def _quoted(self, text: str, start: int, end: int) -> None:
         value = self._unquote(text, start, "a quoted atom")
-        if value is not None:
+        if value is not None and not self._control(value, text, start, end, "a quoted atom"):
             self._emit("FUNCTOR" if self.text[end:end + 1] == "(" else "ATOM", value, start, end)
 
     def _string(self, text: str, start: int, end: int) -> None:
         value = self._unquote(text, start, "a string")
-        if value is not None:
+        if value is not None and not self._control(value, text, start, end, "a string"):
             self._emit("STRING", value, start, end)
 
     def _open_quoted(self, text: str, start: int, end: int) -> None:
