@@ -32,8 +32,11 @@ LIMITS = InputLimits()  # process-wide, like the CLI options that set it
 _CHUNK = 1 << 16
 
 
-def set_max_input_bytes(n: int) -> None:
-    LIMITS.max_script_bytes = LIMITS.max_avatar_bytes = n
+def set_max_input_bytes(n: int | None) -> None:
+    """Both bounds to n bytes, or back to the defaults for None (each command run sets them afresh)."""
+    default = InputLimits()
+    LIMITS.max_script_bytes = n or default.max_script_bytes
+    LIMITS.max_avatar_bytes = n or default.max_avatar_bytes
 
 
 def read_bytes(path: Path | str, what: str, limit: int) -> bytes:

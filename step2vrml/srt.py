@@ -59,8 +59,10 @@ def parse_srt(text: str, filename: str = "<srt>") -> list[Cue]:
             span = Span(filename, line_no, 1, line_no, max(1, len(lines[i])))
             raise fail("expected a subtitle timing line 'HH:MM:SS,mmm --> HH:MM:SS,mmm'", span,
                        hint=f"in the subtitle block that starts on line {block_start + 1}")
-        start, end = _seconds(match.groups()[:4]), _seconds(match.groups()[4:])
         span = Span(filename, line_no, 1, line_no, len(lines[i]))
+        if any(len(h or "") > 4 for h in match.groups()[::4]):  # hours: a float must hold the seconds
+            raise fail("a subtitle time has more than 4 digits of hours", span)
+        start, end = _seconds(match.groups()[:4]), _seconds(match.groups()[4:])
         if end <= start:
             raise fail(f"the cue ends ({end:.3f} s) before it starts ({start:.3f} s)", span)
         if cues and start < cues[-1].start:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from ..diagnostics import SOURCES, StepError, fail, format_diagnostic
 
@@ -25,6 +24,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-stdlib", action="store_true", help="do not load the standard STEP library")
     parser.add_argument("-I", dest="include", metavar="DIR", action="append", default=[],
                         help="also load the STEP library files of DIR (or one file); repeatable")
+    from .compile import add_limit_arguments
+
+    add_limit_arguments(parser, steps=False)
 
 
 def _read_script(path: str) -> tuple[str, str]:
@@ -48,7 +50,9 @@ def run(args: argparse.Namespace) -> int:
     from ..check import check
     from ..step.library import load_programs, stdlib_programs
     from ..step.parser import parse
+    from .compile import apply_limits
 
+    apply_limits(args)
     text, filename = _read_script(args.script)
     SOURCES.add(filename, text)
     try:

@@ -68,19 +68,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_limit_arguments(parser)
 
 
-def add_limit_arguments(parser: argparse.ArgumentParser) -> None:
-    """--max-steps and --max-input-bytes, shared by the commands that run scripts."""
+def add_limit_arguments(parser: argparse.ArgumentParser, steps: bool = True) -> None:
+    """--max-input-bytes (and --max-steps), shared by the commands that read files and run scripts;
+    the command's run() calls apply_limits(args) first."""
     from .. import inputs
     from ..step.engine import Limits
 
-    parser.add_argument("--max-steps", type=_positive_int, default=Limits.max_steps, metavar="N",
-                        help=f"inference steps plus actions one clip may take (default {Limits.max_steps:,}; "
-                             "real scripts take a few thousand)")
+    if steps:
+        parser.add_argument("--max-steps", type=_positive_int, default=Limits.max_steps, metavar="N",
+                            help=f"inference steps plus actions one clip may take (default {Limits.max_steps:,}; "
+                                 "real scripts take a few thousand)")
+    default = inputs.InputLimits()
     parser.add_argument("--max-input-bytes", type=_positive_int, metavar="N",
-                        help=f"largest input file, after gunzip (default {inputs.LIMITS.max_script_bytes >> 20} MiB "
-                             f"for scripts, subtitles and manifests, {inputs.LIMITS.max_avatar_bytes >> 20} MiB "
+                        help=f"largest input file, after gunzip (default {default.max_script_bytes >> 20} MiB "
+                             f"for scripts, subtitles and manifests, {default.max_avatar_bytes >> 20} MiB "
                              "for avatars)")
-    parser.set_defaults(apply_limits=_apply_limits)
 
 
 def _positive_int(text: str) -> int:
@@ -93,11 +95,10 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _apply_limits(args: argparse.Namespace) -> None:
+def apply_limits(args: argparse.Namespace) -> None:
     from .. import inputs
 
-    if getattr(args, "max_input_bytes", None):
-        inputs.set_max_input_bytes(args.max_input_bytes)
+    inputs.set_max_input_bytes(getattr(args, "max_input_bytes", None))
 
 
 def limits_of(args: argparse.Namespace):
@@ -119,7 +120,7 @@ class ClipSource:
 def run(args: argparse.Namespace) -> int:
     from ..cli import print_diagnostics
 
-    _apply_limits(args)
+    apply_limits(args)
     avatar, scripts = _positionals(args)
     fmt = args.format or format_for_path(args.output)
     _check_destination(args, fmt)

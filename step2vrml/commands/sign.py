@@ -36,14 +36,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--loop", action=argparse.BooleanOptionalAction, default=True,
                         help="loop the animation (default: --loop)")
     parser.add_argument("--title", help="html: the page title")
+    from .compile import add_limit_arguments
+
+    add_limit_arguments(parser, steps=False)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..cli import print_diagnostics
     from ..output import write_output
     from ..sign import MAX_COMPRESSION, Lexicon, sign_cues, sign_text
-    from .compile import load_standalone_avatar
+    from .compile import apply_limits, load_standalone_avatar
 
+    apply_limits(args)
     if (args.text is None) == (args.srt is None):
         raise fail("give either a TEXT to sign or --srt FILE (not both)")
     if not args.speed > 0:

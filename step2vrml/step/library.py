@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from ..diagnostics import Diagnostic, Span, StepError, fail, warning
+from ..diagnostics import Diagnostic, Span, StepError, warning
 from ..resources import STDLIB_DIR
 from . import vocabulary
 from .engine import Clause
