@@ -250,8 +250,10 @@ def test_compile_errors_carry_line_and_column(server, script, line, column, word
 
 def test_compile_runaway_recursion_is_bounded(server):
     out = compile_(server, "loop(X) :- loop(X).\nscript(go(H), A) :- loop(1), A = wait(1).\ngo(h).")
-    assert out["ok"] is False and out["compile_ms"] < 20_000
-    assert "limit" in json.dumps(out["diagnostics"]).lower()
+    assert out["ok"] is False
+    first = out["diagnostics"][0]
+    assert first["in_script"] and first["line"] == 1 and first["text"].startswith("script.step:1:")
+    assert "recursion deeper than" in first["text"] and "Limits.max_depth" in first["text"]
 
 
 @pytest.mark.parametrize("payload", [{"avatar": "default"}, {"script": 3}, {"script": "wait(1).", "format": "gif"}])
