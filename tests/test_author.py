@@ -233,7 +233,7 @@ BAD_SCRIPTS = [
     ("% comment\nwave(h, 3, 4, 5).", 2, 1, "wave"),
     ("repeat(turn(h, l_elbow, front, fast), 100000).", 1, 1, "limit"),
     ("script(f(H), A) :- A = seq([f(H)]).\nf(h).", 1, None, "deeper"),
-    ("do((between(1, 100000000, X), X < 0)).", 1, 5, "Limits.max_steps"),
+    ("do((between(1, 100000000, X), X < 0)).", 1, None, "Limits.max_steps"),  # at between or <: the step that trips
     ("wait(100000).", 1, 1, "600 s"),
 ]
 
