@@ -40,23 +40,30 @@ def main() -> int:
     found: Counter = Counter()
     example: dict[tuple, tuple[str, bytes]] = {}
     start = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        for i in range(args.n):
-            kind = kinds[i % len(kinds)]
-            data = mutate(rng.choice(SEEDS[kind]), rng)
-            exc = run_one(kind, data, Path(tmp))
-            if exc is not None:
-                key = (kind, type(exc).__name__, _where(exc))
-                found[key] += 1
-                example.setdefault(key, (str(exc)[:120], data[:200]))
+    done = 0
+    try:  # Ctrl-C (SIGINT) stops early and still reports the inputs run so far
+        with tempfile.TemporaryDirectory() as tmp:
+            for i in range(args.n):
+                kind = kinds[i % len(kinds)]
+                data = mutate(rng.choice(SEEDS[kind]), rng)
+                exc = run_one(kind, data, Path(tmp))
+                done += 1
+                if exc is not None:
+                    key = (kind, type(exc).__name__, _where(exc))
+                    found[key] += 1
+                    example.setdefault(key, (str(exc)[:120], data[:200]))
+                if done % 5_000 == 0:
+                    print(f"... {done} inputs, {sum(found.values())} tracebacks", file=sys.stderr, flush=True)
+    except KeyboardInterrupt:
+        print(f"interrupted after {done} of {args.n} inputs", flush=True)
     elapsed = time.perf_counter() - start
     for key, count in found.most_common():
         kind, name, where = key
         message, data = example[key]
         print(f"{count:7d}  {kind:8s} {name}: {message}\n         at {where}\n         input: {data!r}")
     total = sum(found.values())
-    print(f"{args.n} inputs ({', '.join(kinds)}) in {elapsed:.1f} s: {total} tracebacks "
-          f"({100 * total / max(args.n, 1):.3f}%), {len(found)} distinct")
+    print(f"{done} inputs ({', '.join(kinds)}) in {elapsed:.1f} s: {total} tracebacks "
+          f"({100 * total / max(done, 1):.3f}%), {len(found)} distinct")
     return 0
 
 
