@@ -24,8 +24,12 @@ MIB = 1 << 20
 class InputLimits:
     """Byte bounds on input files (after decompression); the CLI's --max-input-bytes sets both."""
 
-    max_script_bytes: int = 4 * MIB  # a STEP script, manifest or subtitle file (real ones are a few KB)
-    max_avatar_bytes: int = 32 * MIB  # an avatar (Humanoid4-class files are under 1 MB)
+    # A STEP script, manifest or subtitle file: real ones are a few KB; 1 MiB (about 20,000
+    # actions) parses in a few seconds.
+    max_script_bytes: int = 1 * MIB
+    # An avatar: Humanoid4-class files are under 1 MB; the VRML reader takes minutes on 8 MiB
+    # of small nodes on a loaded machine, so this is no higher.
+    max_avatar_bytes: int = 8 * MIB
 
 
 LIMITS = InputLimits()  # process-wide, like the CLI options that set it

@@ -87,7 +87,7 @@ def test_help_states_the_limits(capsys):
         main(["compile", "--help"])
     out = re.sub(r"\s+", " ", capsys.readouterr().out)
     assert "--max-steps N" in out and "default 200,000" in out
-    assert "--max-input-bytes N" in out and "4 MiB for scripts" in out and "32 MiB for avatars" in out
+    assert "--max-input-bytes N" in out and "1 MiB for scripts" in out and "8 MiB for avatars" in out
 
 
 def test_a_gzip_bomb_is_cut_off_while_it_streams(capsys, tmp_path):
@@ -95,7 +95,8 @@ def test_a_gzip_bomb_is_cut_off_while_it_streams(capsys, tmp_path):
     bomb.write_bytes(gzip.compress(b"#VRML V2.0 utf8\n" + b" " * (InputLimits().max_avatar_bytes + 1)))
     status = main([str(tmp_path / "x.step"), str(bomb)])
     err = capsys.readouterr().err
-    assert status == 2 and f"{bomb}:1:1: error: avatar '{bomb}' is larger than 33554432 bytes once decompressed" in err
+    limit = InputLimits().max_avatar_bytes
+    assert status == 2 and f"{bomb}:1:1: error: avatar '{bomb}' is larger than {limit} bytes once decompressed" in err
     assert "--max-input-bytes" in err
 
 
