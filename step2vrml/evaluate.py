@@ -48,6 +48,7 @@ to a handler: primitives in actions.py, operators here.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 import random
 import re
 import sys
@@ -97,7 +98,7 @@ class Evaluator:
         axis, angle = humanoid.rotation[:3], humanoid.rotation[3]
         self.initial_body_rotation = quat.from_axis_angle(axis, angle)
         self.body_joints, self.finger_joints = _joint_groups(humanoid)
-        self.engine = Engine(combined.clauses, limits=limits)
+        self.engine = Engine(combined.clauses, limits=_scaled_steps(limits, combined.actions))
         self.world = World(self, combined.clauses, combined.actions, objects or {})
         self.world.register(self.engine)
         self.handlers = {**actions.PRIMITIVES, **OPERATORS}
@@ -420,6 +421,25 @@ def _captions(entries, duration: float) -> list[Caption]:
             end = min(end, duration)
         out.append(Caption(entry.start, max(end, entry.start), entry.text, entry.span))
     return out
+
+
+STEPS_PER_TERM = 1_000  # step budget added per term written in the top-level actions
+
+
+def _scaled_steps(limits: Limits, groups: Sequence[TopLevel]) -> Limits:
+    """The limits with max_steps grown by STEPS_PER_TERM for each term of the top-level actions.
+
+    The step budget is one per evaluation, so a long program (a signed text
+    of a thousand words runs ~900 steps a word) gets a budget in proportion to
+    what it says, while a short runaway still stops at about max_steps."""
+    terms = 0
+    stack = [g.term for g in groups]
+    while stack:
+        term = stack.pop()
+        terms += 1
+        if type(term) is Struct:
+            stack.extend(term.args)
+    return replace(limits, max_steps=limits.max_steps + STEPS_PER_TERM * terms)
 
 
 def nothing_to_run(combined: Combined) -> list[Diagnostic]:

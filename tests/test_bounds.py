@@ -47,9 +47,9 @@ def test_nested_repeats_of_zero_length_actions_stop(capsys, tmp_path):
 
 
 def test_zero_length_actions_are_steps(capsys, tmp_path):
-    script = "script(loop(H), seq([wait(0), loop(H)])) :- true.\nloop(h).\n"
-    status, err = compile_(capsys, tmp_path, script, "--max-steps", "3000")
-    assert status == 2 and "more than 3000 inference steps" in err and "s.step:1:" in err
+    status, err = compile_(capsys, tmp_path, "repeat(wait(0), 9000).\n", "--max-steps", "3000")
+    # 3000 + 1000 for each of the 4 terms written; 9000 zero-length waits pass it
+    assert status == 2 and "more than 7000 inference steps, at an action" in err and located(err, 1, 8)
 
 
 def test_atom_concat_doubling_is_bounded(capsys, tmp_path):
@@ -71,14 +71,15 @@ def test_many_built_terms_are_bounded_in_all():
 
 
 @pytest.mark.parametrize("body, at", [
-    ("bits(40, L), L = [2|_]", "bits/2"),
+    ("bits(40, L), L = [2|_]", "bits/2|b/1|>/2|is/2"),
     ("findall(X, between(1, 100000000, X), L), length(L, N), N > 0", "between/3"),
 ])
 def test_runaway_search_names_the_step_limit_and_the_option(capsys, tmp_path, body, at):
     script = f"b(0). b(1).\nbits(0, []).\nbits(N, [X|T]) :- N > 0, b(X), N1 is N - 1, bits(N1, T).\n" \
              f"script(x(h), wait(1)) :- {body}.\nx(h).\n"
     status, err = compile_(capsys, tmp_path, script, "--max-steps", "20000")
-    assert status == 2 and f"more than 20000 inference steps, at '{at}'" in err
+    # 20000 + 1000 per term of x(h); the step that trips is one goal of the loop
+    assert status == 2 and re.search(rf"more than 22000 inference steps, at '({at})'", err)
     assert "--max-steps N" in err and re.search(r"s\.step:\d+:\d+: error", err)
 
 

@@ -46,7 +46,8 @@ Builtin = Callable[["Engine", tuple[Term, ...], "Bindings", Span | None], Iterat
 MAX_NESTING = 1_000
 _RECURSION_LIMIT = 8_000  # a few Python frames per nested solve, plus the caller's own
 
-STEPS_HINT = "the limit is Limits.max_steps (raise it with --max-steps N)"
+STEPS_HINT = ("the limit is Limits.max_steps (for a clip, plus 1000 per term of its top-level actions); "
+              "raise it with --max-steps N")
 
 _FAIL = object()  # "no continuation": backtrack
 _CP_GOAL, _CP_CLAUSES, _CP_GEN, _CP_FINDALL = range(4)
