@@ -2,7 +2,8 @@
 
     PYTHONPATH=. python3 bench/fuzz.py [N] [--seed S] [--kind step|vrml|x3d|manifest|srt]
 
-Every input goes to one reader (STEP parser + evaluator, VRML, X3D, gallery
+The seeds are tests/fuzzkit.py's plus the repository's small test-case and
+gallery files. Every input goes to one reader (STEP parser + evaluator, VRML, X3D, gallery
 manifest, SRT); anything but a StepError is a traceback a user would see. It
 prints them grouped by exception type and the innermost frame of our code,
 with one input that shows each, then the rate. The goal is 0.
@@ -20,7 +21,7 @@ from collections import Counter
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from fuzzkit import SEEDS, mutate, run_one  # noqa: E402
+from fuzzkit import SEEDS, corpus_seeds, mutate, run_one  # noqa: E402
 
 
 def _where(exc: BaseException) -> str:
@@ -36,6 +37,7 @@ def main() -> int:
     parser.add_argument("--kind", choices=sorted(SEEDS), action="append")
     args = parser.parse_args()
     kinds = args.kind or sorted(SEEDS)
+    seeds = corpus_seeds()
     rng = random.Random(args.seed)
     found: Counter = Counter()
     example: dict[tuple, tuple[str, bytes]] = {}
@@ -45,7 +47,7 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as tmp:
             for i in range(args.n):
                 kind = kinds[i % len(kinds)]
-                data = mutate(rng.choice(SEEDS[kind]), rng)
+                data = mutate(rng.choice(seeds[kind]), rng)
                 exc = run_one(kind, data, Path(tmp))
                 done += 1
                 if exc is not None:

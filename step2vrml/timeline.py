@@ -74,7 +74,7 @@ from .motion.reduce import (
 from .motion.timing import ease
 from .step.engine import Bindings
 from .step.library import humanoid_atoms
-from .step.syntax import Atom, Number, Struct, Var, format_term
+from .step.syntax import NOT_XML, Atom, Number, Struct, Var, format_term
 
 SAMPLES_PER_SECOND = 30.0
 ROTATION_TOL_DEG = 0.5
@@ -291,6 +291,10 @@ class Timeline:
         return seg
 
     def caption(self, start: float, text: str, span: Span | None) -> None:
+        bad = NOT_XML.search(text)
+        if bad is not None:  # built at run time (char_code...): the parser refuses the written ones
+            raise fail(f"the caption holds the control character U+{ord(bad.group()):04X}, which X3D (XML) "
+                       f"cannot hold", span)
         self.captions.append(CaptionEntry(start, text, span))
         self._log.append(self.captions.pop)
 

@@ -34,6 +34,21 @@ SEEDS: dict[str, list[bytes]] = {
                  b"avatars = [\"default\"]\nrepeat = 2\n"],
     "srt": [b"1\n00:00:01,000 --> 00:00:02,500\nkalimera\n\n2\n00:00:03,000 --> 00:00:04,000\n<i>efharisto</i>\n"],
 }
+_SUFFIXES = {"step": (".step",), "vrml": (".wrl", ".x3dv"), "x3d": (".x3d",), "manifest": (".toml",),
+             "srt": (".srt",)}
+
+
+def corpus_seeds(max_bytes: int = 8_000) -> dict[str, list[bytes]]:
+    """SEEDS plus the small files of the repository's test cases and gallery, by reader (for the bench)."""
+    out = {kind: list(seeds) for kind, seeds in SEEDS.items()}
+    for folder in ("tests/cases", "gallery"):
+        for path in sorted((ROOT / folder).rglob("*")):
+            for kind, suffixes in _SUFFIXES.items():
+                if path.suffix in suffixes and path.is_file() and path.stat().st_size <= max_bytes:
+                    out[kind].append(path.read_bytes())
+    return out
+
+
 _TOKENS = [b"(", b")", b"[", b"]", b",", b".", b"'", b"\"", b"\\", b"repeat(", b"wait(0)", b"0x", b"9" * 320,
            b"1e999", b"-", b":-", b"\x00", b"\xff", b"\x1f\x8b", b"{", b"}", b"<", b">", b"DEF ", b"USE ",
            b"\n", b"-->", b"=", b"[[entry]]", b"entry = [1]", b"f(" * 300, b"\xce\xba"]

@@ -162,6 +162,11 @@ def test_control_characters_for_x3d(capsys, tmp_path, text):
     assert status == 2 and located(err, 1, 8) and "control character U+0001" in err
 
 
+def test_control_characters_built_at_run_time(capsys, tmp_path):
+    status, err = compile_(capsys, tmp_path, "script(x(h), say(h, A)) :- char_code(A, 1).\nx(h).\n", out="out.x3d")
+    assert status == 2 and located(err, 1, 14) and "the caption holds the control character U+0001" in err
+
+
 def test_a_manifest_nested_deeply(tmp_path):
     path = tmp_path / "manifest.toml"
     path.write_text("x = " + "[" * 20_000 + "]" * 20_000 + "\n", encoding="utf-8")  # past any recursion limit

@@ -62,7 +62,7 @@ from lark.parsers.lalr_analysis import Shift
 from ..diagnostics import SOURCES, Diagnostic, Span, StepError
 from . import lexhints
 from .lexhints import LOOKALIKES, SYMBOL_OPS, TERM_END, WORD_OPS
-from .syntax import NIL, Atom, Number, Program, Sentence, String, Struct, Term, Var, deepest, make_list
+from .syntax import NIL, NOT_XML, Atom, Number, Program, Sentence, String, Struct, Term, Var, deepest, make_list
 
 MAX_ERRORS = 10
 # Terms nest at most this deep (a list's items count, its length does not): every
@@ -92,7 +92,6 @@ _RULES = [
     ("other", r"[\s\S]"),
 ]
 _MASTER = re.compile("|".join(f"(?P<{name}>{rx})" for name, rx in _RULES))
-_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff\ud800-\udfff]")
 _LAYOUT = frozenset({"ws", "comment", "block"})
 _ESCAPE_RX = {q: re.compile(r"\\(x[0-9a-fA-F]+\\?|[0-7]+\\?|\r\n|[\s\S])|" + q + q) for q in "'\""}
 
@@ -235,7 +234,7 @@ class _Tokenizer:
     def _control(self, value: str, text: str, start: int, end: int, what: str) -> bool:
         """Report a character XML cannot hold (C0 controls but tab and line breaks): such text
         could never be written to an .x3d or .html file, so it is refused where it is written."""
-        bad = _NOT_XML.search(value)
+        bad = NOT_XML.search(value)
         if bad is None:
             return False
         self._error(f"{what} holds the control character U+{ord(bad.group()):04X}, which X3D (XML) cannot hold",

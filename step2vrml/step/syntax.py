@@ -11,6 +11,7 @@ Operators become ordinary compound terms: `X is A + 1` is
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Iterable, Union
 
@@ -93,6 +94,10 @@ def list_items(term: Term) -> tuple[list[Term], Term]:
         term = term.args[1]
     return items, term
 
+
+# Characters XML 1.0 cannot hold (C0 controls but tab and line breaks, U+FFFE/FFFF, lone
+# surrogates): text with one could never be written to .x3d or .html.
+NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff\ud800-\udfff]")
 
 _CHAINS = frozenset((CONS, ",", ";"))  # right-nested like a list: `a, b, c` is a chain, not a tower
 
