@@ -21,6 +21,7 @@ from collections import Counter
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+import fuzzkit  # noqa: E402
 from fuzzkit import SEEDS, corpus_seeds, mutate, run_one  # noqa: E402
 
 
@@ -35,7 +36,10 @@ def main() -> int:
     parser.add_argument("n", nargs="?", type=int, default=100_000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--kind", choices=sorted(SEEDS), action="append")
+    parser.add_argument("--readers-only", action="store_true",
+                        help="avatars: stop after the reader (as the test suite does), not building the humanoids")
     args = parser.parse_args()
+    fuzzkit.FIND_HUMANOIDS = not args.readers_only
     kinds = args.kind or sorted(SEEDS)
     seeds = corpus_seeds()
     rng = random.Random(args.seed)

@@ -51,7 +51,8 @@ def corpus_seeds(max_bytes: int = 8_000) -> dict[str, list[bytes]]:
 
 _TOKENS = [b"(", b")", b"[", b"]", b",", b".", b"'", b"\"", b"\\", b"repeat(", b"wait(0)", b"0x", b"9" * 320,
            b"1e999", b"-", b":-", b"\x00", b"\xff", b"\x1f\x8b", b"{", b"}", b"<", b">", b"DEF ", b"USE ",
-           b"\n", b"-->", b"=", b"[[entry]]", b"entry = [1]", b"f(" * 300, b"\xce\xba"]
+           b"\n", b"-->", b"=", b"[[entry]]", b"entry = [1]", b"f(" * 300, b"\xce\xba", b" 1e999 ", b" nan ",
+           b" inf ", b" " + b"9" * 400 + b" "]
 
 
 def mutate(data: bytes, rng: random.Random) -> bytes:
@@ -106,16 +107,28 @@ def _file_reader(suffix: str, read):
     return run
 
 
+# The bench also builds the humanoids of each avatar (find_humanoids), which finds bugs past
+# the readers; the suite's fuzz test stays with the readers.
+FIND_HUMANOIDS = False
+
+
+def _avatar(scene) -> None:
+    if FIND_HUMANOIDS:
+        from step2vrml.avatar.humanoid import find_humanoids
+
+        find_humanoids(scene)
+
+
 def _vrml(path: Path) -> None:
     from step2vrml.avatar.vrml_reader import load_vrml
 
-    load_vrml(path)
+    _avatar(load_vrml(path))
 
 
 def _x3d(path: Path) -> None:
     from step2vrml.avatar.x3d_reader import load_x3d
 
-    load_x3d(path)
+    _avatar(load_x3d(path))
 
 
 def _manifest(path: Path) -> None:
