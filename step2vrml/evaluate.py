@@ -50,6 +50,7 @@ to a handler: primitives in actions.py, operators here.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 import random
 import re
 import sys
@@ -99,11 +100,12 @@ class Evaluator:
         self.failure: tuple[str, Span | None] | None = None
         self.agents, self.is_cast = agents.make_agents(humanoid)
         self.select(next(iter(self.agents.values())))
-        self.engine = Engine(combined.clauses, limits=limits)
+        self.engine = Engine(combined.clauses, limits=_scaled_steps(limits, combined.actions))
         self.world = World(self, combined.clauses, combined.actions, objects or {})
         self.world.register(self.engine)
         self.handlers = {**actions.PRIMITIVES, **gaits.PRIMITIVES, **OPERATORS}
         self.user_call: Span | None = None  # the innermost script call written outside the stdlib
+        self.iterations = 0  # repeat/until iterations so far, all loops together (Limits.max_iterations)
 
     def select(self, agent: agents.Agent) -> None:
         """Make `agent` the humanoid the primitives drive (agents.py: a primitive selects its own)."""
@@ -163,6 +165,7 @@ class Evaluator:
         """Run one action starting at t; its end time, or None when it fails."""
         term = b.deref(term)
         span = term.span or where
+        self.engine.tick(span, "an action")  # every action is a step, a zero-length one too
         if depth > self.limits.max_depth:
             raise fail(f"actions nested deeper than {self.limits.max_depth} levels (a script that never stops "
                        f"calling itself?)", span, hint="the limit is Limits.max_depth")
@@ -264,19 +267,19 @@ class Evaluator:
         if entry is not None:
             return [entry_group(entry, self.combined)]
         if not self.combined.actions:
-            scripts = ", ".join(self.combined.user_scripts[:8]) or "none defined"
-            near = [d for d in self.combined.problems if "is read as a fact" in d.message]
-            raise StepError([Diagnostic("error", "nothing to run: the script has no top-level actions "
-                                        f"(use --entry NAME to run a defined script: {scripts})"), *near])
+            raise StepError(nothing_to_run(self.combined))
         return self.combined.actions
 
     def _run_group(self, group: TopLevel, t: float) -> float:
         head = self.fresh_copy(Struct("$group", tuple(group.items)), Bindings(), group.span)
         b = Bindings()
-        self.engine.reset_steps()
         for item, original in zip(head.args, group.items):
             self.failure = None
-            end = self.eval(item, t, b, 0, original.span or group.span)
+            try:
+                end = self.eval(item, t, b, 0, original.span or group.span)
+            except RecursionError:  # a term built at run time nested past what Python can walk
+                raise fail(f"actions or terms nested too deeply (more than Python can follow; the limit is "
+                           f"{self.limits.max_depth})", original.span or group.span) from None
             if end is None:
                 message, span = self.failure or (f"{actions.label(original)} failed", None)
                 where = original.span or group.span
@@ -355,6 +358,7 @@ def _repeat(ev: Evaluator, args, span, t, b, depth):
     if n > ev.limits.max_iterations:
         raise fail(f"repeat count {n} is more than the limit of {ev.limits.max_iterations} iterations", span)
     for _ in range(n):
+        _count_iteration(ev, span)
         out = ev.eval(ev.fresh_copy(args[0], b, span), t, b, depth + 1, span)
         if out is None:
             return None
@@ -362,8 +366,16 @@ def _repeat(ev: Evaluator, args, span, t, b, depth):
     return t
 
 
+def _count_iteration(ev: Evaluator, span) -> None:
+    ev.iterations += 1
+    if ev.iterations > ev.limits.max_iterations:
+        raise fail(f"more than {ev.limits.max_iterations} repeat/until iterations in all (loops inside loops "
+                   f"multiply)", span, hint="the limit is Limits.max_iterations")
+
+
 def _until(ev: Evaluator, args, span, t, b, depth):
     for _ in range(ev.limits.max_iterations):
+        _count_iteration(ev, span)
         action, goal = ev.fresh_copy(Struct("$until", args), b, span).args
         ev.world.now = t
         if not ev.engine.first(goal, b):
@@ -429,6 +441,42 @@ def _captions(entries, duration: float) -> list[Caption]:
             end = min(end, duration)
         out.append(Caption(entry.start, max(end, entry.start), entry.text, entry.span))
     return out
+
+
+STEPS_PER_TERM = 1_000  # step budget added per term written in the top-level actions
+
+
+def _scaled_steps(limits: Limits, groups: Sequence[TopLevel]) -> Limits:
+    """The limits with max_steps grown by STEPS_PER_TERM for each term of the top-level actions.
+
+    The step budget is one per evaluation, so a long program (a signed text
+    of a thousand words runs ~900 steps a word) gets a budget in proportion to
+    what it says, while a short runaway still stops at about max_steps."""
+    terms = 0
+    stack = [g.term for g in groups]
+    while stack:
+        term = stack.pop()
+        terms += 1
+        if type(term) is Struct:
+            stack.extend(term.args)
+    return replace(limits, max_steps=limits.max_steps + STEPS_PER_TERM * terms)
+
+
+def nothing_to_run(combined: Combined) -> list[Diagnostic]:
+    """The error for a program without top-level actions, at its lone fact (a mistyped action?) or line 1."""
+    from .step.library import closest_action
+
+    scripts = ", ".join(combined.user_scripts[:8]) or "none defined"
+    use = f"use --entry NAME to run a defined script: {scripts}"
+    if combined.lone_facts:
+        fact = combined.lone_facts[0]
+        key = script_key(fact.head)
+        name = f"{key[0]}/{key[1]}"
+        return [Diagnostic("error", f"nothing to run: '{name}' is neither a script nor a primitive"
+                           f"{closest_action(key, combined.scripts)}", fact.head.span or fact.span,
+                           hint=f"a term that names no action is read as a fact; {use}")]
+    return [Diagnostic("error", f"nothing to run: the script has no top-level actions ({use})",
+                       Span(combined.filename, 1, 1))]
 
 
 def entry_group(entry: str, combined: Combined) -> TopLevel:

@@ -59,8 +59,10 @@ def parse_srt(text: str, filename: str = "<srt>") -> list[Cue]:
             span = Span(filename, line_no, 1, line_no, max(1, len(lines[i])))
             raise fail("expected a subtitle timing line 'HH:MM:SS,mmm --> HH:MM:SS,mmm'", span,
                        hint=f"in the subtitle block that starts on line {block_start + 1}")
-        start, end = _seconds(match.groups()[:4]), _seconds(match.groups()[4:])
         span = Span(filename, line_no, 1, line_no, len(lines[i]))
+        if any(len(h or "") > 4 for h in match.groups()[::4]):  # hours: a float must hold the seconds
+            raise fail("a subtitle time has more than 4 digits of hours", span)
+        start, end = _seconds(match.groups()[:4]), _seconds(match.groups()[4:])
         if end <= start:
             raise fail(f"the cue ends ({end:.3f} s) before it starts ({start:.3f} s)", span)
         if cues and start < cues[-1].start:
@@ -78,12 +80,6 @@ def parse_srt(text: str, filename: str = "<srt>") -> list[Cue]:
 
 def read_srt(path: str | Path) -> list[Cue]:
     """The cues of an SRT file (UTF-8); a StepError when it cannot be read."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise fail(f"cannot read subtitles '{path}': no such file") from None
-    except UnicodeDecodeError:
-        raise fail(f"cannot read subtitles '{path}': not UTF-8 text") from None
-    except OSError as exc:
-        raise fail(f"cannot read subtitles '{path}': {exc.strerror or exc}") from None
-    return parse_srt(text, str(path))
+    from .inputs import read_text
+
+    return parse_srt(read_text(path, "subtitle file"), str(path))

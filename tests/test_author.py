@@ -237,7 +237,7 @@ BAD_SCRIPTS = [
     ("% comment\nwave(h, 3, 4, 5).", 2, 1, "wave"),
     ("repeat(turn(h, l_elbow, front, fast), 100000).", 1, 1, "limit"),
     ("script(f(H), A) :- A = seq([f(H)]).\nf(h).", 1, None, "deeper"),
-    ("do((between(1, 100000000, X), X < 0)).", 1, 5, "Limits.max_steps"),
+    ("do((between(1, 100000000, X), X < 0)).", 1, None, "Limits.max_steps"),  # at between or <: the step that trips
     ("wait(100000).", 1, 1, "600 s"),
 ]
 
@@ -254,8 +254,10 @@ def test_compile_errors_carry_line_and_column(server, script, line, column, word
 
 def test_compile_runaway_recursion_is_bounded(server):
     out = compile_(server, "loop(X) :- loop(X).\nscript(go(H), A) :- loop(1), A = wait(1).\ngo(h).")
-    assert out["ok"] is False and out["compile_ms"] < 20_000
-    assert "limit" in json.dumps(out["diagnostics"]).lower()
+    assert out["ok"] is False
+    first = out["diagnostics"][0]
+    assert first["in_script"] and first["line"] == 1 and first["text"].startswith("script.step:1:")
+    assert "recursion deeper than" in first["text"] and "Limits.max_depth" in first["text"]
 
 
 @pytest.mark.parametrize("payload", [{"avatar": "default"}, {"script": 3}, {"script": "wait(1).", "format": "gif"}])

@@ -48,14 +48,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default: copy the pinned node_modules/x3dom beside the page)")
     parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
                         help="bvh: frames per second sampled from the tracks (default: 30)")
+    from .compile import add_limit_arguments
+
+    add_limit_arguments(parser, steps=False)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..cli import print_diagnostics
     from ..output import write_output
     from ..sign import MAX_COMPRESSION, Lexicon, sign_cues, sign_text
-    from .compile import load_standalone_avatar, relocate
+    from .compile import apply_limits, load_standalone_avatar, relocate
 
+    apply_limits(args)
     if (args.text is None) == (args.srt is None):
         raise fail("give either a TEXT to sign or --srt FILE (not both)")
     if not args.speed > 0:
