@@ -207,7 +207,7 @@ def test_nothing_to_run_is_located_and_names_the_term(capsys, tmp_path):
     assert status == 2 and located(err, 1, 1) and "no top-level actions" in err
 
 
-@pytest.mark.parametrize("name", ["walk.glb", "walk.foo"])
+@pytest.mark.parametrize("name", ["walk.obj", "walk.foo"])  # .glb is a format (emit/gltf.py)
 def test_an_output_extension_naming_no_format(capsys, tmp_path, name):
     status, err = compile_(capsys, tmp_path, "wait(1).\n", out=name)
     assert status == 2 and f"the extension '{Path(name).suffix}' names no format" in err

@@ -341,7 +341,7 @@ def test_format_follows_extension(path, fmt):
     assert format_for_path(path) == fmt
 
 
-@pytest.mark.parametrize("path, words", [("walk.glb", "'.glb' names no format"), ("walk.foo", "'.foo'"),
+@pytest.mark.parametrize("path, words", [("walk.obj", "'.obj' names no format"), ("walk.foo", "'.foo'"),
                                          ("walk", "no extension")])
 def test_an_extension_naming_no_format_is_an_error(path, words):
     with pytest.raises(StepError) as caught:
