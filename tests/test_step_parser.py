@@ -362,7 +362,7 @@ def test_golden_cases_cover_the_slips() -> None:
 ERROR_CASES = [
     # source, message, (line, column)
     ("turn(h, a, b, fast)", "missing '.' at the end of this clause", (1, 20)),
-    ("a(1)\nb(2).", "expected ',' between actions", (2, 1)),
+    ("a(1)\nb(2).", "expected ',' between actions", (1, 5)),
     ("f(a, b.", "'(' opened here is never closed", (1, 2)),
     ("[a, b.", "'[' opened here is never closed", (1, 1)),
     ("f(a)).", "stray ')': no '(' is open here", (1, 5)),

@@ -259,6 +259,8 @@ def _two_terms(ctx: _Context) -> tuple[Diagnostic, int]:
     if not ctx.stack:
         if _clause_ended(ctx):
             return ctx.after("missing '.' at the end of this clause", prev), ctx.index
+        if tok.line > prev.end_line:  # the ',' belongs at the end of the line before
+            return ctx.after("expected ',' between actions", prev), ctx.stop
         return ctx.diag("expected ',' between actions", tok), ctx.stop
     opener, functor, _ = ctx.stack[-1]
     if opener.type == "LBRACK":
