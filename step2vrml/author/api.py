@@ -172,7 +172,9 @@ def _compile(av: LoadedAvatar, script: str, fmt: str) -> dict:
     if any(d.severity == "error" for d in found):
         raise StepError(found)
     animation = evaluate(program, av.humanoid, library=library, limits=LIMITS, name=CLIP_NAME)
-    warnings = list(av.notes) + list(animation.warnings)
+    from .collide import body_passes
+
+    warnings = list(av.notes) + list(animation.warnings) + body_passes(av.humanoid, animation)
     options = EmitOptions(loop=True, start="load", title="step2vrml author: script.step")
     out: dict = {"ok": True, "duration": round(animation.duration, 5), "format": fmt,
                  "tracks": len(animation.tracks)}
@@ -192,19 +194,46 @@ def _compile(av: LoadedAvatar, script: str, fmt: str) -> dict:
 
 @lru_cache(maxsize=1)
 def examples() -> tuple[dict, ...]:
-    """Every gallery/**/*.step: {path (relative to gallery/), category (its folder), title}, sorted."""
+    """Every gallery/**/*.step: {path (relative to gallery/), category, heading, title}, by category then path.
+
+    The category is the gallery manifest's for the entry that plays the script
+    (its heading as the gallery index shows it); a script no entry names keeps
+    its folder's name. Categories come in the gallery index's order.
+    """
     try:
         root = data_dir("gallery")
     except FileNotFoundError:
         return ()
+    from ..gallery.manifest import CATEGORIES
+
+    by_script = _manifest_categories(root)
     out = []
     for path in sorted(root.rglob("*.step")):
         rel = path.relative_to(root).as_posix()
         head = path.read_text(encoding="utf-8", errors="replace")[:2000]
         title = _TITLE.search(head)
-        category = rel.split("/")[0] if "/" in rel else "other"
-        out.append({"path": rel, "category": category, "title": title.group(1).strip() if title else path.stem})
+        category = by_script.get(path.resolve()) or (rel.split("/")[0] if "/" in rel else "other")
+        out.append({"path": rel, "category": category, "heading": CATEGORIES.get(category, category),
+                    "title": title.group(1).strip() if title else path.stem})
+    order = list(CATEGORIES)
+    out.sort(key=lambda e: (order.index(e["category"]) if e["category"] in order else len(order),
+                            e["category"], e["path"]))
     return tuple(out)
+
+
+def _manifest_categories(root) -> dict:
+    """script path (resolved) -> the category of the first manifest entry that plays it; {} when unreadable."""
+    from ..gallery.manifest import load_manifests, manifest_files
+
+    try:
+        entries = load_manifests(manifest_files(root))
+    except StepError:
+        return {}
+    found: dict = {}
+    for e in entries:
+        if e.script is not None and e.kind == "step":
+            found.setdefault(e.script.resolve(), e.category)
+    return found
 
 
 def example_text(rel: str) -> dict:

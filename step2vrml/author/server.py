@@ -3,7 +3,8 @@
 Routes: GET / (the page), GET /static/<file> (templates/static), GET
 /x3dom/x3dom.js|css (the npm player, as the gallery finds it), GET
 /api/avatar?name=, GET /api/direction?avatar=&joint=&direction=&current=,
-GET /api/examples, GET /api/example?path=, POST /api/compile (JSON). The
+GET /api/examples, GET /api/example?path=, POST /api/compile, /api/upload,
+/api/avatar-url (only with --allow-url) and /api/notation (JSON). The
 server is for one user on their own machine, so it guards against other
 web pages rather than against that user: while it listens on loopback,
 requests whose Host header is not a loopback name are refused (DNS
@@ -24,6 +25,8 @@ from __future__ import annotations
 import functools
 import http.server
 import json
+import shutil
+import tempfile
 import threading
 from contextlib import contextmanager
 from pathlib import Path
@@ -34,10 +37,11 @@ import jinja2
 
 from ..diagnostics import fail
 from ..resources import data_dir
-from . import api
+from . import api, inputs
 from .avatars import AvatarCache
 
 MAX_BODY = 256 * 1024  # bytes of a POST body
+MAX_UPLOAD_BODY = 3 * inputs.MAX_AVATAR_BYTES  # an upload's JSON body (the file's text, escaped)
 STATIC_TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=utf-8",
                 ".html": "text/html; charset=utf-8", ".json": "application/json"}
 LOCAL_HOSTS = ("127.0.0.1", "localhost", "[::1]", "::1")  # loopback names, as bound and as in a Host header
@@ -51,16 +55,24 @@ class AuthorServer(http.server.ThreadingHTTPServer):
     daemon_threads = True
 
     def __init__(self, address: tuple[str, int], default_avatar: str, x3dom_dir: Path | None,
-                 folders: tuple[Path, ...] = (), budget=None) -> None:
+                 folders: tuple[Path, ...] = (), budget=None, allow_url: bool = False) -> None:
         super().__init__(address, Handler)
+        # uploaded and fetched avatars live here while the server runs (server_close removes it)
+        self.uploads = Path(tempfile.mkdtemp(prefix="step2vrml-author-")).resolve()
+        self.allow_url = allow_url
         self.slots = threading.BoundedSemaphore(MAX_THREADS)
         self.avatars = AvatarCache(folders=folders, budget=budget)
+        self.avatars.allow(self.uploads)
         if Path(default_avatar).is_file():  # -a FILE: its folder is the user's to read
             self.avatars.allow(Path(default_avatar).resolve().parent)
         self.default_avatar = default_avatar
         self.x3dom_dir = x3dom_dir
         self.static_dir = data_dir("templates") / "static"
-        self.page = _render_page(default_avatar, x3dom_dir is not None)
+        self.page = _render_page(default_avatar, x3dom_dir is not None, allow_url)
+
+    def server_close(self) -> None:
+        super().server_close()
+        shutil.rmtree(self.uploads, ignore_errors=True)
 
     def process_request(self, request, client_address) -> None:
         """One thread per connection, at most MAX_THREADS at once: the accept loop waits for a free slot."""
@@ -83,11 +95,12 @@ class AuthorServer(http.server.ThreadingHTTPServer):
         return f"http://{host}:{port}/"
 
 
-def _render_page(default_avatar: str, have_x3dom: bool) -> bytes:
+def _render_page(default_avatar: str, have_x3dom: bool, allow_url: bool = False) -> bytes:
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(data_dir("templates"))),
                              autoescape=True, undefined=jinja2.StrictUndefined)
     context = api.page_context(default_avatar)
-    text = env.get_template("author.html.j2").render(have_x3dom=have_x3dom, **context)
+    text = env.get_template("author.html.j2").render(have_x3dom=have_x3dom, allow_url=allow_url,
+                                                      max_upload=inputs.MAX_AVATAR_BYTES, **context)
     return text.encode("utf-8")
 
 
@@ -209,12 +222,27 @@ class Handler(http.server.BaseHTTPRequestHandler):
     def example(self, url) -> None:
         self._json(api.example_text(_query(url).get("path", "")))
 
+    def upload(self, url) -> None:
+        payload = self._read_json(MAX_UPLOAD_BODY)
+        if payload is not None:
+            self._json(inputs.upload_avatar(self.server.avatars, self.server.uploads, payload))
+
+    def avatar_url(self, url) -> None:
+        payload = self._read_json()
+        if payload is not None:
+            self._json(inputs.url_avatar(self.server.avatars, self.server.uploads, payload, self.server.allow_url))
+
+    def notation(self, url) -> None:
+        payload = self._read_json()
+        if payload is not None:
+            self._json(inputs.notation_request(self.server.avatars, payload))
+
     def compile(self, url) -> None:
         payload = self._read_json()
         if payload is not None:
             self._json(api.compile_request(self.server.avatars, payload))
 
-    def _read_json(self) -> dict | None:
+    def _read_json(self, limit: int = MAX_BODY) -> dict | None:
         """The POST body as a JSON object, or None after answering with the reason it is not one."""
         kind = (self.headers.get("Content-Type") or "").split(";")[0].strip().lower()
         try:
@@ -225,9 +253,9 @@ class Handler(http.server.BaseHTTPRequestHandler):
             self.close_connection = True  # where the body ends is unknown
             self._error(411, "a POST needs a Content-Length")
             return None
-        if length > MAX_BODY:
+        if length > limit:
             self.close_connection = True  # the unread body would be taken for the next request
-            self._error(413, f"the request is {length} bytes; the server takes at most {MAX_BODY}")
+            self._error(413, f"the request is {length} bytes; the server takes at most {limit}")
             return None
         body = self.rfile.read(length)
         if kind != "application/json":
@@ -248,12 +276,13 @@ GET_ROUTES: dict[str, Callable] = {
     "/": Handler.page, "/index.html": Handler.page, "/api/avatar": Handler.avatar,
     "/api/direction": Handler.direction, "/api/examples": Handler.examples, "/api/example": Handler.example,
 }
-POST_ROUTES: dict[str, Callable] = {"/api/compile": Handler.compile}
+POST_ROUTES: dict[str, Callable] = {"/api/compile": Handler.compile, "/api/upload": Handler.upload,
+                                    "/api/avatar-url": Handler.avatar_url, "/api/notation": Handler.notation}
 PREFIX_ROUTES: dict[str, Callable] = {"static": Handler.static, "x3dom": Handler.x3dom}  # GET /static/<file>, /x3dom/<file>
 
 
 def make_server(host: str = "127.0.0.1", port: int = 0, avatar: str = "default",
-                x3dom_dir: Path | None = None, folders=(), budget=None) -> AuthorServer:
+                x3dom_dir: Path | None = None, folders=(), budget=None, allow_url: bool = False) -> AuthorServer:
     """A bound (not yet serving) server; port 0 picks a free one. X3DOM is found like the gallery's when not given.
 
     `folders`: where avatar files may be read besides the shipped ones; `budget`: each worker's (worker.Budget).
@@ -263,7 +292,7 @@ def make_server(host: str = "127.0.0.1", port: int = 0, avatar: str = "default",
 
         x3dom_dir = default_x3dom_dir()
     _preload()
-    return AuthorServer((host, port), avatar, x3dom_dir, tuple(folders), budget)
+    return AuthorServer((host, port), avatar, x3dom_dir, tuple(folders), budget, allow_url)
 
 
 def _preload() -> None:
@@ -272,6 +301,9 @@ def _preload() -> None:
     from ..emit import emit  # noqa: F401
     from ..evaluate import evaluate  # noqa: F401
     from ..motion.kinematics import local_rotation_for_direction  # noqa: F401
+    from ..notation.hamnosys import read_hamnosys  # noqa: F401
+    from ..notation.realise import realise  # noqa: F401
+    from ..notation.sigml import read_sigml_text  # noqa: F401
     from ..step.library import stdlib_programs
     from ..step.parser import parse  # noqa: F401
 
@@ -280,9 +312,9 @@ def _preload() -> None:
 
 @contextmanager
 def running(host: str = "127.0.0.1", port: int = 0, avatar: str = "default", folders=(),
-            budget=None) -> Iterator[AuthorServer]:
+            budget=None, allow_url: bool = False) -> Iterator[AuthorServer]:
     """A server answering in a background thread for the `with` block (tests, embedding)."""
-    server = make_server(host, port, avatar, folders=folders, budget=budget)
+    server = make_server(host, port, avatar, folders=folders, budget=budget, allow_url=allow_url)
     thread = threading.Thread(target=functools.partial(server.serve_forever, poll_interval=0.1),
                               name="step2vrml-author", daemon=True)
     thread.start()

@@ -30,6 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "explicitly, and the page then answers anyone who can reach it")
     parser.add_argument("--open-browser", action=argparse.BooleanOptionalAction, default=False,
                         help="open the page in the default web browser (default: no)")
+    parser.add_argument("--allow-url", action="store_true",
+                        help="let the page load an avatar from an http(s) URL (fetched by this server, "
+                             "at most 2 MB, 10 s per read; default: off)")
     parser.add_argument("--x3dom", metavar="DIR", default=None,
                         help="the folder holding x3dom.js and x3dom.css (default: node_modules/x3dom)")
 
@@ -44,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
     if x3dom is not None and not all((x3dom / n).is_file() for n in ("x3dom.js", "x3dom.css")):
         raise fail(f"--x3dom '{args.x3dom}': no x3dom.js and x3dom.css in that folder",
                    hint="give the folder of the x3dom npm package (node_modules/x3dom)")
-    server = _bind(host, args.port, args.avatar, x3dom, getattr(args, "allow_path", None) or ())
+    server = _bind(host, args.port, args.avatar, x3dom, getattr(args, "allow_path", None) or (),
+                   getattr(args, "allow_url", False))
     try:
         server.avatars.get(args.avatar)  # a bad -a is a diagnostic and exit 2 now, not a broken page later
     except BaseException:
@@ -70,11 +74,11 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _bind(host: str, port: int, avatar: str, x3dom, folders=()):
+def _bind(host: str, port: int, avatar: str, x3dom, folders=(), allow_url: bool = False):
     from ..author.server import make_server
 
     try:
-        return make_server(host, port, avatar, x3dom, folders=folders)
+        return make_server(host, port, avatar, x3dom, folders=folders, allow_url=allow_url)
     except OSError as exc:
         reason = exc.strerror or str(exc)
         raise fail(f"cannot listen on {host}:{port}: {reason}",

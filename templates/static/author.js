@@ -15,7 +15,9 @@
   "use strict";
   var $ = function (id) { return document.getElementById(id); };
   var size = /^(\d+)x(\d+)$/.exec(new URLSearchParams(window.location.search).get("size") || "");
-  var SIZE = size ? { width: +size[1], height: +size[2] } : { width: 460, height: 560 };  // ?size=WxH
+  // ?size=WxH; otherwise 460 x 560, narrowed to fit a phone's screen without scrolling sideways
+  var fit = Math.max(200, Math.min(460, (window.innerWidth || 460) - 40));
+  var SIZE = size ? { width: +size[1], height: +size[2] } : { width: fit, height: Math.round(fit * 560 / 460) };
   var state = {
     avatar: document.body.dataset.defaultAvatar, joints: [], rest: {}, viewpoint: null,
     sceneVersion: 0, ready: false, busy: false, tested: null, lastResult: null,
@@ -75,6 +77,7 @@
     var p = state.player;
     p.timer = timer; p.duration = duration || 0; p.phase = 0; p.playing = false;
     $("replay").disabled = $("stop").disabled = !timer;
+    $("clock").textContent = "";
     if (hasX3DOM()) x3dom.reload();
     whenBuilt(state.sceneVersion, function () {
       state.joints.forEach(function (j) {
@@ -153,11 +156,29 @@
     p.frames += 1;
     window.requestAnimationFrame(tick);
   }
-  function stop() { state.player.playing = false; }
+  function stop() {
+    var p = state.player, was = p.playing;
+    p.playing = false;
+    if (was && p.timer) status("Stopped at " + (fraction() * p.duration).toFixed(1) + " s of " + p.duration + " s");
+  }
+  // A failed test: the old clip must not go on playing as if it were the script's.
+  // Its pose at time 0 (the rest the clip starts from) is shown and the clip dropped.
+  function dropClip() {
+    var p = state.player, timer = p.timer && state.ready ? node(p.timer) : null;
+    if (timer) { timer.postMessage("fraction_changed", 0); timer._nameSpace.doc.needRender = true; }
+    p.timer = null; p.playing = false; p.phase = 0; p.duration = 0;
+    $("replay").disabled = $("stop").disabled = true;
+    $("clock").textContent = "";
+  }
+  function forgetTested() {
+    state.tested = null;
+    $("download-wrl").disabled = $("download-x3d").disabled = true;
+  }
   function replay() {
     if (!state.player.timer) return;
     state.player.phase = 0;
     state.player.playing = true;
+    status("Playing the tested script (" + state.player.duration + " s)");
   }
 
   // ------------------------------------------------------------ the avatar
@@ -193,27 +214,88 @@
     });
   }
 
-  function loadAvatar(key) {
-    status("Loading avatar " + key + "...");
+  function avatarFailed(r) {
+    $("avatar-diagnostics").textContent = r.diagnostics.map(function (d) { return d.text; }).join("\n");
+    $("avatar-diagnostics").hidden = false;
+    $("avatar").value = state.avatarOption;  // the list names the avatar still shown
+    status("The avatar could not be loaded (see the message under Avatar)", true);
+  }
+  function pickOption(key, label) {  // the Shipped list shows what is loaded, a file too
+    var select = $("avatar");
+    var known = Array.prototype.some.call(select.options, function (o) { return o.value === key; });
+    if (!known) {
+      var group = $("avatar-files");
+      if (!group) {
+        group = document.createElement("optgroup");
+        group.id = "avatar-files"; group.label = "your files";
+        select.appendChild(group);
+      }
+      var o = document.createElement("option");
+      o.value = key; o.textContent = label;
+      group.appendChild(o);
+    }
+    select.value = key;
+    state.avatarOption = key;
+  }
+  function avatarLoaded(r, label) {
+    if (!r.ok) { avatarFailed(r); return; }
+    state.avatar = r.key;
+    state.joints = r.joints;
+    state.rest = {};
+    state.viewpoint = null;
+    forgetTested();
+    pickOption(r.key, label || r.key);
+    showDiagnostics([]);  // the old avatar's script errors are no longer about this one
+    fillJoints(r.joints);
+    fillViewpoints(r.viewpoints);
+    showScene(r.fragment, null, 0);
+    jointChanged();
+    status("Avatar " + r.name + " (" + (label || r.key) + "), " + r.joints.length + " joints");
+  }
+  function startLoading(what) {
+    status("Loading avatar " + what + "...");
     $("avatar-diagnostics").hidden = true;
-    return getJSON("/api/avatar?name=" + encodeURIComponent(key)).then(function (r) {
+  }
+  function loadAvatar(key) {
+    startLoading(key);
+    return getJSON("/api/avatar?name=" + encodeURIComponent(key)).then(function (r) { avatarLoaded(r, key); })
+      .catch(function (e) { status("The server did not answer: " + e, true); });
+  }
+  function uploadAvatar(file) {
+    var max = +$("avatar-file").dataset.maxBytes;
+    if (file.size > max) {
+      avatarFailed({ diagnostics: [{ text: file.name + ": error: the file is " + file.size +
+                                    " bytes; the page takes at most " + max }] });
+      return Promise.resolve();
+    }
+    startLoading(file.name);
+    return file.text().then(function (text) {
+      return postJSON("/api/upload", { name: file.name, text: text });
+    }).then(function (r) { avatarLoaded(r, file.name); })
+      .catch(function (e) { status("The server did not answer: " + e, true); });
+  }
+  function urlAvatar(url) {
+    startLoading(url);
+    return postJSON("/api/avatar-url", { url: url }).then(function (r) { avatarLoaded(r, url); })
+      .catch(function (e) { status("The server did not answer: " + e, true); });
+  }
+
+  function makeNotation() {
+    var text = $("notation").value, box = $("notation-diagnostics");
+    if (!text.trim()) return Promise.resolve();
+    box.hidden = true;
+    status("Reading the notation...");
+    return postJSON("/api/notation", { text: text, avatar: state.avatar }).then(function (r) {
       if (!r.ok) {
-        $("avatar-diagnostics").textContent = r.diagnostics.map(function (d) { return d.text; }).join("\n");
-        $("avatar-diagnostics").hidden = false;
-        status("The avatar could not be loaded (see the message under Avatar)", true);
+        box.textContent = r.diagnostics.map(function (d) { return d.text; }).join("\n");
+        box.hidden = false;
+        status("The notation could not be read (see the message under Notation)", true);
         return;
       }
-      state.avatar = r.key;
-      state.joints = r.joints;
-      state.rest = {};
-      state.viewpoint = null;
-      state.tested = null;
-      $("download-wrl").disabled = $("download-x3d").disabled = true;
-      fillJoints(r.joints);
-      fillViewpoints(r.viewpoints);
-      showScene(r.fragment, null, 0);
-      jointChanged();
-      status("Avatar " + r.name + " (" + r.key + "), " + r.joints.length + " joints");
+      $("script").value = r.script;
+      showDiagnostics(r.problems.map(function (m) { return { severity: "warning", text: "notation: warning: " + m }; }),
+                      "STEP made from the " + (r.kind === "sigml" ? "SiGML" : "HamNoSys") + ": Test Script plays it.");
+      status("The notation's STEP is in the script box");
     }).catch(function (e) { status("The server did not answer: " + e, true); });
   }
 
@@ -389,6 +471,8 @@
     return postJSON("/api/compile", { script: text, avatar: state.avatar, format: "x3dom" }).then(function (r) {
       state.lastResult = r;
       if (!r.ok) {
+        dropClip();
+        forgetTested();
         showDiagnostics(r.diagnostics);
         status("The script has errors (listed under the script box)", true);
         return;
@@ -422,7 +506,7 @@
       r.examples.forEach(function (e) {
         if (!groups[e.category]) {
           groups[e.category] = document.createElement("optgroup");
-          groups[e.category].label = e.category;
+          groups[e.category].label = e.heading || e.category;
           select.appendChild(groups[e.category]);
         }
         var o = document.createElement("option");
@@ -445,8 +529,12 @@
 
   function on(id, ev, fn) { $(id).addEventListener(ev, fn); }
   on("avatar", "change", function () { loadAvatar($("avatar").value); });
-  on("avatar-load", "click", function () { if ($("avatar-path").value.trim()) loadAvatar($("avatar-path").value.trim()); });
-  on("avatar-path", "keydown", function (e) { if (e.key === "Enter") $("avatar-load").click(); });
+  on("avatar-file", "change", function () { var f = $("avatar-file").files[0]; if (f) uploadAvatar(f); });
+  if ($("avatar-url")) {
+    on("avatar-url-load", "click", function () { if ($("avatar-url").value.trim()) urlAvatar($("avatar-url").value.trim()); });
+    on("avatar-url", "keydown", function (e) { if (e.key === "Enter") $("avatar-url-load").click(); });
+  }
+  on("notation-go", "click", makeNotation);
   on("joint", "change", jointChanged);
   on("speed", "change", function () { $("seconds").disabled = $("speed").value !== "seconds"; preview(); });
   on("seconds", "input", preview);
@@ -473,6 +561,7 @@
   on("script", "scroll", syncScroll);
   on("script", "input", function () { highlight([]); });
   state.apply = apply; state.testScript = testScript; state.addLine = addLine; state.loadAvatar = loadAvatar;
+  state.avatarOption = state.avatar;
 
   loadExamples();
   loadAvatar(state.avatar);
