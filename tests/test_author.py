@@ -278,9 +278,10 @@ def test_examples_list_every_gallery_script(server):
 
     _, out = request(server, "GET", "/api/examples")
     paths = [e["path"] for e in out["examples"]]
-    assert paths == sorted(p.relative_to(data_dir("gallery")).as_posix() for p in data_dir("gallery").rglob("*.step"))
+    assert sorted(paths) == sorted(p.relative_to(data_dir("gallery")).as_posix()
+                                   for p in data_dir("gallery").rglob("*.step"))
     cats = {e["category"] for e in out["examples"]}
-    assert {"body", "thesis", "signs", "handshapes", "alphabet"} <= cats
+    assert {"body", "thesis", "signs", "handshapes", "fingerspelling"} <= cats  # the manifest's categories
     walk = next(e for e in out["examples"] if e["path"] == "body/walk.step")
     assert walk["title"] == "Walk"
 
@@ -532,11 +533,12 @@ def test_page_examples_avatars_and_viewpoints(page):
     set_value(page, "#avatar", "loa1")
     _wait_scene(page, version)
     assert page.locator("#joint option").count() == 17
-    set_value(page, "#avatar-path", "/no/such/file.wrl")
-    press(page, "#avatar-load")
+    page.set_input_files("#avatar-file", files=[{"name": "broken.wrl", "mimeType": "model/vrml",
+                                                 "buffer": b"#VRML V2.0 utf8\nTransform { children [\n"}])
     page.wait_for_function("!document.getElementById('avatar-diagnostics').hidden", timeout=30_000)
-    assert "error:" in page.inner_text("#avatar-diagnostics")
+    assert re.search(r"broken\.wrl:2:\d+: error:", page.inner_text("#avatar-diagnostics"))
     assert page.evaluate("window.step2vrmlAuthor.avatar") == "loa1"  # the loaded avatar stays
+    assert page.input_value("#avatar") == "loa1"  # and the list still names it
     assert page.locator("button.viewpoint").count() == 5
     press(page, "button.viewpoint[data-viewpoint='hanim_Side_view']")
     page.wait_for_function("document.getElementById('hanim_Side_view')._x3domNode._vf.isActive", timeout=30_000)

@@ -141,7 +141,10 @@
     var p = state.player;
     if (last !== null && p.playing && state.ready && p.duration > 0) {
       p.phase += (now - last) / 1000 / p.duration;
-      if (!$("loop").checked && p.phase >= repeatCount()) { p.phase = repeatCount(); p.playing = false; }
+      if (!$("loop").checked && p.phase >= repeatCount()) {
+        p.phase = repeatCount(); p.playing = false;
+        status("Played the tested script (" + p.duration + " s): Replay plays it again");
+      }
     }
     last = now;
     var timer = p.timer && state.ready ? node(p.timer) : null;
@@ -157,9 +160,9 @@
     window.requestAnimationFrame(tick);
   }
   function stop() {
-    var p = state.player, was = p.playing;
+    var p = state.player;
     p.playing = false;
-    if (was && p.timer) status("Stopped at " + (fraction() * p.duration).toFixed(1) + " s of " + p.duration + " s");
+    if (p.timer) status("Stopped at " + (fraction() * p.duration).toFixed(1) + " s of " + p.duration + " s");
   }
   // A failed test: the old clip must not go on playing as if it were the script's.
   // Its pose at time 0 (the rest the clip starts from) is shown and the clip dropped.
