@@ -231,7 +231,7 @@ def test_compile_downloads(server, fmt, head):
 # (script, line, column, words in the message): syntax, checker and evaluator errors, runaway scripts
 BAD_SCRIPTS = [
     ("turn(h, l_shoulder front, fast).", 1, 20, "expected"),
-    ("turn(h, l_shoulder, front, fast)\nturn(h, l_elbow, up, fast).", 2, 1, ""),
+    ("turn(h, l_shoulder, front, fast)\nturn(h, l_elbow, up, fast).", 1, 33, "','"),  # where the ',' goes
     ("turn(h, l_sholder, front, fast).", 1, 9, "did you mean 'l_shoulder'"),
     ("turn(h, l_shoulder, frnt, fast).", 1, 21, "front"),
     ("% comment\nwave(h, 3, 4, 5).", 2, 1, "wave"),

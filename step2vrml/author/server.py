@@ -56,9 +56,10 @@ class AuthorServer(http.server.ThreadingHTTPServer):
 
     def __init__(self, address: tuple[str, int], default_avatar: str, x3dom_dir: Path | None,
                  folders: tuple[Path, ...] = (), budget=None, allow_url: bool = False) -> None:
-        super().__init__(address, Handler)
-        # uploaded and fetched avatars live here while the server runs (server_close removes it)
+        # uploaded and fetched avatars live here while the server runs (server_close removes it,
+        # also when binding fails inside super().__init__)
         self.uploads = Path(tempfile.mkdtemp(prefix="step2vrml-author-")).resolve()
+        super().__init__(address, Handler)
         self.allow_url = allow_url
         self.slots = threading.BoundedSemaphore(MAX_THREADS)
         self.avatars = AvatarCache(folders=folders, budget=budget)
