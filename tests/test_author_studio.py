@@ -114,8 +114,14 @@ def test_no_horizontal_scroll(server, browser, width):
     p = browser.new_page()
     p.set_viewport_size({"width": width, "height": 900})
     p.goto(server.url)
-    p.wait_for_function("document.querySelectorAll('#examples optgroup').length > 3", timeout=LOAD_TIMEOUT_MS)
+    p.wait_for_function("document.querySelectorAll('#examples optgroup').length > 3 && "
+                        "document.getElementById('author-x3d')", timeout=LOAD_TIMEOUT_MS)  # the stage at its size
     assert p.evaluate(_WIDE), p.evaluate("[document.documentElement.scrollWidth, window.innerWidth]")
+    _test(p, "turn(h, l_shoulder front, fast).")
+    top, bottom = p.evaluate("(() => { const r = document.getElementById('diagnostics').getBoundingClientRect();"
+                             " return [r.top, r.bottom]; })()")
+    assert 0 <= top < 900 - 40 and bottom > top  # the error is on the screen, not below the fold
+    assert "script.step:1:20: error:" in p.inner_text("#diagnostics") and p.evaluate(_WIDE)
     p.close()
 
 

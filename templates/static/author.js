@@ -17,7 +17,8 @@
   var size = /^(\d+)x(\d+)$/.exec(new URLSearchParams(window.location.search).get("size") || "");
   // ?size=WxH; otherwise 460 x 560, narrowed to fit a phone's screen without scrolling sideways
   var fit = Math.max(200, Math.min(460, (window.innerWidth || 460) - 40));
-  var SIZE = size ? { width: +size[1], height: +size[2] } : { width: fit, height: Math.round(fit * 560 / 460) };
+  var tall = fit < 460 ? 1.0 : 560 / 460;  // a phone: a squarer stage leaves the script box nearer the top
+  var SIZE = size ? { width: +size[1], height: +size[2] } : { width: fit, height: Math.round(fit * tall) };
   var state = {
     avatar: document.body.dataset.defaultAvatar, joints: [], rest: {}, viewpoint: null,
     sceneVersion: 0, ready: false, busy: false, tested: null, lastResult: null,
@@ -457,6 +458,10 @@
     box.hidden = !box.childNodes.length;
     highlight(diags);
   }
+  function inView(el) {  // on a narrow screen the errors sit below the avatar: bring them up
+    var box = el.getBoundingClientRect();
+    if (box.top < 0 || box.top > window.innerHeight - 40) el.scrollIntoView({ block: "nearest" });
+  }
   function selectSpan(d) {
     var lines = $("script").value.split("\n"), start = 0;
     for (var i = 0; i < d.line - 1 && i < lines.length; i++) start += lines[i].length + 1;
@@ -477,6 +482,7 @@
         dropClip();
         forgetTested();
         showDiagnostics(r.diagnostics);
+        inView($("diagnostics"));
         status("The script has errors (listed under the script box)", true);
         return;
       }
