@@ -214,3 +214,23 @@ def test_an_output_extension_naming_no_format(capsys, tmp_path, name):
     assert not (tmp_path / name).exists()
     status, _ = compile_(capsys, tmp_path, "wait(1).\n", "--format", "wrl", out=name)
     assert status == 0 and (tmp_path / name).read_text(encoding="utf-8").startswith("#VRML V2.0")
+
+
+def test_a_proto_bomb_is_refused_at_its_bound(capsys, tmp_path, monkeypatch):
+    """PROTOs of ten instances of PROTOs of ten...: expansion (for the X3DOM page) stops at MAX_EXPANDED_NODES."""
+    from conftest import MODELS
+    from step2vrml.avatar import protos
+
+    monkeypatch.setattr(protos, "MAX_EXPANDED_NODES", 20_000)  # the same check, reached sooner
+    protos = ["PROTO P0 [] { Group {} }"] + [
+        f"PROTO P{i} [] {{ Group {{ children [ {' '.join(f'P{i - 1} {{}}' for _ in range(10))} ] }} }}"
+        for i in range(1, 9)] + ["P8 {}"]
+    avatar = tmp_path / "bomb.wrl"
+    avatar.write_text((MODELS / "default.wrl").read_text(encoding="utf-8").replace(
+        "#VRML V2.0 utf8", "#VRML V2.0 utf8\n" + "\n".join(protos), 1), encoding="utf-8")
+    (tmp_path / "w.step").write_text("wait(1).\n", encoding="utf-8")
+    assert main([str(tmp_path / "w.step"), str(avatar), "-o", str(tmp_path / "o.html"), "--x3dom",
+                 "https://example.org/x3dom/"]) == 2
+    err = capsys.readouterr().err
+    assert "bomb.wrl:2:" in err and "more than 20,000 nodes" in err
+    assert not (tmp_path / "o.html").exists()

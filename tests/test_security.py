@@ -303,3 +303,16 @@ def test_author_serves_at_most_max_threads_connections(monkeypatch):
         idle.setblocking(False)
         assert code == 200 and out["ok"] and idle.recv(1) == b""  # it was closed before this was answered
         idle.close()
+
+
+def test_a_malformed_url_is_a_warning_not_a_traceback(tmp_path, capsys):
+    from step2vrml.cli import main
+
+    from conftest import MODELS
+
+    (tmp_path / "a.wrl").write_text((MODELS / "default.wrl").read_text(encoding="utf-8").replace(
+        "#VRML V2.0 utf8", '#VRML V2.0 utf8\nInline { url "http://[/x" }\n'
+        'Shape { appearance Appearance { texture ImageTexture { url "http://[/y" } } }', 1), encoding="utf-8")
+    (tmp_path / "w.step").write_text("wait(1).\n", encoding="utf-8")
+    assert main([str(tmp_path / "w.step"), str(tmp_path / "a.wrl"), "-o", str(tmp_path / "o.wrl")]) == 0
+    assert "'http://[/x' (not a well-formed url)" in capsys.readouterr().err

@@ -77,8 +77,11 @@ def upload_avatar(cache: AvatarCache, folder: Path, payload: dict) -> dict:
 
 def fetch(url: str) -> bytes:
     """The bytes at an http(s) URL, at most MAX_AVATAR_BYTES, or a StepError saying why not."""
-    parts = urlsplit(url)
-    if parts.scheme not in ("http", "https") or not parts.netloc:
+    try:
+        parts = urlsplit(url)
+    except ValueError:  # "http://[/x"
+        parts = None
+    if parts is None or parts.scheme not in ("http", "https") or not parts.netloc:
         raise fail(f"'{url[:120]}' is not an http:// or https:// URL")
     try:
         with urllib.request.urlopen(urllib.request.Request(url, headers={"User-Agent": "step2vrml-author"}),

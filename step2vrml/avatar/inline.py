@@ -66,8 +66,11 @@ def roots_for(avatar_dir: Path) -> tuple[Path, ...]:
 
 
 def resolve_url(url: str, base: Path, roots: tuple[Path, ...]) -> tuple[Path | None, str]:
-    """(the local file `url` names, "") or (None, why not): "remote", "outside" or "missing"."""
-    path = _local_path(url, base)
+    """(the local file `url` names, "") or (None, why not): "remote", "outside", "missing" or "malformed"."""
+    try:
+        path = _local_path(url, base)
+    except ValueError:  # urlparse: "http://[/x" (an unclosed IPv6 host)
+        return None, "malformed"
     if path is None:
         return None, "remote"
     try:
@@ -267,7 +270,7 @@ class _Inliner:
 
 
 _WHY = {"remote": "remote, not fetched", "outside": "outside the avatar's folder, refused",
-        "missing": "no such file"}
+        "missing": "no such file", "malformed": "not a well-formed url"}
 
 
 def _local_path(url: str, base: Path) -> Path | None:
@@ -401,7 +404,10 @@ def relocate_urls(scene: Scene, avatar_dir: Path, out_dir: Path) -> list[Diagnos
 
 def _is_absolute_url(url: str) -> bool:
     text = url.strip()
-    parsed = urlparse(text)
+    try:
+        parsed = urlparse(text)
+    except ValueError:  # not a well-formed url ("http://[/x"): left as written, never resolved
+        return True
     return bool(parsed.scheme and len(parsed.scheme) > 1) or bool(parsed.netloc) or text.startswith("#") or not text
 
 

@@ -47,6 +47,11 @@ class _Ctx:
     routes: list[Route] = field(default_factory=list)  # this body's own ROUTEs, renamed
 
 
+# Expansion multiplies nodes (a PROTO of ten instances of a PROTO of ten...): a bound keeps a small
+# hostile file from becoming an unbounded scene. Real avatars expand to a few thousand nodes.
+MAX_EXPANDED_NODES = 200_000
+
+
 def expand_protos(scene: Scene) -> Scene:
     """A new scene with every instance of an in-file PROTO expanded and the PROTO declarations gone."""
     return _Expander(scene).run()
@@ -63,6 +68,7 @@ class _Expander:
         self.decl_env: dict[int, dict] = {}  # id(Proto) -> the env it was declared in
         self.taken: set[str] = _all_def_names(scene)
         self.counts: dict[str, int] = {}
+        self.made = 0  # nodes copied so far (MAX_EXPANDED_NODES)
 
     def run(self) -> Scene:
         ctx = _Ctx(env={})
@@ -101,6 +107,10 @@ class _Expander:
         return out
 
     def node(self, node: Node, ctx: _Ctx) -> Node:
+        self.made += 1
+        if self.made > MAX_EXPANDED_NODES:
+            raise fail(f"expanding the PROTOs makes more than {MAX_EXPANDED_NODES:,} nodes (instances of "
+                       f"PROTOs that hold instances multiply); the file is refused", node.span)
         ctx = self.scoped(node, ctx)
         name = ctx.rename.get(node.def_name, node.def_name) if node.def_name else None
         new = Node(node.type, def_name=name, span=node.span, container_field=node.container_field)
