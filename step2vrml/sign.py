@@ -59,24 +59,17 @@ from .avatar.model import Humanoid
 from .diagnostics import SOURCES, fail
 from .motion.tracks import Animation
 from .resources import STDLIB_DIR
+from .greektext import PUNCTUATION, normalize
 from .signlex import NotationSigns
 from .srt import Cue
 
 GSL_DIR = STDLIB_DIR / "gsl"
 MAX_COMPRESSION = 1.6  # signing may be played at most this much faster to fit a cue
 HAND = "right"  # the dominant hand
-_PUNCT = re.compile(r"[^\w\s]|_", re.UNICODE)
+_PUNCT = PUNCTUATION
 
 
 # ---------------------------------------------------------------- normalisation
-
-
-def normalize(text: str) -> str:
-    """Accents stripped, lower case, final sigma as sigma, punctuation removed, spaces collapsed."""
-    decomposed = unicodedata.normalize("NFD", text)
-    stripped = "".join(c for c in decomposed if not unicodedata.combining(c))
-    lowered = unicodedata.normalize("NFC", stripped).lower().replace("ς", "σ")
-    return " ".join(_PUNCT.sub(" ", lowered).split())
 
 
 def normalize_words(text: str) -> list[str]:

@@ -2,9 +2,8 @@
 
 Each entry keeps either its `Sign` or its `StepError` (`error`): one bad
 entry never stops the lexicon. Glosses are normalised like the GSL
-lexicon's keys (`normalize`, the same rule as `step2vrml.sign.normalize`,
-which is a later stage and so not imported: accents stripped, case folded,
-final sigma as sigma, punctuation and `_` as spaces); several entries may share a gloss (`lookup` gives
+lexicon's keys (`step2vrml.greektext.normalize`, the rule sign.py uses too:
+accents stripped, case folded, final sigma as sigma, punctuation and `_` as spaces); several entries may share a gloss (`lookup` gives
 them all, in file order). Bounds: `MAX_ENTRIES` entries, `MAX_BYTES` of
 JSON.
 """
@@ -12,27 +11,17 @@ JSON.
 from __future__ import annotations
 
 import json
-import re
-import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..diagnostics import Span, StepError, fail
+from ..greektext import normalize
 from .hamnosys import read_hamnosys
 from .model import Sign
 from .sigml import read_sigml
 
 MAX_ENTRIES = 100_000
 MAX_BYTES = 64 << 20
-_PUNCT = re.compile(r"[^\w\s]|_", re.UNICODE)
-
-
-def normalize(gloss: str) -> str:
-    """Accents stripped, lower case, final sigma as sigma, punctuation removed, spaces collapsed."""
-    decomposed = unicodedata.normalize("NFD", gloss)
-    stripped = "".join(c for c in decomposed if not unicodedata.combining(c))
-    lowered = unicodedata.normalize("NFC", stripped).lower().replace("ς", "σ")
-    return " ".join(_PUNCT.sub(" ", lowered).split())
 
 
 @dataclass(frozen=True)
