@@ -234,3 +234,15 @@ def test_a_proto_bomb_is_refused_at_its_bound(capsys, tmp_path, monkeypatch):
     err = capsys.readouterr().err
     assert "bomb.wrl:2:" in err and "more than 20,000 nodes" in err
     assert not (tmp_path / "o.html").exists()
+
+
+def test_an_avatar_of_too_many_nodes_is_refused(capsys, tmp_path, monkeypatch):
+    from step2vrml.avatar import loader
+
+    monkeypatch.setattr(loader, "MAX_SCENE_NODES", 500)  # the same check, reached sooner
+    avatar = tmp_path / "many.wrl"
+    avatar.write_text("#VRML V2.0 utf8\n" + "Group {}\n" * 600, encoding="utf-8")
+    assert main(["inspect", str(avatar)]) == 2
+    err = capsys.readouterr().err
+    assert "many.wrl:502:1:" in err and "more than 500 nodes" in err
+    assert main(["inspect", "default"]) == 0  # 451 nodes: real avatars are far below the bound

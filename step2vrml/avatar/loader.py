@@ -102,8 +102,25 @@ def _avatar_files(folder: Path) -> list[str]:
         return []
 
 
+# Real avatars hold a few hundred to a few thousand nodes (Humanoid4: 1,524); the byte cap
+# (inputs.py) bounds the reader's memory, this bounds what every later stage walks.
+MAX_SCENE_NODES = 200_000
+
+
 def load_scene(path: Path) -> Scene:
-    """Parse an avatar file with the reader its extension (or, failing that, its content) calls for."""
+    """Parse an avatar file with the reader its extension (or, failing that, its content) calls for;
+    a file of more than MAX_SCENE_NODES nodes is refused."""
+    scene = _read_scene(path)
+    count = 0
+    for node in scene.nodes():
+        count += 1
+        if count > MAX_SCENE_NODES:
+            raise fail(f"'{path.name}' holds more than {MAX_SCENE_NODES:,} nodes, far more than any avatar; "
+                       f"it is refused", node.span)
+    return scene
+
+
+def _read_scene(path: Path) -> Scene:
     from .vrml_reader import load_vrml, parse_vrml, read_text  # noqa: PLC0415 - lazy: heavy grammar
     from .x3d_reader import load_x3d, parse_x3d, read_x3d_bytes  # noqa: PLC0415
 
