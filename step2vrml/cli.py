@@ -93,9 +93,12 @@ def main(argv: list[str] | None = None) -> int:
         if not getattr(args, "run", None):
             parser.print_help(sys.stderr)
             return 2
+        allow = getattr(args, "allow_path", None)
+        if not allow:  # nothing to add: spare the command the import of the Inline resolver
+            return int(args.run(args) or 0)
         from .avatar.inline import allowed_paths
 
-        with allowed_paths(getattr(args, "allow_path", None) or ()):
+        with allowed_paths(allow):
             return int(args.run(args) or 0)
     except StepError as err:
         for diag in err.diagnostics:

@@ -41,7 +41,6 @@ from .files import read_file_bytes
 from .scene import (
     IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
 )
-from .vrml_reader import parse_vrml, resolve_uses
 
 MAX_INLINED_NODES = 50_000  # nodes the Inlines of one avatar may add, all files together
 # Folders besides the avatar's own that urls may name (--allow-path); resolved paths.
@@ -90,6 +89,8 @@ def resolve_inlines(scene: Scene, base_dir: Path, roots: tuple[Path, ...] | None
     out = Scene(scene.encoding, statements, scene.filename, scene.header, scene.version,
                 scene.profile, list(scene.components), list(scene.meta))
     out.warnings = list(scene.warnings) + inliner.notes
+    from .vrml_reader import resolve_uses  # noqa: PLC0415 - lazy: relocate_urls and allowed_paths need no lark
+
     return resolve_uses(out)
 
 
@@ -301,6 +302,8 @@ def _load(path: Path, node: Node, notes: list[Diagnostic]) -> Scene | None:
             text = data.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise fail(f"'{path}' is not valid UTF-8 (at offset {exc.start})", Span(str(path), 1, 1)) from None
+        from .vrml_reader import parse_vrml  # noqa: PLC0415
+
         return parse_vrml(text, str(path))
     except StepError as err:
         where = f" (inlined at {node.span})" if node.span else ""

@@ -11,14 +11,19 @@ nodes (relative to the file, inline.py) before it looks for humanoids, so every
 command gets a standalone scene, and a humanoid kept in an inlined file is
 found. A missing file (or Inline'd file), or no Humanoid / HAnimHumanoid after
 inlining, is a StepError; `load_scene` reads the file as written (the validator
-checks that).
+checks that). The scene and humanoids of a file with no Inline node come from
+the user's cache (step2vrml/cache.py, keyed by the file's name and bytes) when
+it holds them; a file with Inlines is read each time, since what it inlines
+(and what --allow-path lets in) would have to be in the key.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from .. import cache
 from ..diagnostics import Span, did_you_mean, fail
+from .files import read_file_bytes
 from .humanoid import find_humanoids
 from .model import Humanoid
 from .scene import Scene
@@ -51,8 +56,18 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
     ones (inline.py); the Inlines skipped are warnings in `scene.warnings`.
     """
     path = resolve_avatar(path_or_name)
+    # Cached only for files without Inlines: an inlined file's bytes, and which ones
+    # --allow-path lets in, would have to be part of the key.
+    scene, humanoids, inlined = cache.cached("avatar", [str(path), read_file_bytes(path)],
+                                             lambda: _load_avatar(path), store=lambda found: not found[2])
+    return scene, humanoids
+
+
+def _load_avatar(path: Path) -> tuple[Scene, list[Humanoid], bool]:
+    """load_avatar's work, and whether the file had Inlines."""
     scene = load_scene(path)
-    if any(node.type == "Inline" for node in scene.nodes()):
+    inlined = any(node.type == "Inline" for node in scene.nodes())
+    if inlined:
         from .inline import resolve_inlines  # noqa: PLC0415 - lazy, like the readers it uses
 
         warnings = scene.warnings
@@ -66,7 +81,7 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
                    hint="an avatar must be an H-Anim 1.1 (VRML97) or HAnim 2.0 (X3D) humanoid")
         err.diagnostics.extend(scene.warnings)  # a skipped Inline may be where the humanoid was
         raise err
-    return scene, humanoids
+    return scene, humanoids, inlined
 
 
 def resolve_avatar(path_or_name: str) -> Path:
@@ -99,15 +114,18 @@ def _avatar_files(folder: Path) -> list[str]:
 
 def load_scene(path: Path) -> Scene:
     """Parse an avatar file with the reader its extension (or, failing that, its content) calls for."""
-    from .vrml_reader import load_vrml, parse_vrml, read_text  # noqa: PLC0415 - lazy: heavy grammar
-    from .x3d_reader import load_x3d, parse_x3d, read_x3d_bytes  # noqa: PLC0415
-
     _refuse_non_scene(path)
     name = path.name.lower()
     if name.endswith(VRML_SUFFIXES):
+        from .vrml_reader import load_vrml  # noqa: PLC0415 - lazy: lark and the grammar
+
         return load_vrml(path)
+    from .x3d_reader import load_x3d, parse_x3d, read_x3d_bytes  # noqa: PLC0415 - lazy: lxml
+
     if name.endswith(XML_SUFFIXES):
         return load_x3d(path)
+    from .vrml_reader import parse_vrml, read_text  # noqa: PLC0415
+
     data = read_x3d_bytes(path)
     start = data.lstrip(b"\xef\xbb\xbf \t\r\n")[:5]
     if start.startswith(b"<"):
@@ -121,7 +139,6 @@ def load_scene(path: Path) -> Scene:
 
 def _refuse_non_scene(path: Path) -> None:
     """A StepError that quotes nothing when the file is plainly not VRML or X3D: it may be any file on the machine."""
-    from .files import read_file_bytes  # noqa: PLC0415
     from .inline import looks_like_scene  # noqa: PLC0415
 
     data = read_file_bytes(path)

@@ -26,7 +26,6 @@ from ..diagnostics import did_you_mean, fail
 from .scene import (
     IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values, unique_name,
 )
-from .vrml_reader import resolve_uses
 
 EVENTS = frozenset({"eventIn", "eventOut", "inputOnly", "outputOnly"})
 
@@ -76,6 +75,8 @@ class _Expander:
         out = Scene(self.scene.encoding, statements + self.body_routes, self.scene.filename,
                     self.scene.header, self.scene.version, self.scene.profile,
                     list(self.scene.components), list(self.scene.meta), list(self.scene.warnings))
+        from .vrml_reader import resolve_uses  # noqa: PLC0415 - lazy: the reader brings lark
+
         return resolve_uses(out)
 
     # ------------------------------------------------------------ copying

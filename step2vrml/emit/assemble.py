@@ -38,7 +38,6 @@ from .common import EmitOptions, Names, id_part
 from .convert import convert
 from .strip import strip_animation
 from .tree import Memo, clone, clone_scene, find_def, insert_after, replace
-from .x3dom_tree import to_x3dom
 
 Target = Literal["vrml97", "x3d", "x3dv", "x3dom"]
 
@@ -56,6 +55,8 @@ def assemble(scene: Scene, humanoid: Humanoid, animations: list[Animation], opti
     if options.strip_animation:
         strip_animation(scene)
     if target == "x3dom":
+        from .x3dom_tree import to_x3dom  # noqa: PLC0415 - lazy: only pages need it (and its PROTO expander)
+
         scene = to_x3dom(scene, names, warnings)
     else:
         scene = convert(scene, target, names, warnings)

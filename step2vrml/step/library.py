@@ -32,7 +32,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from ..diagnostics import Diagnostic, Span, StepError, fail, warning
+from .. import cache
+from ..diagnostics import SOURCES, Diagnostic, Span, StepError, fail, warning
 from ..resources import STDLIB_DIR
 from . import vocabulary
 from .engine import Clause
@@ -299,11 +300,19 @@ def _parse_file(path: Path) -> Program:
 
 @functools.lru_cache(maxsize=1)
 def _stdlib() -> tuple[Program, ...]:
-    return tuple(_parse_file(p) for p in sorted(STDLIB_DIR.rglob("*.step")))
+    paths = sorted(STDLIB_DIR.rglob("*.step"))
+    try:
+        parts = [item for p in paths for item in (str(p), p.read_bytes())]
+    except OSError:  # unreadable: _parse_file says which file, in compiler style
+        return tuple(_parse_file(p) for p in paths)
+    programs = cache.cached("stdlib", parts, lambda: tuple(_parse_file(p) for p in paths))
+    for program in programs:  # what parse() registers, so diagnostics can quote library lines
+        SOURCES.add(program.filename, program.source)
+    return programs
 
 
 def stdlib_programs() -> list[Program]:
-    """The shipped standard library, parsed once per process.
+    """The shipped standard library, parsed once per process (or read from the user's cache, cache.py).
 
     Every step2vrml/stdlib/**/*.step file in path order: the body library and the
     Greek Sign Language scripts (stdlib/gsl/), so sign authors need no -I flag.

@@ -40,7 +40,8 @@ Decisions:
   `MAX_ERRORS` are reported in one `StepError`.
 
 The tokenizer is ours (Prolog's lexical rules look at the previous token).
-lark builds the LALR(1) table from grammar.lark once per process; a small
+lark builds the LALR(1) table from grammar.lark once (kept in the user's
+cache, step2vrml/cache.py, keyed by the grammar's bytes); a small
 driver loop here runs it and calls `_Builder` at each reduction, building the
 AST while parsing. (lark's own driver costs about 2 microseconds per parser
 action, mostly dict lookups keyed by its Token objects; ours runs 10,000
@@ -56,15 +57,14 @@ from bisect import bisect_left, bisect_right
 from functools import lru_cache
 from pathlib import Path
 
-from lark import Lark
-from lark.parsers.lalr_analysis import Shift
-
+from .. import cache
 from ..diagnostics import SOURCES, Diagnostic, Span, StepError
 from . import lexhints
 from .lexhints import LOOKALIKES, SYMBOL_OPS, TERM_END, WORD_OPS
 from .syntax import NIL, Atom, Number, Program, Sentence, String, Struct, Term, Var, make_list
 
 MAX_ERRORS = 10
+GRAMMAR = Path(__file__).with_name("grammar.lark")
 PUNCT = {"(": "LPAR", ")": "RPAR", "[": "LBRACK", "]": "RBRACK", ",": "COMMA", "|": "BAR",
          "!": "CUT", ";": "SEMI"}
 
@@ -372,16 +372,23 @@ class _Refused(Exception):
 class _Driver:
     """lark's LALR(1) table for grammar.lark, run over a slice of our tokens."""
 
-    def __init__(self) -> None:
-        grammar = Path(__file__).with_name("grammar.lark").read_text(encoding="utf-8")
+    def __init__(self, start_states: dict, end_states: dict, states: dict) -> None:
+        self.start_states, self.end_states, self.states = start_states, end_states, states
+
+    @classmethod
+    def tables(cls, grammar: str) -> tuple[dict, dict, dict]:
+        """(start states, end states, states) of the grammar; lark computes them, we run them."""
+        from lark import Lark  # noqa: PLC0415 - only when the table is not in the cache
+        from lark.parsers.lalr_analysis import Shift  # noqa: PLC0415
+
         lark = Lark(grammar, parser="lalr", lexer="basic", start=["sentence", "term"])
-        table = lark.parser.parser._parse_table  # lark computes the table; we run it
-        self.start_states, self.end_states = dict(table.start_states), dict(table.end_states)
+        table = lark.parser.parser._parse_table
         # an action is an int (shift to that state) or (size, nonterminal, builder method or
         # None to pass the one child through) to reduce
-        self.states = {state: {str(sym): arg if act is Shift else self._reduction(arg)
-                               for sym, (act, arg) in row.items()}
-                       for state, row in table.states.items()}
+        states = {state: {str(sym): arg if act is Shift else cls._reduction(arg)
+                          for sym, (act, arg) in row.items()}
+                  for state, row in table.states.items()}
+        return dict(table.start_states), dict(table.end_states), states
 
     @staticmethod
     def _reduction(rule) -> tuple[int, str, object]:
@@ -422,7 +429,9 @@ class _Driver:
 
 @lru_cache(maxsize=None)
 def _driver() -> _Driver:
-    return _Driver()
+    """The driver, its table read from the user's cache (cache.py) when it is there."""
+    grammar = GRAMMAR.read_bytes()
+    return _Driver(*cache.cached("step-grammar", [grammar], lambda: _Driver.tables(grammar.decode("utf-8"))))
 
 
 def _tokenize(text: str, filename: str) -> _Tokenizer:
