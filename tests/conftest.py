@@ -2,9 +2,19 @@
 
 from __future__ import annotations
 
+import atexit
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
+
+# Every test (and every command a test runs in a subprocess, which inherits the
+# environment) caches into a private folder, never the user's ~/.cache (step2vrml/cache.py).
+_CACHE = tempfile.mkdtemp(prefix="step2vrml-test-cache-")
+os.environ["STEP2VRML_CACHE"] = _CACHE
+atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"

@@ -1,0 +1,158 @@
+"""Tests of the user's cache (step2vrml/cache.py): a hit gives what a miss builds, and a bad entry, a changed input, a race or STEP2VRML_CACHE=off never changes a result.
+
+conftest.py points STEP2VRML_CACHE at a private folder for the whole run;
+each test here that looks at entries uses its own folder.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from conftest import MODELS, ROOT
+from step2vrml import cache
+from step2vrml.avatar.loader import load_avatar
+from step2vrml.avatar.vrml_writer import write_vrml
+from step2vrml.step import parser as parser_mod
+
+SIGN = ["sign", "Καλημέρα", "-a", "default"]
+
+
+@pytest.fixture
+def folder(tmp_path, monkeypatch) -> Path:
+    where = tmp_path / "cache"
+    monkeypatch.setenv("STEP2VRML_CACHE", str(where))
+    return where
+
+
+def _entries(where: Path, kind: str = "") -> list[Path]:
+    return sorted(where.glob(f"{kind}*.pickle")) if where.is_dir() else []
+
+
+def _wrl(avatar: str) -> str:
+    """The avatar's scene written out, with its first humanoid's joint names."""
+    scene, humanoids = load_avatar(avatar)
+    return write_vrml(scene) + " ".join(humanoids[0].joints)
+
+
+def _command(env_cache: str, out: Path, argv=SIGN) -> bytes:
+    env = dict(os.environ, STEP2VRML_CACHE=env_cache, PYTHONPATH=str(ROOT))
+    subprocess.run([sys.executable, "-m", "step2vrml", *argv, "-o", str(out)], env=env, check=True,
+                   capture_output=True)
+    return out.read_bytes()
+
+
+def test_cached_and_uncached_compiles_give_the_same_bytes(tmp_path):
+    where = tmp_path / "cache"
+    uncached = _command("off", tmp_path / "off.wrl")
+    filling = _command(str(where), tmp_path / "fill.wrl")
+    kinds = {p.name.split("-")[0] for p in _entries(where)}
+    assert kinds == {"avatar", "stdlib", "step"}  # step-grammar
+    hit = _command(str(where), tmp_path / "hit.wrl")
+    assert uncached == filling == hit
+
+
+def test_an_avatar_hit_equals_a_fresh_parse(folder):
+    fresh = _wrl("default")
+    assert len(_entries(folder, "avatar")) == 1
+    assert _wrl("default") == fresh
+    scene, humanoids = load_avatar("default")
+    assert humanoids[0].joints and scene.filename.endswith("default.wrl")
+
+
+def test_a_corrupt_entry_is_ignored_and_rebuilt(folder):
+    fresh = _wrl("default")
+    (entry,) = _entries(folder, "avatar")
+    for damage in (b"", b"not a pickle", entry.read_bytes()[:1000],
+                   pickle.dumps(("some-other-key", "wrong"))):
+        entry.write_bytes(damage)
+        assert _wrl("default") == fresh
+        assert cache.load(folder, entry.stem) is not None  # rewritten whole
+
+
+def test_a_changed_input_misses(folder, tmp_path):
+    avatar = tmp_path / "mine.wrl"
+    text = (MODELS / "default.wrl").read_text(encoding="utf-8")
+    avatar.write_text(text, encoding="utf-8")
+    first = _wrl(str(avatar))
+    avatar.write_text(text.replace("#VRML V2.0 utf8", "#VRML V2.0 utf8\nWorldInfo { title \"changed\" }", 1),
+                      encoding="utf-8")
+    second = _wrl(str(avatar))
+    assert len(_entries(folder, "avatar")) == 2
+    assert "changed" in second and "changed" not in first
+
+
+def test_the_key_covers_names_bytes_and_kind():
+    base = cache.key("avatar", ["a.wrl", b"x"])
+    assert base == cache.key("avatar", ["a.wrl", b"x"])
+    assert len({base, cache.key("avatar", ["b.wrl", b"x"]), cache.key("avatar", ["a.wrl", b"y"]),
+                cache.key("stdlib", ["a.wrl", b"x"]), cache.key("avatar", ["a.wrlx", b""])}) == 5
+
+
+def test_two_processes_racing_leave_a_valid_cache(tmp_path):
+    where = tmp_path / "cache"
+    code = ("from step2vrml.avatar.loader import load_avatar\n"
+            "from step2vrml.step.library import stdlib_programs\n"
+            "load_avatar('default'); stdlib_programs()\n")
+    env = dict(os.environ, STEP2VRML_CACHE=str(where), PYTHONPATH=str(ROOT))
+    procs = [subprocess.Popen([sys.executable, "-c", code], env=env) for _ in range(2)]
+    assert [p.wait() for p in procs] == [0, 0]
+    entries = _entries(where)
+    assert {p.name.split("-")[0] for p in entries} == {"avatar", "stdlib", "step"}
+    assert all(cache.load(where, p.stem) is not None for p in entries)
+    assert not list(where.glob("*.tmp"))  # no temporary file left behind
+
+
+def test_off_writes_nothing(tmp_path, monkeypatch):
+    home = tmp_path / "home"
+    monkeypatch.setenv("HOME", str(home))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    for off in ("off", "OFF", ""):
+        monkeypatch.setenv("STEP2VRML_CACHE", off)
+        assert cache.folder() is None
+        assert cache.cached("avatar", [b"x"], lambda: 42) == 42
+        _wrl("default")
+    assert not home.exists() and not (tmp_path / "xdg").exists()
+    monkeypatch.delenv("STEP2VRML_CACHE")
+    assert cache.folder() == tmp_path / "xdg" / "step2vrml"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    assert cache.folder() == home / ".cache" / "step2vrml"
+
+
+@pytest.mark.skipif(not hasattr(os, "getuid"), reason="no file owners on this system")
+def test_a_folder_others_may_write_to_is_not_read(folder):
+    cache.cached("stdlib", [b"x"], lambda: "built")
+    (entry,) = _entries(folder)
+    assert cache.load(folder, entry.stem) == ("built",)
+    folder.chmod(0o777)
+    assert cache.load(folder, entry.stem) is None
+    assert cache.cached("stdlib", [b"x"], lambda: "rebuilt") == "rebuilt"
+    folder.chmod(0o700)
+    entry.chmod(0o666)
+    assert cache.load(folder, entry.stem) is None
+
+
+def test_an_unwritable_folder_only_means_no_cache(tmp_path, monkeypatch):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    monkeypatch.setenv("STEP2VRML_CACHE", str(blocker / "cache"))
+    assert cache.cached("avatar", [b"x"], lambda: [1, 2]) == [1, 2]
+
+
+def test_the_grammar_table_from_the_cache_parses_alike(folder):
+    source = (ROOT / "gallery" / "signs" / "kalimera.step").read_text(encoding="utf-8")
+    parser_mod._driver.cache_clear()
+    try:
+        built = parser_mod.parse(source, "k.step")
+        assert len(_entries(folder, "step-grammar")) == 1
+        parser_mod._driver.cache_clear()
+        again = parser_mod.parse(source, "k.step")
+    finally:
+        parser_mod._driver.cache_clear()
+    assert [s.term for s in built.sentences] == [s.term for s in again.sentences]
+    assert [s.span for s in built.sentences] == [s.span for s in again.sentences]
