@@ -57,6 +57,19 @@ def test_cached_and_uncached_compiles_give_the_same_bytes(tmp_path):
     assert uncached == filling == hit
 
 
+def test_a_warm_compile_to_wrl_imports_no_parser_library(tmp_path):
+    """With the avatar, stdlib and grammar cached, neither lark nor lxml is imported for .wrl output."""
+    where = str(tmp_path / "cache")
+    _command(where, tmp_path / "fill.wrl")
+    code = ("import sys\nfrom step2vrml.cli import main\n"
+            f"assert main({[*SIGN, '-o', str(tmp_path / 'hit.wrl')]!r}) == 0\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('lark', 'lxml')))\n")
+    env = dict(os.environ, STEP2VRML_CACHE=where, PYTHONPATH=str(ROOT))
+    done = subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True)
+    assert done.stdout.strip() == "[]"
+    assert (tmp_path / "hit.wrl").read_bytes() == (tmp_path / "fill.wrl").read_bytes()
+
+
 def test_an_avatar_hit_equals_a_fresh_parse(folder):
     fresh = _wrl("default")
     assert len(_entries(folder, "avatar")) == 1
