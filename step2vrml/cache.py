@@ -29,6 +29,7 @@ Why it is safe:
 from __future__ import annotations
 
 import functools
+import gc
 import hashlib
 import os
 import pickle
@@ -100,12 +101,24 @@ def load(where: Path, name: str) -> tuple[object] | None:
         with open(path, "rb") as fh:
             if not _trusted_file(os.fstat(fh.fileno())):
                 return None
-            entry = pickle.load(fh)
+            entry = _unpickle(fh.read())
     except Exception:  # noqa: BLE001 - missing, truncated or corrupt, a class that moved: a miss
         return None
     if type(entry) is not tuple or len(entry) != 2 or entry[0] != name:
         return None
     return (entry[1],)
+
+
+def _unpickle(data: bytes) -> object:
+    """pickle.loads with the cyclic garbage collector paused: the ~16,000 small objects of
+    the stdlib would otherwise set off collections that find nothing (~40% of the load)."""
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        return pickle.loads(data)
+    finally:
+        if paused:
+            gc.enable()
 
 
 def save(where: Path, name: str, value: object) -> bool:
