@@ -169,3 +169,20 @@ def test_the_grammar_table_from_the_cache_parses_alike(folder):
         parser_mod._driver.cache_clear()
     assert [s.term for s in built.sentences] == [s.term for s in again.sentences]
     assert [s.span for s in built.sentences] == [s.span for s in again.sentences]
+
+
+def test_a_hit_still_quotes_the_lines_of_the_readers_warnings(folder, tmp_path):
+    """A gzipped avatar's warning, read from the cache in a new process, quotes the unzipped line."""
+    import gzip
+
+    from step2vrml.diagnostics import SOURCES, format_diagnostic
+
+    text = (MODELS / "default.wrl").read_text(encoding="utf-8").replace(
+        "#VRML V2.0 utf8", '#VRML V2.0 utf8\nWorldInfo { title "a" title "b" }', 1)
+    avatar = tmp_path / "twice.wrz"
+    avatar.write_bytes(gzip.compress(text.encode("utf-8")))
+    first = [format_diagnostic(d) for d in load_avatar(str(avatar))[0].warnings]
+    assert first and 'title "a" title "b"' in first[0]
+    SOURCES.texts.pop(str(avatar))  # as in a new process
+    again = [format_diagnostic(d) for d in load_avatar(str(avatar))[0].warnings]
+    assert len(_entries(folder, "avatar")) == 1 and again == first

@@ -22,7 +22,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .. import cache
-from ..diagnostics import Span, did_you_mean, fail
+from ..diagnostics import SOURCES, Span, did_you_mean, fail
 from .files import read_file_bytes
 from .humanoid import find_humanoids
 from .model import Humanoid
@@ -58,8 +58,11 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
     path = resolve_avatar(path_or_name)
     # Cached only for files without Inlines: an inlined file's bytes, and which ones
     # --allow-path lets in, would have to be part of the key.
-    scene, humanoids, inlined = cache.cached("avatar", [str(path), read_file_bytes(path)],
-                                             lambda: _load_avatar(path), store=lambda found: not found[2])
+    data = read_file_bytes(path)
+    scene, humanoids, inlined = cache.cached("avatar", [str(path), data], lambda: _load_avatar(path),
+                                             store=lambda found: not found[2])
+    if scene.warnings and str(path) not in SOURCES.texts:  # a hit: let the warnings quote their lines
+        SOURCES.add(str(path), data.decode("utf-8", "replace"))
     return scene, humanoids
 
 
