@@ -21,6 +21,9 @@ Why it is safe:
   a miss: the caller builds the object again and rewrites the entry;
 - entries are written to a temporary file in the folder and renamed over the
   entry (os.replace), so two processes racing leave one whole entry;
+- entries written by other code (the stamp is part of the name) and unused
+  for a week are removed whenever an entry is written, so edits in a checkout
+  do not fill the disk;
 - pickles are read only from a folder owned by this user that no one else may
   write to, and only ever written by this module: unpickling runs code, so a
   pickle from anywhere else is never read.
@@ -39,6 +42,7 @@ from pathlib import Path
 from typing import Callable, Iterable, TypeVar
 
 FORMAT = 1  # bump when the layout of an entry changes
+STALE_SECONDS = 7 * 24 * 3600  # an entry of other code unused this long is removed when we write
 MAX_ENTRY_BYTES = 64 * 1024 * 1024  # a larger object is rebuilt each run rather than stored
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -73,7 +77,7 @@ def key(kind: str, parts: Iterable[bytes | str]) -> str:
         data = part.encode("utf-8", "surrogatepass") if isinstance(part, str) else part
         digest.update(len(data).to_bytes(8, "little"))
         digest.update(data)
-    return f"{kind}-{digest.hexdigest()}"
+    return f"{kind}-{code_stamp()[:12]}-{digest.hexdigest()}"
 
 
 def cached(kind: str, parts: Iterable[bytes | str], build: Callable[[], T],
@@ -106,6 +110,10 @@ def load(where: Path, name: str) -> tuple[object] | None:
         return None
     if type(entry) is not tuple or len(entry) != 2 or entry[0] != name:
         return None
+    try:
+        os.utime(path)  # in use: not stale (_prune)
+    except OSError:
+        pass
     return (entry[1],)
 
 
@@ -140,6 +148,7 @@ def save(where: Path, name: str, value: object) -> bool:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
         os.replace(tmp, where / f"{name}.pickle")
+        _prune(where)
         return True
     except OSError:  # a read-only or full disk: the command still works, uncached
         if tmp is not None:
@@ -148,6 +157,24 @@ def save(where: Path, name: str, value: object) -> bool:
             except OSError:
                 pass
         return False
+
+
+def _prune(where: Path) -> None:
+    """Remove entries made by other code (another version, edited sources) unused for STALE_SECONDS.
+
+    Another install sharing the folder has its own stamp, so its entries are
+    left alone while they are in use (a hit refreshes an entry's mtime)."""
+    import time  # noqa: PLC0415
+
+    mine, limit = f"-{code_stamp()[:12]}-", time.time() - STALE_SECONDS
+    try:
+        with os.scandir(where) as entries:
+            for entry in entries:
+                if entry.name.endswith((".pickle", ".tmp")) and mine not in entry.name:
+                    if entry.stat().st_mtime < limit:
+                        os.unlink(entry.path)
+    except OSError:  # pruning is housekeeping: a failure changes nothing else
+        pass
 
 
 def _trusted(where: Path) -> bool:

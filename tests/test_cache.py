@@ -186,3 +186,15 @@ def test_a_hit_still_quotes_the_lines_of_the_readers_warnings(folder, tmp_path):
     SOURCES.texts.pop(str(avatar))  # as in a new process
     again = [format_diagnostic(d) for d in load_avatar(str(avatar))[0].warnings]
     assert len(_entries(folder, "avatar")) == 1 and again == first
+
+
+def test_stale_entries_of_other_code_are_pruned_when_writing(folder):
+    folder.mkdir(mode=0o700)
+    other = folder / "avatar-000000000000-abc.pickle"
+    recent = folder / "avatar-111111111111-abc.pickle"
+    for path in (other, recent):
+        path.write_bytes(b"x")
+    os.utime(other, (1, 1))  # unused for decades
+    cache.cached("stdlib", [b"x"], lambda: "built")
+    assert not other.exists() and recent.exists()
+    assert cache.cached("stdlib", [b"x"], lambda: "rebuilt") == "built"
