@@ -170,9 +170,9 @@ def _prune(where: Path) -> None:
     try:
         with os.scandir(where) as entries:
             for entry in entries:
-                if entry.name.endswith((".pickle", ".tmp")) and mine not in entry.name:
-                    if entry.stat().st_mtime < limit:
-                        os.unlink(entry.path)
+                ours = mine in entry.name or not entry.name.endswith((".pickle", ".tmp"))
+                if not ours and entry.stat().st_mtime < limit:
+                    os.unlink(entry.path)
     except OSError:  # pruning is housekeeping: a failure changes nothing else
         pass
 

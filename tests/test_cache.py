@@ -13,8 +13,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from conftest import MODELS, ROOT
+
 from step2vrml import cache
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.avatar.vrml_writer import write_vrml

@@ -59,8 +59,8 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
     # Cached only for files without Inlines: an inlined file's bytes, and which ones
     # --allow-path lets in, would have to be part of the key.
     data = read_file_bytes(path)
-    scene, humanoids, inlined = cache.cached("avatar", [str(path), data], lambda: _load_avatar(path),
-                                             store=lambda found: not found[2])
+    scene, humanoids, _inlined = cache.cached("avatar", [str(path), data], lambda: _load_avatar(path),
+                                              store=lambda found: not found[2])
     if scene.warnings and str(path) not in SOURCES.texts:  # a hit: let the warnings quote their lines
         SOURCES.add(str(path), data.decode("utf-8", "replace"))
     return scene, humanoids
