@@ -51,7 +51,6 @@ from .convert import convert
 from .strip import strip_animation
 from .world import add_world
 from .tree import Memo, clone, clone_scene, find_def, insert_after, replace
-from .x3dom_tree import to_x3dom
 
 Target = Literal["vrml97", "x3d", "x3dv", "x3dom"]
 
@@ -75,6 +74,8 @@ def assemble(scene: Scene, humanoid: Humanoid | Cast, animations: list[Animation
     if options.strip_animation:
         strip_animation(scene)
     if target == "x3dom":
+        from .x3dom_tree import to_x3dom  # noqa: PLC0415 - lazy: only pages need it (and its PROTO expander)
+
         scene = to_x3dom(scene, names, warnings)
     else:
         scene = convert(scene, target, names, warnings)

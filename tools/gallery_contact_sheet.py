@@ -1,0 +1,76 @@
+"""A built gallery site in; screenshots of its index and three entry pages at phone (390 px) and desk (1280 x 768) widths, side by side in one PNG out.
+
+    step2vrml gallery -o /tmp/site --no-thumbnails --lexicon ../shared/sign-notation/gsl-dicta-sign-hamnosys.json --gloss ΕΥΧΑΡΙΣΤΩ
+    python tools/gallery_contact_sheet.py /tmp/site [-o gallery/gallery-contact-sheet.png]
+
+Each page is served on 127.0.0.1 and shot in headless Chromium as the
+first screen a viewer sees (not the whole page), the player paused a
+little into the clip.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
+
+from PIL import Image, ImageDraw, ImageFont  # noqa: E402
+
+from browserkit import LOAD_TIMEOUT_MS, chromium, serve  # noqa: E402
+
+PAGES = ["index.html", "entries/efcharisto/default.html", "entries/dicta-gsl_905/default.html",
+         "entries/walk/default.html"]
+SIZES = [(390, 844), (1280, 768)]
+READY = "window.step2vrmlPlayer && window.step2vrmlPlayer.ready && window.step2vrmlPlayer.frames > 3"
+
+
+def shoot(site: Path, pages: list[str]) -> dict[tuple[str, int], bytes]:
+    out = {}
+    with serve(site) as base:
+        for width, height in SIZES:
+            with chromium(width, height) as browser:
+                for rel in pages:
+                    page = browser.new_page()
+                    page.goto(base + rel)
+                    if rel.startswith("entries/"):
+                        page.wait_for_function(READY, timeout=LOAD_TIMEOUT_MS)
+                        page.evaluate("window.step2vrmlPlayer.pause(); window.step2vrmlPlayer.seek(0.45)")
+                    out[rel, width] = page.screenshot(type="png")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("site", type=Path)
+    parser.add_argument("pages", nargs="*", default=PAGES)
+    parser.add_argument("-o", "--output", default=str(ROOT / "gallery" / "gallery-contact-sheet.png"))
+    args = parser.parse_args(argv)
+    shots = shoot(args.site, args.pages)
+    scale = 0.5
+    columns = [(rel, w) for rel in args.pages for w, _ in SIZES]
+    tiles = [Image.open(io.BytesIO(shots[key])).convert("RGB") for key in columns]
+    tiles = [t.resize((round(t.width * scale), round(t.height * scale))) for t in tiles]
+    sheet = Image.new("RGB", (sum(t.width for t in tiles) + 10 * len(tiles), max(t.height for t in tiles) + 26),
+                      "white")
+    draw = ImageDraw.Draw(sheet)
+    try:
+        font = ImageFont.truetype("DejaVuSans.ttf", 12)
+    except OSError:
+        font = ImageFont.load_default()
+    x = 0
+    for (rel, width), tile in zip(columns, tiles):
+        sheet.paste(tile, (x, 26))
+        draw.text((x + 2, 6), f"{rel.replace('entries/', '').replace('/default.html', '')} @ {width} px",
+                  fill="black", font=font)
+        x += tile.width + 10
+    sheet.save(args.output)
+    print(f"wrote {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
