@@ -20,30 +20,55 @@ from . import quat
 from .timing import ease
 
 
-def _params(times: np.ndarray, i: int, j: int) -> np.ndarray:
-    """Interpolation parameters of samples i+1 .. j-1 in the span (i, j); zero-length spans give 0."""
-    dt = times[j] - times[i]
-    inner = times[i + 1 : j]
-    if dt <= 0:
-        return np.zeros(len(inner))
-    return (inner - times[i]) / dt
+def _spans(times: np.ndarray, i: np.ndarray, j: np.ndarray):
+    """The inner samples of every span (i[s], j[s]) at once: (sample index (m,), span of each (m,), params u (m,)).
+
+    u is the interpolation parameter of each sample in its span (0 on a zero-length span).
+    """
+    lengths = j - i - 1
+    span = np.repeat(np.arange(len(i)), lengths)
+    starts = np.cumsum(lengths) - lengths
+    inner = i[span] + 1 + (np.arange(len(span)) - starts[span])
+    dt = (times[j] - times[i])[span]
+    safe = np.where(dt > 0, dt, 1.0)
+    u = np.where(dt > 0, (times[inner] - times[i][span]) / safe, 0.0)
+    return inner, span, u
 
 
-def _slerp_rows(a: np.ndarray, b: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """(m, 4) slerp from a to b (short way) at parameters u (m,)."""
-    return quat.slerp(a, b, u) if len(u) else np.empty((0, 4))
+def _unit_rows(q: np.ndarray) -> np.ndarray:
+    """Rows scaled to unit length, as `quat.normalize` does, without its validation (the inputs are checked once)."""
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
-def _rotation_errors(times, quats, i, j) -> np.ndarray:
-    u = _params(times, i, j)
-    interp = _slerp_rows(quats[i], quats[j], u)
-    return quat.angles_between(interp, quats[i + 1 : j])
+def _rotation_errors(times, once, twice, i, j):
+    """(errors (m,), span of each (m,)): angle between the slerp of each span's ends and each inner sample.
+
+    The slerp is `quat.slerp` written out per span (short way, normalised lerp when the ends
+    are nearly equal) and the angle `quat.angles_between`, all spans in one pass. `once` and
+    `twice` are the samples normalised once and twice, the values those two functions saw.
+    """
+    inner, span, u = _spans(times, i, j)
+    a, b = _unit_rows(once[i]), _unit_rows(once[j])
+    d = np.einsum("ij,ij->i", a, b)
+    b = np.where((d < 0)[:, None], -b, b)
+    d = np.abs(d)
+    near = d > 1.0 - 1e-10
+    theta = np.arccos(np.minimum(d, 1.0))
+    s = np.where(near, 1.0, np.sin(theta))
+    th, sn, nr = theta[span], s[span], near[span]
+    wa = np.where(nr, 1 - u, np.sin((1 - u) * th) / sn)
+    wb = np.where(nr, u, np.sin(u * th) / sn)
+    interp = _unit_rows(_unit_rows(wa[:, None] * a[span] + wb[:, None] * b[span]))
+    r = quat.mul(quat.conj(interp), twice[inner])
+    return 2.0 * np.arctan2(np.linalg.norm(r[:, 1:], axis=-1), np.abs(r[:, 0])), span
 
 
-def _position_errors(times, positions, i, j) -> np.ndarray:
-    u = _params(times, i, j)[:, None]
-    interp = positions[i] * (1.0 - u) + positions[j] * u
-    return np.linalg.norm(interp - positions[i + 1 : j], axis=1)
+def _position_errors(times, positions, i, j):
+    """(errors (m,), span of each (m,)): distance from the line between each span's ends to each inner sample."""
+    inner, span, u = _spans(times, i, j)
+    u = u[:, None]
+    interp = positions[i][span] * (1.0 - u) + positions[j][span] * u
+    return np.linalg.norm(interp - positions[inner], axis=1), span
 
 
 # Errors are compared on a grid of 1e-9 of the tolerance. A symmetric ease gives two samples
@@ -58,25 +83,39 @@ def _quantised(err: np.ndarray, tol: float) -> np.ndarray:
     return np.round(err / (_GRID * tol)) if tol > 0 else err
 
 
+def _worst(err: np.ndarray, span: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """(largest error of each span (count,), offset of its first occurrence in the span (count,))."""
+    lengths = np.bincount(span, minlength=count)
+    starts = np.cumsum(lengths) - lengths
+    top = np.maximum.reduceat(err, starts)
+    hits = np.flatnonzero(err == top[span])
+    first = hits[np.r_[True, span[hits][1:] != span[hits][:-1]]]  # on a tie, the lowest index: a fixed rule
+    return top, first - starts
+
+
 def _douglas_peucker(n: int, errors, tol: float) -> np.ndarray:
-    """Sorted kept indices (0 and n-1 always) so that errors(i, j) <= tol (to 1e-9 tol) on every kept span."""
+    """Sorted kept indices (0 and n-1 always) so that errors(i, j) <= tol (to 1e-9 tol) on every kept span.
+
+    Every span of one depth is split in the same vectorised pass; a span's split depends on
+    that span alone, so the kept set is the one a span-by-span recursion finds.
+    """
     if n <= 2:
         return np.arange(n)
     limit = _quantised(np.array([tol]), tol)[0]
     keep = np.zeros(n, dtype=bool)
     keep[0] = keep[n - 1] = True
-    stack = [(0, n - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j - i < 2:
-            continue
-        err = _quantised(errors(i, j), tol)
-        worst = int(np.argmax(err))  # on a tie, the first (lowest index): a fixed rule
-        if err[worst] > limit:
-            k = i + 1 + worst
-            keep[k] = True
-            stack.append((k, j))
-            stack.append((i, k))
+    i, j = np.array([0]), np.array([n - 1])
+    while len(i):
+        wide = j - i >= 2
+        i, j = i[wide], j[wide]
+        if not len(i):
+            break
+        err, span = errors(i, j)
+        top, worst = _worst(_quantised(err, tol), span, len(i))
+        split = top > limit
+        k = i[split] + 1 + worst[split]
+        keep[k] = True
+        i, j = np.concatenate([i[split], k]), np.concatenate([k, j[split]])
     return np.flatnonzero(keep)
 
 
@@ -93,9 +132,10 @@ def _check(times, values, width: int, what: str) -> tuple[np.ndarray, np.ndarray
 def reduce_rotation_keys(times, quats, tol_deg: float = 0.5) -> np.ndarray:
     """Indices of the rotation keys to keep: slerp between kept keys is within tol_deg of every sample."""
     times, quats = _check(times, quats, 4, "rotation keys")
-    quats = quat.normalize(quats) if len(quats) else quats
+    once = quat.normalize(quats) if len(quats) else quats
+    twice = _unit_rows(once) if len(quats) else quats
     tol = math.radians(tol_deg)
-    return _douglas_peucker(len(times), lambda i, j: _rotation_errors(times, quats, i, j), tol)
+    return _douglas_peucker(len(times), lambda i, j: _rotation_errors(times, once, twice, i, j), tol)
 
 
 def reduce_position_keys(times, positions, tol_m: float = 0.001) -> np.ndarray:
