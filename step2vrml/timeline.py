@@ -66,8 +66,8 @@ from . import actions
 from .diagnostics import Diagnostic, Span, did_you_mean, fail, warning
 from .motion import quat
 from .motion.reduce import (
-    reduce_position_keys,
-    reduce_rotation_keys,
+    reduce_position_tracks,
+    reduce_rotation_tracks,
     sample_eased_position,
     sample_eased_rotation,
 )
@@ -213,20 +213,37 @@ class Reducer:
     def __init__(self) -> None:
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, int]] = {}
 
+    @staticmethod
+    def _key(ch: Channel, i: int) -> tuple:
+        seg = ch.segments[i]
+        return (ch.kind, ch._froms[i].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
+                round(ch._cut(i) - seg.start, 9))
+
+    def prepare(self, channels) -> None:
+        """Sample every segment of the channels not yet cached and reduce them all in one batch
+        (one vectorised pass per split depth, over every track, instead of one per track)."""
+        pending: dict[tuple, tuple[np.ndarray, np.ndarray, float]] = {}
+        for ch in channels:
+            if ch.segments:
+                ch._resolve(len(ch.segments) - 1)
+            for i, seg in enumerate(ch.segments):
+                key = self._key(ch, i)
+                if key not in self._cache and key not in pending:
+                    pending[key] = (*ch._piece(i), seg.start)
+        for kind, reduce, tol in ((ROTATION, reduce_rotation_tracks, ROTATION_TOL_DEG),
+                                  (POSITION, reduce_position_tracks, POSITION_TOL_M)):
+            keys = [k for k in pending if k[0] == kind]
+            kept = reduce([pending[k][:2] for k in keys], tol)
+            for key, keep in zip(keys, kept):
+                ts, vs, start = pending[key]
+                self._cache[key] = (ts[keep] - start, vs[keep], len(ts))
+
     def piece(self, ch: Channel, i: int) -> tuple[np.ndarray, np.ndarray, int]:
         """(kept times relative to the segment's start, kept values, dense sample count) of segment i."""
-        seg = ch.segments[i]
-        key = (ch.kind, ch._froms[i].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
-               round(ch._cut(i) - seg.start, 9))
-        hit = self._cache.get(key)
-        if hit is None:
-            ts, vs = ch._piece(i)
-            if ch.kind == ROTATION:
-                kept = reduce_rotation_keys(ts, vs, ROTATION_TOL_DEG)
-            else:
-                kept = reduce_position_keys(ts, vs, POSITION_TOL_M)
-            hit = self._cache[key] = (ts[kept] - seg.start, vs[kept], len(ts))
-        return hit
+        key = self._key(ch, i)
+        if key not in self._cache:
+            self.prepare([ch])
+        return self._cache[key]
 
 
 @dataclass
@@ -301,6 +318,7 @@ class Timeline:
         before = after = 0
         warnings = []
         reducer = Reducer()
+        reducer.prepare(self.channels.values())
         for ch in self.channels.values():
             if not ch.segments:
                 continue

@@ -204,3 +204,17 @@ def test_ten_thousand_keys_reduce_quickly():
     print(f"10^4 smooth keys -> {len(keep)} in {elapsed:.3f}s")
     assert _max_rotation_error(times, quats, keep) <= 0.5
     assert len(keep) < n / 10 and elapsed < 2.0
+
+
+def test_tracks_reduced_together_keep_what_each_keeps_alone():
+    a = _eased_track([(Q.from_axis_angle((1, 0, 0), -1.5), 2.0), (Q.identity(), 1.0)])
+    b = _eased_track([(Q.from_axis_angle((0, 1, 1), 2.0), 3.0)])
+    tiny = (np.array([0.0]), Q.identity()[None, :])
+    empty = (np.zeros(0), np.zeros((0, 4)))
+    tracks = [a, empty, b, tiny, a]
+    together = R.reduce_rotation_tracks(tracks, 0.3)
+    assert [k.tolist() for k in together] == [R.reduce_rotation_keys(t, q, 0.3).tolist() for t, q in tracks]
+    moves = [(np.linspace(0, 1, 40), np.column_stack([np.sin(np.linspace(0, 3, 40)), np.zeros(40), np.zeros(40)])),
+             (np.array([0.0, 1.0]), np.zeros((2, 3)))]
+    assert [k.tolist() for k in R.reduce_position_tracks(moves, 1e-3)] == \
+        [R.reduce_position_keys(t, p, 1e-3).tolist() for t, p in moves]

@@ -93,18 +93,20 @@ def _worst(err: np.ndarray, span: np.ndarray, count: int) -> tuple[np.ndarray, n
     return top, first - starts
 
 
-def _douglas_peucker(n: int, errors, tol: float) -> np.ndarray:
-    """Sorted kept indices (0 and n-1 always) so that errors(i, j) <= tol (to 1e-9 tol) on every kept span.
+def _douglas_peucker(lengths: list[int], errors, tol: float) -> list[np.ndarray]:
+    """Per track of the concatenated samples, its sorted kept indices (its first and last always)
+    so that errors(i, j) <= tol (to 1e-9 tol) on every kept span.
 
-    Every span of one depth is split in the same vectorised pass; a span's split depends on
-    that span alone, so the kept set is the one a span-by-span recursion finds.
+    Every span of one depth, over all tracks, is split in the same vectorised pass; a span's
+    split depends on that span alone, so the kept set is the one a span-by-span recursion finds.
     """
-    if n <= 2:
-        return np.arange(n)
+    starts = np.cumsum([0, *lengths])
+    keep = np.zeros(int(starts[-1]), dtype=bool)
+    firsts = np.array([o for o, n in zip(starts, lengths) if n], dtype=int)
+    lasts = np.array([o + n - 1 for o, n in zip(starts, lengths) if n], dtype=int)
+    keep[firsts] = keep[lasts] = True
     limit = _quantised(np.array([tol]), tol)[0]
-    keep = np.zeros(n, dtype=bool)
-    keep[0] = keep[n - 1] = True
-    i, j = np.array([0]), np.array([n - 1])
+    i, j = firsts, lasts
     while len(i):
         wide = j - i >= 2
         i, j = i[wide], j[wide]
@@ -116,7 +118,7 @@ def _douglas_peucker(n: int, errors, tol: float) -> np.ndarray:
         k = i[split] + 1 + worst[split]
         keep[k] = True
         i, j = np.concatenate([i[split], k]), np.concatenate([k, j[split]])
-    return np.flatnonzero(keep)
+    return [np.flatnonzero(keep[o : o + n]) for o, n in zip(starts, lengths)]
 
 
 def _check(times, values, width: int, what: str) -> tuple[np.ndarray, np.ndarray]:
@@ -129,19 +131,38 @@ def _check(times, values, width: int, what: str) -> tuple[np.ndarray, np.ndarray
     return times, values
 
 
-def reduce_rotation_keys(times, quats, tol_deg: float = 0.5) -> np.ndarray:
-    """Indices of the rotation keys to keep: slerp between kept keys is within tol_deg of every sample."""
-    times, quats = _check(times, quats, 4, "rotation keys")
+def _joined(tracks, width: int, what: str) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """(length of each track, all times (n,), all values (n, width)) of checked (times, values) tracks."""
+    checked = [_check(t, v, width, what) for t, v in tracks]
+    lengths = [len(t) for t, _ in checked]
+    times = np.concatenate([np.zeros(0), *(t for t, _ in checked)])
+    values = np.concatenate([np.zeros((0, width)), *(v for _, v in checked)])
+    return lengths, times, values
+
+
+def reduce_rotation_tracks(tracks, tol_deg: float = 0.5) -> list[np.ndarray]:
+    """`reduce_rotation_keys` of every (times, quats) track, all reduced together in one set of passes."""
+    lengths, times, quats = _joined(tracks, 4, "rotation keys")
     once = quat.normalize(quats) if len(quats) else quats
     twice = _unit_rows(once) if len(quats) else quats
     tol = math.radians(tol_deg)
-    return _douglas_peucker(len(times), lambda i, j: _rotation_errors(times, once, twice, i, j), tol)
+    return _douglas_peucker(lengths, lambda i, j: _rotation_errors(times, once, twice, i, j), tol)
+
+
+def reduce_position_tracks(tracks, tol_m: float = 0.001) -> list[np.ndarray]:
+    """`reduce_position_keys` of every (times, positions) track, all reduced together."""
+    lengths, times, positions = _joined(tracks, 3, "position keys")
+    return _douglas_peucker(lengths, lambda i, j: _position_errors(times, positions, i, j), tol_m)
+
+
+def reduce_rotation_keys(times, quats, tol_deg: float = 0.5) -> np.ndarray:
+    """Indices of the rotation keys to keep: slerp between kept keys is within tol_deg of every sample."""
+    return reduce_rotation_tracks([(times, quats)], tol_deg)[0]
 
 
 def reduce_position_keys(times, positions, tol_m: float = 0.001) -> np.ndarray:
     """Indices of the position keys to keep: linear interpolation is within tol_m metres of every sample."""
-    times, positions = _check(times, positions, 3, "position keys")
-    return _douglas_peucker(len(times), lambda i, j: _position_errors(times, positions, i, j), tol_m)
+    return reduce_position_tracks([(times, positions)], tol_m)[0]
 
 
 def sample_times(t0: float, t1: float, samples_per_second: float = 30.0) -> np.ndarray:
