@@ -60,6 +60,7 @@ from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
 from .motion import quat
+from .motion.reduce import Reduction
 from .motion.tracks import Animation, Caption, PositionTrack, RotationTrack
 from .step import vocabulary
 from .step.engine import Bindings, Engine, Limits
@@ -78,7 +79,7 @@ class Evaluator:
 
     def __init__(self, combined: Combined, humanoid: Humanoid, *, seed: int, tempo: float | None,
                  objects: Mapping[str, tuple[float, float, float]] | None, limits: Limits,
-                 strict: bool, name: str) -> None:
+                 strict: bool, name: str, reduction: Reduction = Reduction()) -> None:
         if tempo is not None and not (tempo > 0 and math.isfinite(tempo)):
             raise fail(f"--tempo must be a positive number of beats per minute, not {tempo}")
         self.combined = combined
@@ -89,7 +90,9 @@ class Evaluator:
         self.rng = random.Random(seed)
         self.tempo_bpm = 60.0  # the script's tempo (set_tempo)
         self.tempo_scale = 1.0 if tempo is None else tempo / 60.0  # --tempo on top of it
-        self.timeline = Timeline(limits.max_keys)
+        levers = {j.name: j.segment_length * np.asarray(j.rest_direction, dtype=float)
+                  for j in humanoid.joints.values() if j.segment_length and j.rest_direction is not None}
+        self.timeline = Timeline(limits.max_keys, reduction, levers)
         self.warnings: list[Diagnostic] = [d for d in combined.problems if d.severity != "error"]
         self._warned: set[tuple] = set()
         self.failure: tuple[str, Span | None] | None = None
@@ -445,6 +448,7 @@ def evaluate(
     limits: Limits = Limits(),
     strict: bool = False,
     name: str = "clip",
+    reduction: Reduction = Reduction(),
 ) -> Animation:
     """Run a program's top-level actions (or `entry`) on `humanoid`; the Animation, or StepError."""
     combined = combine(program, library)
@@ -454,7 +458,7 @@ def evaluate(
     old_limit = sys.getrecursionlimit()  # the engine and run() raise it; leave the process as it was
     try:
         ev = Evaluator(combined, humanoid, seed=seed, tempo=tempo, objects=objects, limits=limits,
-                       strict=strict, name=name)
+                       strict=strict, name=name, reduction=reduction)
         return ev.run(entry)
     finally:
         sys.setrecursionlimit(old_limit)

@@ -22,7 +22,9 @@ branch of `disjunct`).
 Tracks: each segment of a channel is sampled densely (30 samples per
 second, the exact eased curve: `motion.reduce.sample_eased_*`) and reduced
 to the fewest keys that keep the player's interpolation within 0.5 degrees
-(1 mm for positions) of the samples (`motion.reduce.reduce_*_keys`); the
+(1 mm for positions) of the samples (`motion.reduce.reduce_*_tracks`, all
+segments of a build in one batch; `Reduction` mm mode: the far end of each
+joint's segment within N mm, and still tracks left out); the
 pieces are joined with a key at 0 (the initial value), holds between
 segments and a key at the clip's end. Reducing per segment keeps every
 segment's start and end, which a hold needs anyway, and lets a repeated
@@ -66,6 +68,9 @@ from . import actions
 from .diagnostics import Diagnostic, Span, did_you_mean, fail, warning
 from .motion import quat
 from .motion.reduce import (
+    Reduction,
+    far_end_displacement,
+    reduce_far_end_tracks,
     reduce_position_tracks,
     reduce_rotation_tracks,
     sample_eased_position,
@@ -210,14 +215,27 @@ class Channel:
 class Reducer:
     """Per-segment sampling and key reduction, cached: a repeated motion (a walk cycle) is done once."""
 
-    def __init__(self) -> None:
+    def __init__(self, reduction: Reduction = Reduction(), levers: dict[str, np.ndarray] | None = None) -> None:
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, int]] = {}
+        self.reduction = reduction
+        self.levers = (levers or {}) if reduction.mode == "mm" else {}  # joint name -> (3,) metres
 
-    @staticmethod
-    def _key(ch: Channel, i: int) -> tuple:
+    def _key(self, ch: Channel, i: int) -> tuple:
         seg = ch.segments[i]
+        lever = ch.target if ch.kind == ROTATION and ch.target in self.levers else None
         return (ch.kind, ch._froms[i].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
-                round(ch._cut(i) - seg.start, 9))
+                round(ch._cut(i) - seg.start, 9), lever)
+
+    def still(self, ch: Channel, values: np.ndarray) -> bool:
+        """Whether, in mm mode, a rotation track never leaves the channel's initial value by more than
+        the tolerance (so it can be left out: the joint stays where the avatar has it)."""
+        if self.reduction.mode != "mm" or ch.kind != ROTATION:
+            return False
+        if ch.target in self.levers:
+            moved = far_end_displacement(ch.initial, values, self.levers[ch.target])
+            return bool(np.all(moved <= self.reduction.tol / 1000.0))
+        angles = quat.angles_between(ch.initial, values)
+        return bool(np.all(np.degrees(angles) <= self.reduction.fallback_deg()))
 
     def prepare(self, channels) -> None:
         """Sample every segment of the channels not yet cached and reduce them all in one batch
@@ -230,10 +248,16 @@ class Reducer:
                 key = self._key(ch, i)
                 if key not in self._cache and key not in pending:
                     pending[key] = (*ch._piece(i), seg.start)
-        for kind, reduce, tol in ((ROTATION, reduce_rotation_tracks, ROTATION_TOL_DEG),
-                                  (POSITION, reduce_position_tracks, POSITION_TOL_M)):
-            keys = [k for k in pending if k[0] == kind]
-            kept = reduce([pending[k][:2] for k in keys], tol)
+        angle = [k for k in pending if k[0] == ROTATION and k[-1] is None]
+        lever = [k for k in pending if k[0] == ROTATION and k[-1] is not None]
+        moves = [k for k in pending if k[0] == POSITION]
+        done = [(angle, reduce_rotation_tracks([pending[k][:2] for k in angle], self.reduction.fallback_deg())),
+                (moves, reduce_position_tracks([pending[k][:2] for k in moves], POSITION_TOL_M))]
+        if lever:
+            done.append((lever, reduce_far_end_tracks([pending[k][:2] for k in lever],
+                                                      [self.levers[k[-1]] for k in lever],
+                                                      self.reduction.tol / 1000.0)))
+        for keys, kept in done:
             for key, keep in zip(keys, kept):
                 ts, vs, start = pending[key]
                 self._cache[key] = (ts[keep] - start, vs[keep], len(ts))
@@ -267,7 +291,10 @@ class Built:
 class Timeline:
     """Every channel, the captions, and the undo log."""
 
-    def __init__(self, max_keys: int = 1_000_000) -> None:
+    def __init__(self, max_keys: int = 1_000_000, reduction: Reduction = Reduction(),
+                 levers: dict[str, np.ndarray] | None = None) -> None:
+        self.reduction = reduction  # how rotation tracks are reduced
+        self.levers = levers or {}  # joint name -> (3,) metres, its segment at rest (mm mode)
         self.channels: dict[str, Channel] = {}
         self.captions: list[CaptionEntry] = []
         self.max_keys = max_keys
@@ -317,15 +344,17 @@ class Timeline:
         positions: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         before = after = 0
         warnings = []
-        reducer = Reducer()
+        reducer = Reducer(self.reduction, self.levers)
         reducer.prepare(self.channels.values())
         for ch in self.channels.values():
             if not ch.segments:
                 continue
             warnings.extend(_overlap_warnings(ch))
             times, values, dense = ch.keys(duration, reducer)
-            (rotations if ch.kind == ROTATION else positions)[ch.target] = (times, values)
             before += dense
+            if reducer.still(ch, values):
+                continue
+            (rotations if ch.kind == ROTATION else positions)[ch.target] = (times, values)
             after += len(times)
         return Built(rotations, positions, before, after, warnings)
 

@@ -218,3 +218,74 @@ def test_tracks_reduced_together_keep_what_each_keeps_alone():
              (np.array([0.0, 1.0]), np.zeros((2, 3)))]
     assert [k.tolist() for k in R.reduce_position_tracks(moves, 1e-3)] == \
         [R.reduce_position_keys(t, p, 1e-3).tolist() for t, p in moves]
+
+
+def _max_far_end_error(times, quats, keep, lever):
+    err = 0.0
+    for i, j in zip(keep[:-1], keep[1:]):
+        if j - i < 2:
+            continue
+        dt = times[j] - times[i]
+        u = np.zeros(j - i - 1) if dt <= 0 else (times[i + 1 : j] - times[i]) / dt
+        interp = Q.slerp(quats[i], quats[j], u)
+        err = max(err, float(np.max(R.far_end_displacement(interp, quats[i + 1 : j], lever))))
+    return err
+
+
+@SETTINGS
+@given(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1), st.floats(0.1, 3.0)), min_size=1, max_size=4),
+       st.floats(0.0005, 0.01), st.floats(0.01, 0.9))
+def test_far_end_reduction_stays_within_tolerance(turns, tol, length):
+    segs = [(Q.from_axis_angle((x, y, z + 1e-3), 2.5 * abs(x)), dur) for x, y, z, dur in turns]
+    times, quats = _eased_track(segs)
+    lever = np.array([0.0, -length, 0.0])
+    keep = R.reduce_far_end_tracks([(times, quats)], [lever], tol)[0]
+    assert keep[0] == 0 and keep[-1] == len(times) - 1
+    assert _max_far_end_error(times, quats, keep, lever) <= tol * (1 + 1e-6)
+
+
+def test_a_long_bone_keeps_more_keys_than_a_short_one():
+    times, quats = _eased_track([(Q.from_axis_angle((1, 0, 0), -1.5), 2.0), (Q.identity(), 1.0)])
+    arm, finger = ([(0.0, -0.6, 0.0)], [(0.0, -0.02, 0.0)])
+    long_keys = R.reduce_far_end_tracks([(times, quats)], arm, 0.002)[0]
+    short_keys = R.reduce_far_end_tracks([(times, quats)], finger, 0.002)[0]
+    assert len(short_keys) < len(long_keys)
+    # A turn about the bone itself does not move its far end: only the ends are kept.
+    twist = _eased_track([(Q.from_axis_angle((0, 1, 0), 1.0), 2.0)])
+    assert R.reduce_far_end_tracks([twist], arm, 0.002)[0].tolist() == [0, len(twist[0]) - 1]
+
+
+def test_far_end_displacement_is_the_chord():
+    q = Q.from_axis_angle((0, 0, 1), 0.5)
+    d = R.far_end_displacement(Q.identity()[None, :], q[None, :], (0.3, 0.0, 0.0))
+    assert np.allclose(d, 2 * 0.3 * math.sin(0.25))
+
+
+@pytest.mark.parametrize("text, mode, tol", [("angle:0.5", "angle", 0.5), ("mm:2", "mm", 2.0), ("mm", "mm", 2.0),
+                                             ("angle", "angle", 0.5), (" mm:0.25 ", "mm", 0.25)])
+def test_reduction_options(text, mode, tol):
+    r = R.Reduction.parse(text)
+    assert (r.mode, r.tol) == (mode, tol)
+
+
+@pytest.mark.parametrize("text", ["cm:2", "mm:x", "mm:0", "angle:-1", "mm:nan", "mm:inf", ""])
+def test_bad_reduction_options(text):
+    with pytest.raises(ValueError):
+        R.Reduction.parse(text)
+
+
+def test_mm_mode_drops_tracks_that_never_move_and_keeps_held_poses():
+    from step2vrml.avatar.loader import load_avatar
+    from step2vrml.evaluate import evaluate
+    from step2vrml.step.parser import parse
+
+    humanoid = load_avatar("default")[1][0]
+    program = parse("turn(h, l_shoulder, front, fast), turn(h, l_elbow, rotation(1, 0, 0, 0.001), fast), "
+                    "wait(time(2, second)).", "test.step")
+    angle = evaluate(program, humanoid, reduction=R.Reduction.parse("angle:0.5"))
+    mm = evaluate(program, humanoid, reduction=R.Reduction.parse("mm:2"))
+    assert {"l_shoulder", "l_elbow"} <= set(angle.tracks)
+    assert "l_elbow" not in mm.tracks  # its forearm's far end moves well under 2 mm
+    held = mm.tracks["l_shoulder"]  # driven to a non-rest pose and held there: kept
+    assert np.allclose(held.rotations[-1], angle.tracks["l_shoulder"].rotations[-1])
+    assert Q.angle_between(held.rotations[-1], Q.identity()) > 1.0

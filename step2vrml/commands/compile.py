@@ -50,6 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tempo", type=float, metavar="N", help="tempo in beats per minute (default 60: a beat is one second; 120 plays twice as fast)")
     parser.add_argument("--seed", type=int, default=0, metavar="N",
                         help="seed for choice() (default: 0)")
+    parser.add_argument("--reduce", type=_reduction, default="angle:0.5", metavar="MODE:TOL",
+                        help="keyframe reduction of rotations: angle:DEGREES (every joint alike; default "
+                             "angle:0.5) or mm:MILLIMETRES (the far end of each joint's segment, e.g. mm:2)")
     parser.add_argument("--entry", action="append", default=[], metavar="NAME",
                         help="compile this script (or action) instead of the top-level actions; "
                              "repeat for one clip per entry")
@@ -110,6 +113,16 @@ def run(args: argparse.Namespace) -> int:
         copy_player(args)
     write_output(text, args.output)
     return 0
+
+
+def _reduction(text: str):
+    """--reduce: angle:DEGREES or mm:MILLIMETRES."""
+    from ..motion.reduce import Reduction
+
+    try:
+        return Reduction.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--reduce: ")) from None
 
 
 def _fps(text: str) -> float:
@@ -223,7 +236,7 @@ def _evaluate(clips: list[ClipSource], humanoid, args: argparse.Namespace):
             programs[clip.script] = parse(text, filename)
         animations.append(evaluate(programs[clip.script], humanoid, entry=clip.entry, seed=args.seed,
                                    tempo=args.tempo, objects=objects, library=library,
-                                   strict=args.strict, name=clip.name))
+                                   strict=args.strict, name=clip.name, reduction=args.reduce))
     return animations
 
 

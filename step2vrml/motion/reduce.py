@@ -6,13 +6,20 @@ the keys a player needs: between two kept keys the player's interpolation
 (slerp for OrientationInterpolator, linear for PositionInterpolator) stays
 within the tolerance of every dropped sample. The reduction is Douglas-Peucker
 on the interpolation error: split a span at its worst sample until every span
-is within tolerance. Each split costs one vectorised pass over its span, so
-the total is O(n * depth), at most O(n * k) for k kept keys.
+is within tolerance. Every span of one depth, over all the tracks given
+together (`reduce_*_tracks`), is split in one vectorised pass, so the total is
+O(n * depth) arithmetic in about depth numpy passes.
+
+Rotation error: the angle between slerp and sample (`angle` mode, the same
+tolerance for every joint), or the displacement in metres of the far end of
+the joint's segment (`reduce_far_end_tracks`, `mm` mode: 0.5 degrees is 0.2 mm
+on a 2 cm finger bone but 6 mm on the whole arm). `Reduction` names the mode.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,7 +47,7 @@ def _unit_rows(q: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
-def _rotation_errors(times, once, twice, i, j):
+def _rotation_errors(times, once, twice, i, j, rest: bool = False):
     """(errors (m,), span of each (m,)): angle between the slerp of each span's ends and each inner sample.
 
     The slerp is `quat.slerp` written out per span (short way, normalised lerp when the ends
@@ -60,7 +67,24 @@ def _rotation_errors(times, once, twice, i, j):
     wb = np.where(nr, u, np.sin(u * th) / sn)
     interp = _unit_rows(_unit_rows(wa[:, None] * a[span] + wb[:, None] * b[span]))
     r = quat.mul(quat.conj(interp), twice[inner])
+    if rest:
+        return None, span, r
     return 2.0 * np.arctan2(np.linalg.norm(r[:, 1:], axis=-1), np.abs(r[:, 0])), span
+
+
+def _far_end_errors(times, once, twice, levers, i, j):
+    """(errors (m,) metres, span of each (m,)): how far each span's slerp puts the far end of the
+    joint's segment (its `levers` row, metres, the joint's rest frame) from where the sample puts it.
+
+    |R_interp v - R_sample v| = |v - R_r v| with r = interp^-1 sample: a per-joint local measure
+    (the joint's own rotation relative to its parent; the parents' errors are not added).
+    """
+    angles, span, r = _rotation_errors(times, once, twice, i, j, rest=True)
+    v = levers[i][span]
+    u, w = r[:, 1:], r[:, :1]
+    uv = np.cross(u, v)
+    moved = 2.0 * w * uv + 2.0 * np.cross(u, uv)  # R_r v - v for unit r
+    return np.sqrt(np.add.reduce(moved * moved, axis=-1)), span
 
 
 def _position_errors(times, positions, i, j):
@@ -147,6 +171,57 @@ def reduce_rotation_tracks(tracks, tol_deg: float = 0.5) -> list[np.ndarray]:
     twice = _unit_rows(once) if len(quats) else quats
     tol = math.radians(tol_deg)
     return _douglas_peucker(lengths, lambda i, j: _rotation_errors(times, once, twice, i, j), tol)
+
+
+def reduce_far_end_tracks(tracks, levers, tol_m: float = 0.002) -> list[np.ndarray]:
+    """Like `reduce_rotation_tracks`, but the error is the displacement, in metres, of the far end of
+    each track's segment: `levers` (k, 3) float, metres, the segment (length times rest direction)."""
+    lengths, times, quats = _joined(tracks, 4, "rotation keys")
+    levers = np.asarray(levers, dtype=float).reshape(len(lengths), 3)
+    rows = np.repeat(levers, lengths, axis=0)
+    once = quat.normalize(quats) if len(quats) else quats
+    twice = _unit_rows(once) if len(quats) else quats
+    return _douglas_peucker(lengths, lambda i, j: _far_end_errors(times, once, twice, rows, i, j), tol_m)
+
+
+def far_end_displacement(a, b, lever) -> np.ndarray:
+    """(n,) metres: how far rotations b (n, 4) move the tip `lever` (3,) from where rotations a put it."""
+    r = quat.mul(quat.conj(quat.normalize(a)), quat.normalize(b))
+    v = np.broadcast_to(np.asarray(lever, dtype=float), r[..., 1:].shape)
+    u, w = r[..., 1:], r[..., :1]
+    uv = np.cross(u, v)
+    return np.linalg.norm(2.0 * w * uv + 2.0 * np.cross(u, uv), axis=-1)
+
+
+@dataclass(frozen=True)
+class Reduction:
+    """How rotation tracks are reduced: `angle` (tol degrees, the same for every joint) or `mm`
+    (tol millimetres of the far end of each joint's segment; a joint with no segment, and the
+    body, is held to the angle a point LEVER_FALLBACK_M from it turns through for tol mm)."""
+
+    mode: str = "angle"  # "angle" or "mm"
+    tol: float = 0.5  # degrees (angle) or millimetres (mm)
+
+    @classmethod
+    def parse(cls, text: str) -> "Reduction":
+        """`angle:0.5` or `mm:2` (a bare mode takes its default tolerance); ValueError otherwise."""
+        mode, _, tol = text.strip().partition(":")
+        if mode not in ("angle", "mm"):
+            raise ValueError(f"--reduce: unknown mode {mode!r} (angle:DEGREES or mm:MILLIMETRES)")
+        try:
+            value = float(tol) if tol else (0.5 if mode == "angle" else 2.0)
+        except ValueError:
+            raise ValueError(f"--reduce: {tol!r} is not a number") from None
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"--reduce: the tolerance must be a positive number, not {tol}")
+        return cls(mode, value)
+
+    def fallback_deg(self) -> float:
+        """The angle tolerance, degrees, for tracks with no lever."""
+        return self.tol if self.mode == "angle" else math.degrees(self.tol / 1000.0 / LEVER_FALLBACK_M)
+
+
+LEVER_FALLBACK_M = 0.5
 
 
 def reduce_position_tracks(tracks, tol_m: float = 0.001) -> list[np.ndarray]:
