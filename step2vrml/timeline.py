@@ -21,10 +21,11 @@ branch of `disjunct`).
 
 Tracks: each segment of a channel is sampled densely (30 samples per
 second, the exact eased curve: `motion.reduce.sample_eased_*`) and reduced
-to the fewest keys that keep the player's interpolation within 0.5 degrees
-(1 mm for positions) of the samples (`motion.reduce.reduce_*_tracks`, all
-segments of a build in one batch; `Reduction` mm mode: the far end of each
-joint's segment within N mm, and still tracks left out); the
+to the fewest keys that keep the player's interpolation close to the
+samples (`motion.reduce.reduce_*_tracks`, all segments of a build in one
+batch): by default the far end of each joint's segment within 2 mm, and
+tracks that never move that far left out (`Reduction`; angle mode: 0.5
+degrees for every joint), positions within 1 mm; the
 pieces are joined with a key at 0 (the initial value), holds between
 segments and a key at the clip's end. Reducing per segment keeps every
 segment's start and end, which a hold needs anyway, and lets a repeated
@@ -82,7 +83,6 @@ from .step.library import humanoid_atoms
 from .step.syntax import Atom, Number, Struct, Var, format_term
 
 SAMPLES_PER_SECOND = 30.0
-ROTATION_TOL_DEG = 0.5
 POSITION_TOL_M = 0.001
 _EPS_T = 1e-9  # seconds: closer than this counts as the same instant
 

@@ -50,9 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tempo", type=float, metavar="N", help="tempo in beats per minute (default 60: a beat is one second; 120 plays twice as fast)")
     parser.add_argument("--seed", type=int, default=0, metavar="N",
                         help="seed for choice() (default: 0)")
-    parser.add_argument("--reduce", type=_reduction, default="angle:0.5", metavar="MODE:TOL",
-                        help="keyframe reduction of rotations: angle:DEGREES (every joint alike; default "
-                             "angle:0.5) or mm:MILLIMETRES (the far end of each joint's segment, e.g. mm:2)")
+    parser.add_argument("--reduce", type=_reduction, default="mm:2", metavar="MODE:TOL",
+                        help="keyframe reduction of rotations: mm:MILLIMETRES (the far end of each joint's "
+                             "segment; default mm:2) or angle:DEGREES (every joint alike, e.g. angle:0.5)")
     parser.add_argument("--entry", action="append", default=[], metavar="NAME",
                         help="compile this script (or action) instead of the top-level actions; "
                              "repeat for one clip per entry")

@@ -199,8 +199,8 @@ class Reduction:
     (tol millimetres of the far end of each joint's segment; a joint with no segment, and the
     body, is held to the angle a point LEVER_FALLBACK_M from it turns through for tol mm)."""
 
-    mode: str = "angle"  # "angle" or "mm"
-    tol: float = 0.5  # degrees (angle) or millimetres (mm)
+    mode: str = "mm"  # "mm" or "angle"
+    tol: float = 2.0  # millimetres (mm) or degrees (angle)
 
     @classmethod
     def parse(cls, text: str) -> "Reduction":
