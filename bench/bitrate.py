@@ -1,7 +1,8 @@
 """Nothing in, bitrate figures printed out: kbps (gzip) of the animation part, angle mode vs mm mode, and the largest errors.
 
 Three clips on the default avatar: the walk (gallery/body/walk.step), ten
-signed words (`sign_text` of ten single-word lexicon keys) and one
+signed words (`sign_text` of the first ten single-word, non-function,
+non-numeral lexicon keys in sorted order) and one
 fingerspelled word. Each is evaluated three times: with `--reduce
 angle:0.5` (the old rule), `--reduce mm:2` (the far end of each joint's
 segment within 2 mm) and nearly unreduced (`angle:1e-6`, the reference).
@@ -73,11 +74,15 @@ def _kbps(animation, scene, humanoid) -> tuple[float, int]:
     return 8 * len(part) / 1000.0 / animation.duration, len(part)
 
 
+def _words(lexicon) -> list[str]:
+    return [k[0] for k, g in sorted(lexicon.index.items())
+            if len(k) == 1 and k[0].isalpha() and not lexicon.entries[g].function_word][:10]
+
+
 def _clips(humanoid, lexicon):
     walk = parse(WALK.read_text(encoding="utf-8"), str(WALK))
     yield "walk", lambda r: evaluate(walk, humanoid, library=stdlib_programs(), reduction=r)
-    words = [k[0] for k, g in sorted(lexicon.index.items())
-             if len(k) == 1 and not lexicon.entries[g].function_word][:10]
+    words = _words(lexicon)
     for label, text in (("ten signed words", " ".join(words)), ("fingerspelled word", "Ζαχαρίας")):
         program = parse(sign_text(text, humanoid, lexicon=lexicon).program, "<sign>")
         yield label, lambda r, p=program: evaluate(p, humanoid, tempo=60.0, library=gsl_library(), reduction=r)
@@ -87,6 +92,7 @@ def main() -> None:
     scene, humanoids = load_avatar("default")
     humanoid = humanoids[0]
     lexicon = Lexicon.load()
+    print("ten words:", _words(lexicon))
     print(f"{'clip':20} {'mode':10} {'s':>6} {'keys':>6} {'gzip B':>7} {'kbps':>6} {'max mm':>7} {'max deg':>8}")
     for label, run in _clips(humanoid, lexicon):
         reference = run(Reduction.parse(REFERENCE))
