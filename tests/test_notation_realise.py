@@ -238,7 +238,8 @@ def test_the_generated_script_names_the_symbols_and_compiles_alone():
     assert "hamflathand" in r.script and "hammover" in r.script and "hamextfingerol" in r.script
     anim = evaluate_script(r.script, h)
     assert not anim.warnings
-    assert {"r_shoulder", "l_shoulder", "r_index1"} <= {h.joints[n].canonical for n in anim.tracks}
+    # The flat hand's fingers stay within 2 mm of rest, so (mm reduction) only its thumb gets a track.
+    assert {"r_shoulder", "l_shoulder", "r_thumb1"} <= {h.joints[n].canonical for n in anim.tracks}
 
 
 def test_a_symbol_the_realiser_cannot_perform_is_a_warning_with_its_position():
