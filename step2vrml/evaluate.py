@@ -62,6 +62,7 @@ from . import actions, agents, gaits
 from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
+from .motion.reduce import Reduction
 from .motion.tracks import Animation, Caption, PositionTrack, RotationTrack
 from .resources import STDLIB_DIR
 from .step import vocabulary
@@ -83,7 +84,7 @@ class Evaluator:
 
     def __init__(self, combined: Combined, humanoid: Humanoid | Mapping[str, Humanoid], *, seed: int, tempo: float | None,
                  objects: Mapping[str, tuple[float, float, float]] | None, limits: Limits,
-                 strict: bool, name: str) -> None:
+                 strict: bool, name: str, reduction: Reduction = Reduction()) -> None:
         if tempo is not None and not (tempo > 0 and math.isfinite(tempo)):
             raise fail(f"--tempo must be a positive number of beats per minute, not {tempo}")
         self.combined = combined
@@ -94,7 +95,9 @@ class Evaluator:
         self.rng = random.Random(seed)
         self.tempo_bpm = 60.0  # the script's tempo (set_tempo)
         self.tempo_scale = 1.0 if tempo is None else tempo / 60.0  # --tempo on top of it
-        self.timeline = Timeline(limits.max_keys)
+        levers = {j.name: j.segment_length * np.asarray(j.rest_direction, dtype=float)
+                  for j in humanoid.joints.values() if j.segment_length and j.rest_direction is not None}
+        self.timeline = Timeline(limits.max_keys, reduction, levers)
         self.warnings: list[Diagnostic] = [d for d in combined.problems if d.severity != "error"]
         self._warned: set[tuple] = set()
         self.failure: tuple[str, Span | None] | None = None
@@ -513,6 +516,7 @@ def evaluate(
     limits: Limits = Limits(),
     strict: bool = False,
     name: str = "clip",
+    reduction: Reduction = Reduction(),
 ) -> Animation:
     """Run a program's top-level actions (or `entry`) on `humanoid`; the Animation, or StepError.
 
@@ -525,7 +529,7 @@ def evaluate(
     old_limit = sys.getrecursionlimit()  # the engine and run() raise it; leave the process as it was
     try:
         ev = Evaluator(combined, humanoid, seed=seed, tempo=tempo, objects=objects, limits=limits,
-                       strict=strict, name=name)
+                       strict=strict, name=name, reduction=reduction)
         return ev.run(entry)
     finally:
         sys.setrecursionlimit(old_limit)

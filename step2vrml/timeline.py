@@ -23,8 +23,11 @@ branch of `disjunct`).
 
 Tracks: each segment of a channel is sampled densely (30 samples per
 second, the exact eased curve: `motion.reduce.sample_eased_*`) and reduced
-to the fewest keys that keep the player's interpolation within 0.5 degrees
-(1 mm for positions) of the samples (`motion.reduce.reduce_*_keys`); the
+to the fewest keys that keep the player's interpolation close to the
+samples (`motion.reduce.reduce_*_tracks`, all segments of a build in one
+batch): by default the far end of each joint's segment within 2 mm, and
+tracks that never move that far left out (`Reduction`; angle mode: 0.5
+degrees for every joint), positions within 1 mm; the
 pieces are joined with a key at 0 (the initial value), holds between
 segments and a key at the clip's end. Reducing per segment keeps every
 segment's start and end, which a hold needs anyway, and lets a repeated
@@ -68,8 +71,11 @@ from . import actions
 from .diagnostics import Diagnostic, Span, did_you_mean, fail, warning
 from .motion import quat
 from .motion.reduce import (
-    reduce_position_keys,
-    reduce_rotation_keys,
+    Reduction,
+    far_end_displacement,
+    reduce_far_end_tracks,
+    reduce_position_tracks,
+    reduce_rotation_tracks,
     sample_eased_position,
     sample_eased_rotation,
 )
@@ -79,7 +85,6 @@ from .step.library import humanoid_atoms
 from .step.syntax import NOT_XML, Atom, Number, Struct, Var, format_term
 
 SAMPLES_PER_SECOND = 30.0
-ROTATION_TOL_DEG = 0.5
 POSITION_TOL_M = 0.001
 _EPS_T = 1e-9  # seconds: closer than this counts as the same instant
 
@@ -216,26 +221,65 @@ class Channel:
 class Reducer:
     """Per-segment sampling and key reduction, cached: a repeated motion (a walk cycle) is done once."""
 
-    def __init__(self) -> None:
+    def __init__(self, reduction: Reduction = Reduction(), levers: dict[str, np.ndarray] | None = None) -> None:
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, int]] = {}
+        self.reduction = reduction
+        self.levers = (levers or {}) if reduction.mode == "mm" else {}  # joint name -> (3,) metres
+
+    def _key(self, ch: Channel, i: int) -> tuple:
+        seg = ch.segments[i]
+        lever = ch.target if ch.kind == ROTATION and ch.target in self.levers else None
+        return (ch.kind, ch._froms[i].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
+                round(ch._cut(i) - seg.start, 9), lever)
+
+    def still(self, ch: Channel, values: np.ndarray) -> bool:
+        """Whether, in mm mode, a rotation track never leaves the channel's initial value by more than
+        the tolerance (so it can be left out: the joint stays where the avatar has it)."""
+        if self.reduction.mode != "mm" or ch.kind != ROTATION:
+            return False
+        if ch.target in self.levers:
+            moved = far_end_displacement(ch.initial, values, self.levers[ch.target])
+            return bool(np.all(moved <= self.reduction.tol / 1000.0))
+        angles = quat.angles_between(ch.initial, values)
+        return bool(np.all(np.degrees(angles) <= self.reduction.fallback_deg()))
+
+    def prepare(self, channels) -> None:
+        """Sample every segment of the channels not yet cached and reduce them all in one batch
+        (one vectorised pass per split depth, over every track, instead of one per track)."""
+        pending: dict[tuple, tuple[np.ndarray, np.ndarray, float]] = {}
+        for ch in channels:
+            if ch.segments:
+                ch._resolve(len(ch.segments) - 1)
+            for i, seg in enumerate(ch.segments):
+                if seg.linear:  # piece() keeps a linear segment's ends as they are
+                    continue
+                key = self._key(ch, i)
+                if key not in self._cache and key not in pending:
+                    pending[key] = (*ch._piece(i), seg.start)
+        angle = [k for k in pending if k[0] == ROTATION and k[-1] is None]
+        lever = [k for k in pending if k[0] == ROTATION and k[-1] is not None]
+        moves = [k for k in pending if k[0] == POSITION]
+        done = [(angle, reduce_rotation_tracks([pending[k][:2] for k in angle], self.reduction.fallback_deg())),
+                (moves, reduce_position_tracks([pending[k][:2] for k in moves], POSITION_TOL_M))]
+        if lever:
+            done.append((lever, reduce_far_end_tracks([pending[k][:2] for k in lever],
+                                                      [self.levers[k[-1]] for k in lever],
+                                                      self.reduction.tol / 1000.0)))
+        for keys, kept in done:
+            for key, keep in zip(keys, kept):
+                ts, vs, start = pending[key]
+                self._cache[key] = (ts[keep] - start, vs[keep], len(ts))
 
     def piece(self, ch: Channel, i: int) -> tuple[np.ndarray, np.ndarray, int]:
         """(kept times relative to the segment's start, kept values, dense sample count) of segment i."""
         seg = ch.segments[i]
-        if seg.linear:  # kept as its two ends: nothing to reduce
+        if seg.linear:  # kept as its two ends (the gait's own keys): nothing to reduce
             ts, vs = ch._piece(i)
             return ts - seg.start, vs, len(ts)
-        key = (ch.kind, ch._froms[i].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
-               round(ch._cut(i) - seg.start, 9), seg.linear)
-        hit = self._cache.get(key)
-        if hit is None:
-            ts, vs = ch._piece(i)
-            if ch.kind == ROTATION:
-                kept = reduce_rotation_keys(ts, vs, ROTATION_TOL_DEG)
-            else:
-                kept = reduce_position_keys(ts, vs, POSITION_TOL_M)
-            hit = self._cache[key] = (ts[kept] - seg.start, vs[kept], len(ts))
-        return hit
+        key = self._key(ch, i)
+        if key not in self._cache:
+            self.prepare([ch])
+        return self._cache[key]
 
 
 @dataclass
@@ -259,7 +303,10 @@ class Built:
 class Timeline:
     """Every channel, the captions, and the undo log."""
 
-    def __init__(self, max_keys: int = 1_000_000) -> None:
+    def __init__(self, max_keys: int = 1_000_000, reduction: Reduction = Reduction(),
+                 levers: dict[str, np.ndarray] | None = None) -> None:
+        self.reduction = reduction  # how rotation tracks are reduced
+        self.levers = levers or {}  # joint name -> (3,) metres, its segment at rest (mm mode)
         self.channels: dict[str, Channel] = {}
         self.captions: list[CaptionEntry] = []
         self.max_keys = max_keys
@@ -314,14 +361,17 @@ class Timeline:
         positions: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         before = after = 0
         warnings = []
-        reducer = Reducer()
+        reducer = Reducer(self.reduction, self.levers)
+        reducer.prepare(self.channels.values())
         for ch in self.channels.values():
             if not ch.segments:
                 continue
             warnings.extend(_overlap_warnings(ch))
             times, values, dense = ch.keys(duration, reducer)
-            (rotations if ch.kind == ROTATION else positions)[ch.target] = (times, values)
             before += dense
+            if reducer.still(ch, values):
+                continue
+            (rotations if ch.kind == ROTATION else positions)[ch.target] = (times, values)
             after += len(times)
         return Built(rotations, positions, before, after, warnings)
 

@@ -60,6 +60,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tempo", type=float, metavar="N", help="tempo in beats per minute (default 60: a beat is one second; 120 plays twice as fast)")
     parser.add_argument("--seed", type=int, default=0, metavar="N",
                         help="seed for choice() (default: 0)")
+    parser.add_argument("--reduce", type=_reduction, default="mm:2", metavar="MODE:TOL",
+                        help="keyframe reduction of rotations: mm:MILLIMETRES (the far end of each joint's "
+                             "segment; default mm:2) or angle:DEGREES (every joint alike, e.g. angle:0.5)")
     parser.add_argument("--entry", action="append", default=[], metavar="NAME",
                         help="compile this script (or action) instead of the top-level actions; "
                              "repeat for one clip per entry")
@@ -172,6 +175,16 @@ def run(args: argparse.Namespace) -> int:
         copy_player(args)
     write_output(text, args.output)
     return 0
+
+
+def _reduction(text: str):
+    """--reduce: angle:DEGREES or mm:MILLIMETRES."""
+    from ..motion.reduce import Reduction
+
+    try:
+        return Reduction.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--reduce: ")) from None
 
 
 def _fps(text: str) -> float:
@@ -307,7 +320,8 @@ def _evaluate(clips: list[ClipSource], humanoid, args: argparse.Namespace):
             programs[clip.script] = parse(text, filename)
         animations.append(evaluate(programs[clip.script], humanoid, entry=clip.entry, seed=args.seed,
                                    tempo=args.tempo, objects=objects, library=library,
-                                   strict=args.strict, name=clip.name, limits=limits_of(args)))
+                                   strict=args.strict, name=clip.name, limits=limits_of(args),
+                                   reduction=args.reduce))
     return animations
 
 

@@ -6,13 +6,20 @@ the keys a player needs: between two kept keys the player's interpolation
 (slerp for OrientationInterpolator, linear for PositionInterpolator) stays
 within the tolerance of every dropped sample. The reduction is Douglas-Peucker
 on the interpolation error: split a span at its worst sample until every span
-is within tolerance. Each split costs one vectorised pass over its span, so
-the total is O(n * depth), at most O(n * k) for k kept keys.
+is within tolerance. Every span of one depth, over all the tracks given
+together (`reduce_*_tracks`), is split in one vectorised pass, so the total is
+O(n * depth) arithmetic in about depth numpy passes.
+
+Rotation error: the angle between slerp and sample (`angle` mode, the same
+tolerance for every joint), or the displacement in metres of the far end of
+the joint's segment (`reduce_far_end_tracks`, `mm` mode: 0.5 degrees is 0.2 mm
+on a 2 cm finger bone but 6 mm on the whole arm). `Reduction` names the mode.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -20,30 +27,72 @@ from . import quat
 from .timing import ease
 
 
-def _params(times: np.ndarray, i: int, j: int) -> np.ndarray:
-    """Interpolation parameters of samples i+1 .. j-1 in the span (i, j); zero-length spans give 0."""
-    dt = times[j] - times[i]
-    inner = times[i + 1 : j]
-    if dt <= 0:
-        return np.zeros(len(inner))
-    return (inner - times[i]) / dt
+def _spans(times: np.ndarray, i: np.ndarray, j: np.ndarray):
+    """The inner samples of every span (i[s], j[s]) at once: (sample index (m,), span of each (m,), params u (m,)).
+
+    u is the interpolation parameter of each sample in its span (0 on a zero-length span).
+    """
+    lengths = j - i - 1
+    span = np.repeat(np.arange(len(i)), lengths)
+    starts = np.cumsum(lengths) - lengths
+    inner = i[span] + 1 + (np.arange(len(span)) - starts[span])
+    dt = (times[j] - times[i])[span]
+    safe = np.where(dt > 0, dt, 1.0)
+    u = np.where(dt > 0, (times[inner] - times[i][span]) / safe, 0.0)
+    return inner, span, u
 
 
-def _slerp_rows(a: np.ndarray, b: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """(m, 4) slerp from a to b (short way) at parameters u (m,)."""
-    return quat.slerp(a, b, u) if len(u) else np.empty((0, 4))
+def _unit_rows(q: np.ndarray) -> np.ndarray:
+    """Rows scaled to unit length, as `quat.normalize` does, without its validation (the inputs are checked once)."""
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
-def _rotation_errors(times, quats, i, j) -> np.ndarray:
-    u = _params(times, i, j)
-    interp = _slerp_rows(quats[i], quats[j], u)
-    return quat.angles_between(interp, quats[i + 1 : j])
+def _rotation_errors(times, once, twice, i, j, rest: bool = False):
+    """(errors (m,), span of each (m,)): angle between the slerp of each span's ends and each inner sample.
+
+    The slerp is `quat.slerp` written out per span (short way, normalised lerp when the ends
+    are nearly equal) and the angle `quat.angles_between`, all spans in one pass. `once` and
+    `twice` are the samples normalised once and twice, the values those two functions saw.
+    """
+    inner, span, u = _spans(times, i, j)
+    a, b = _unit_rows(once[i]), _unit_rows(once[j])
+    d = np.einsum("ij,ij->i", a, b)
+    b = np.where((d < 0)[:, None], -b, b)
+    d = np.abs(d)
+    near = d > 1.0 - 1e-10
+    theta = np.arccos(np.minimum(d, 1.0))
+    s = np.where(near, 1.0, np.sin(theta))
+    th, sn, nr = theta[span], s[span], near[span]
+    wa = np.where(nr, 1 - u, np.sin((1 - u) * th) / sn)
+    wb = np.where(nr, u, np.sin(u * th) / sn)
+    interp = _unit_rows(_unit_rows(wa[:, None] * a[span] + wb[:, None] * b[span]))
+    r = quat.mul(quat.conj(interp), twice[inner])
+    if rest:
+        return None, span, r
+    return 2.0 * np.arctan2(np.linalg.norm(r[:, 1:], axis=-1), np.abs(r[:, 0])), span
 
 
-def _position_errors(times, positions, i, j) -> np.ndarray:
-    u = _params(times, i, j)[:, None]
-    interp = positions[i] * (1.0 - u) + positions[j] * u
-    return np.linalg.norm(interp - positions[i + 1 : j], axis=1)
+def _far_end_errors(times, once, twice, levers, i, j):
+    """(errors (m,) metres, span of each (m,)): how far each span's slerp puts the far end of the
+    joint's segment (its `levers` row, metres, the joint's rest frame) from where the sample puts it.
+
+    |R_interp v - R_sample v| = |v - R_r v| with r = interp^-1 sample: a per-joint local measure
+    (the joint's own rotation relative to its parent; the parents' errors are not added).
+    """
+    angles, span, r = _rotation_errors(times, once, twice, i, j, rest=True)
+    v = levers[i][span]
+    u, w = r[:, 1:], r[:, :1]
+    uv = np.cross(u, v)
+    moved = 2.0 * w * uv + 2.0 * np.cross(u, uv)  # R_r v - v for unit r
+    return np.sqrt(np.add.reduce(moved * moved, axis=-1)), span
+
+
+def _position_errors(times, positions, i, j):
+    """(errors (m,), span of each (m,)): distance from the line between each span's ends to each inner sample."""
+    inner, span, u = _spans(times, i, j)
+    u = u[:, None]
+    interp = positions[i][span] * (1.0 - u) + positions[j][span] * u
+    return np.linalg.norm(interp - positions[inner], axis=1), span
 
 
 # Errors are compared on a grid of 1e-9 of the tolerance. A symmetric ease gives two samples
@@ -58,26 +107,42 @@ def _quantised(err: np.ndarray, tol: float) -> np.ndarray:
     return np.round(err / (_GRID * tol)) if tol > 0 else err
 
 
-def _douglas_peucker(n: int, errors, tol: float) -> np.ndarray:
-    """Sorted kept indices (0 and n-1 always) so that errors(i, j) <= tol (to 1e-9 tol) on every kept span."""
-    if n <= 2:
-        return np.arange(n)
+def _worst(err: np.ndarray, span: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """(largest error of each span (count,), offset of its first occurrence in the span (count,))."""
+    lengths = np.bincount(span, minlength=count)
+    starts = np.cumsum(lengths) - lengths
+    top = np.maximum.reduceat(err, starts)
+    hits = np.flatnonzero(err == top[span])
+    first = hits[np.r_[True, span[hits][1:] != span[hits][:-1]]]  # on a tie, the lowest index: a fixed rule
+    return top, first - starts
+
+
+def _douglas_peucker(lengths: list[int], errors, tol: float) -> list[np.ndarray]:
+    """Per track of the concatenated samples, its sorted kept indices (its first and last always)
+    so that errors(i, j) <= tol (to 1e-9 tol) on every kept span.
+
+    Every span of one depth, over all tracks, is split in the same vectorised pass; a span's
+    split depends on that span alone, so the kept set is the one a span-by-span recursion finds.
+    """
+    starts = np.cumsum([0, *lengths])
+    keep = np.zeros(int(starts[-1]), dtype=bool)
+    firsts = np.array([o for o, n in zip(starts, lengths) if n], dtype=int)
+    lasts = np.array([o + n - 1 for o, n in zip(starts, lengths) if n], dtype=int)
+    keep[firsts] = keep[lasts] = True
     limit = _quantised(np.array([tol]), tol)[0]
-    keep = np.zeros(n, dtype=bool)
-    keep[0] = keep[n - 1] = True
-    stack = [(0, n - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j - i < 2:
-            continue
-        err = _quantised(errors(i, j), tol)
-        worst = int(np.argmax(err))  # on a tie, the first (lowest index): a fixed rule
-        if err[worst] > limit:
-            k = i + 1 + worst
-            keep[k] = True
-            stack.append((k, j))
-            stack.append((i, k))
-    return np.flatnonzero(keep)
+    i, j = firsts, lasts
+    while len(i):
+        wide = j - i >= 2
+        i, j = i[wide], j[wide]
+        if not len(i):
+            break
+        err, span = errors(i, j)
+        top, worst = _worst(_quantised(err, tol), span, len(i))
+        split = top > limit
+        k = i[split] + 1 + worst[split]
+        keep[k] = True
+        i, j = np.concatenate([i[split], k]), np.concatenate([k, j[split]])
+    return [np.flatnonzero(keep[o : o + n]) for o, n in zip(starts, lengths)]
 
 
 def _check(times, values, width: int, what: str) -> tuple[np.ndarray, np.ndarray]:
@@ -90,18 +155,89 @@ def _check(times, values, width: int, what: str) -> tuple[np.ndarray, np.ndarray
     return times, values
 
 
+def _joined(tracks, width: int, what: str) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """(length of each track, all times (n,), all values (n, width)) of checked (times, values) tracks."""
+    checked = [_check(t, v, width, what) for t, v in tracks]
+    lengths = [len(t) for t, _ in checked]
+    times = np.concatenate([np.zeros(0), *(t for t, _ in checked)])
+    values = np.concatenate([np.zeros((0, width)), *(v for _, v in checked)])
+    return lengths, times, values
+
+
+def reduce_rotation_tracks(tracks, tol_deg: float = 0.5) -> list[np.ndarray]:
+    """`reduce_rotation_keys` of every (times, quats) track, all reduced together in one set of passes."""
+    lengths, times, quats = _joined(tracks, 4, "rotation keys")
+    once = quat.normalize(quats) if len(quats) else quats
+    twice = _unit_rows(once) if len(quats) else quats
+    tol = math.radians(tol_deg)
+    return _douglas_peucker(lengths, lambda i, j: _rotation_errors(times, once, twice, i, j), tol)
+
+
+def reduce_far_end_tracks(tracks, levers, tol_m: float = 0.002) -> list[np.ndarray]:
+    """Like `reduce_rotation_tracks`, but the error is the displacement, in metres, of the far end of
+    each track's segment: `levers` (k, 3) float, metres, the segment (length times rest direction)."""
+    lengths, times, quats = _joined(tracks, 4, "rotation keys")
+    levers = np.asarray(levers, dtype=float).reshape(len(lengths), 3)
+    rows = np.repeat(levers, lengths, axis=0)
+    once = quat.normalize(quats) if len(quats) else quats
+    twice = _unit_rows(once) if len(quats) else quats
+    return _douglas_peucker(lengths, lambda i, j: _far_end_errors(times, once, twice, rows, i, j), tol_m)
+
+
+def far_end_displacement(a, b, lever) -> np.ndarray:
+    """(n,) metres: how far rotations b (n, 4) move the tip `lever` (3,) from where rotations a put it."""
+    r = quat.mul(quat.conj(quat.normalize(a)), quat.normalize(b))
+    v = np.broadcast_to(np.asarray(lever, dtype=float), r[..., 1:].shape)
+    u, w = r[..., 1:], r[..., :1]
+    uv = np.cross(u, v)
+    return np.linalg.norm(2.0 * w * uv + 2.0 * np.cross(u, uv), axis=-1)
+
+
+@dataclass(frozen=True)
+class Reduction:
+    """How rotation tracks are reduced: `angle` (tol degrees, the same for every joint) or `mm`
+    (tol millimetres of the far end of each joint's segment; a joint with no segment, and the
+    body, is held to the angle a point LEVER_FALLBACK_M from it turns through for tol mm)."""
+
+    mode: str = "mm"  # "mm" or "angle"
+    tol: float = 2.0  # millimetres (mm) or degrees (angle)
+
+    @classmethod
+    def parse(cls, text: str) -> "Reduction":
+        """`angle:0.5` or `mm:2` (a bare mode takes its default tolerance); ValueError otherwise."""
+        mode, _, tol = text.strip().partition(":")
+        if mode not in ("angle", "mm"):
+            raise ValueError(f"--reduce: unknown mode {mode!r} (angle:DEGREES or mm:MILLIMETRES)")
+        try:
+            value = float(tol) if tol else (0.5 if mode == "angle" else 2.0)
+        except ValueError:
+            raise ValueError(f"--reduce: {tol!r} is not a number") from None
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"--reduce: the tolerance must be a positive number, not {tol}")
+        return cls(mode, value)
+
+    def fallback_deg(self) -> float:
+        """The angle tolerance, degrees, for tracks with no lever."""
+        return self.tol if self.mode == "angle" else math.degrees(self.tol / 1000.0 / LEVER_FALLBACK_M)
+
+
+LEVER_FALLBACK_M = 0.5
+
+
+def reduce_position_tracks(tracks, tol_m: float = 0.001) -> list[np.ndarray]:
+    """`reduce_position_keys` of every (times, positions) track, all reduced together."""
+    lengths, times, positions = _joined(tracks, 3, "position keys")
+    return _douglas_peucker(lengths, lambda i, j: _position_errors(times, positions, i, j), tol_m)
+
+
 def reduce_rotation_keys(times, quats, tol_deg: float = 0.5) -> np.ndarray:
     """Indices of the rotation keys to keep: slerp between kept keys is within tol_deg of every sample."""
-    times, quats = _check(times, quats, 4, "rotation keys")
-    quats = quat.normalize(quats) if len(quats) else quats
-    tol = math.radians(tol_deg)
-    return _douglas_peucker(len(times), lambda i, j: _rotation_errors(times, quats, i, j), tol)
+    return reduce_rotation_tracks([(times, quats)], tol_deg)[0]
 
 
 def reduce_position_keys(times, positions, tol_m: float = 0.001) -> np.ndarray:
     """Indices of the position keys to keep: linear interpolation is within tol_m metres of every sample."""
-    times, positions = _check(times, positions, 3, "position keys")
-    return _douglas_peucker(len(times), lambda i, j: _position_errors(times, positions, i, j), tol_m)
+    return reduce_position_tracks([(times, positions)], tol_m)[0]
 
 
 def sample_times(t0: float, t1: float, samples_per_second: float = 30.0) -> np.ndarray:
