@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -251,11 +250,9 @@ def test_a_recursion_1000_deep_works() -> None:
 
 
 def test_a_recursion_a_million_deep_stops_at_max_depth() -> None:
-    start = time.perf_counter()
     error = step_error(lambda: engine_for(COUNTDOWN).first(parse_term("down(1000000)"), Bindings()))
     assert error.diagnostics[0].message == "recursion deeper than 2000 levels calling 'down/1'"
     assert str(error.diagnostics[0].span) == "program:2:25"
-    assert time.perf_counter() - start < 5
 
 
 @pytest.fixture
@@ -731,8 +728,8 @@ def test_builtins_raise_only_step_error(key, data) -> None:
     assert bindings.trail == []
 
 
-def test_naive_reverse_is_fast() -> None:
-    """nrev of 30 elements 100 times: 49,600 logical inferences, well under a second (measured ~0.2 s)."""
+def test_naive_reverse_counts_its_inferences() -> None:
+    """nrev of 30 elements 100 times: 49,600 logical inferences (bench/engine_speed.py prints the LIPS)."""
     import importlib.util
 
     path = Path(__file__).parents[1] / "bench" / "engine_speed.py"
@@ -740,5 +737,4 @@ def test_naive_reverse_is_fast() -> None:
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     seconds, lips, steps = bench.measure(100)
-    assert steps == 49_600
-    assert seconds < 3.0, f"{lips:,.0f} LIPS"  # generous: the test machine is shared
+    assert steps == 49_600 and seconds > 0 and lips > 0

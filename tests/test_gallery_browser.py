@@ -102,9 +102,10 @@ def test_entry_page_plays_without_errors(browser, rel):
     # every driven joint: a walk's planted ankle, say, holds still for a while and that is right
     joints = page.eval_on_selector("#step2vrml-player", "e => e.dataset.joints.split(' ')")
     first = [page.evaluate(_JS_ROTATION, joint) for joint in joints]
-    page.wait_for_timeout(500)
-    second = [page.evaluate(_JS_ROTATION, joint) for joint in joints]
-    assert first != second, f"none of {joints} moved in 0.5 s"
+    page.wait_for_function("""([joints, first]) => joints.some((def, i) => {
+        const r = document.getElementById(def)._x3domNode._vf.rotation;
+        return [r.x, r.y, r.z, r.w].some((v, k) => v !== first[i][k]);
+    })""", arg=[joints, first], timeout=LOAD_TIMEOUT_MS)  # some driven joint moves while it plays
     page.close()
     assert not browser.errors, page_errors_json(browser.errors)
 
@@ -128,9 +129,9 @@ def test_space_key_pauses_and_plays(browser):
     page.locator("h1").click()
     page.keyboard.press("Space")
     assert page.evaluate("window.step2vrmlPlayer.playing") is False
-    phase = page.evaluate("window.step2vrmlPlayer.phase")
-    page.wait_for_timeout(300)
-    assert page.evaluate("window.step2vrmlPlayer.phase") == phase
+    phase, frames = page.evaluate("[window.step2vrmlPlayer.phase, window.step2vrmlPlayer.frames]")
+    page.wait_for_function(f"window.step2vrmlPlayer.frames > {frames + 10}", timeout=LOAD_TIMEOUT_MS)
+    assert page.evaluate("window.step2vrmlPlayer.phase") == phase  # ten frames later, still paused
     page.keyboard.press("Space")
     assert page.evaluate("window.step2vrmlPlayer.playing") is True
     page.close()
@@ -139,7 +140,8 @@ def test_space_key_pauses_and_plays(browser):
 def test_playing_page_shows_the_avatar(browser):
     page = open_page(browser, "entries/walk/second.html")
     page.click("button[data-viewpoint$='Front_view']")
-    page.wait_for_timeout(300)
+    frames = page.evaluate("window.step2vrmlPlayer.frames")
+    page.wait_for_function(f"window.step2vrmlPlayer.frames > {frames + 5}", timeout=LOAD_TIMEOUT_MS)
     share = page.evaluate(_JS_COVERAGE)
     assert 0.03 < share < 0.7, f"the avatar covers {share:.1%} of the canvas"
     page.close()

@@ -11,7 +11,6 @@ error (console errors, page errors and failed requests all count).
 from __future__ import annotations
 
 import os
-import time
 from functools import lru_cache
 import numpy as np
 import pytest
@@ -35,7 +34,7 @@ SCRIPTS = {
 }
 JOINT = "r_shoulder"
 TOLERANCE = np.radians(2.0)
-GAP_S = 0.45  # between the two readings
+GAP_FRACTION = 0.1  # the two readings are at least this much of the clip apart (the clips last 2-5 s)
 
 _XITE_READ = """([joint, timer]) => {
   const scene = document.getElementById("canvas").browser.currentScene;
@@ -126,9 +125,15 @@ def site(xite):
     return xite.folder, xite.base_url, xite.browser
 
 
-def two_readings(read) -> list[dict]:
+def two_readings(read, limit: int = 10_000) -> list[dict]:
+    """A reading, then the first later one at least GAP_FRACTION of the clip away: polled, never slept."""
     first = read()
-    time.sleep(GAP_S)
+    for _ in range(limit):
+        second = read()
+        if first is None or second is None:
+            return [first, second]
+        if abs(second["fraction"] - first["fraction"]) >= GAP_FRACTION:
+            return [first, second]
     return [first, read()]
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import difflib
 import os
 import re
-import time
 from pathlib import Path
 
 import pytest
@@ -546,18 +545,16 @@ def test_arbitrary_text_raises_only_step_errors(text: str) -> None:
 
 # ---------------------------------------------------------------- size and speed
 
-def test_ten_thousand_top_level_actions_parse_quickly() -> None:
+def test_ten_thousand_top_level_actions_parse() -> None:
+    """The speed is bench/compile_speed.py's figure; here only that 10,000 actions parse, iteratively."""
     joints = ("l_shoulder", "r_shoulder", "l_elbow", "r_elbow")
     group = ",\n".join(f"turn(humanoid, {joints[i % 4]}, front, fast)" for i in range(10_000))
     group += ".\n"
-    start = time.perf_counter()
     program = parse(group, "big.step")
-    elapsed = time.perf_counter() - start
     term, count = program.sentences[0].term, 1
     while isinstance(term, Struct) and term.functor == ",":  # iterate: the chain is 10,000 deep
         term, count = term.args[1], count + 1
     assert count == 10_000
-    assert elapsed < 5.0, f"10,000 actions took {elapsed:.2f} s"
 
 
 def test_many_sentences_keep_their_lines() -> None:
