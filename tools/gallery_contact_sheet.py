@@ -51,22 +51,27 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     shots = shoot(args.site, args.pages)
     scale = 0.5
-    columns = [(rel, w) for rel in args.pages for w, _ in SIZES]
-    tiles = [Image.open(io.BytesIO(shots[key])).convert("RGB") for key in columns]
-    tiles = [t.resize((round(t.width * scale), round(t.height * scale))) for t in tiles]
-    sheet = Image.new("RGB", (sum(t.width for t in tiles) + 10 * len(tiles), max(t.height for t in tiles) + 26),
-                      "white")
+    rows = [[(rel, w) for rel in args.pages] for w, _ in SIZES]  # one row per width
+    tiles = {key: Image.open(io.BytesIO(png)).convert("RGB") for key, png in shots.items()}
+    tiles = {k: t.resize((round(t.width * scale), round(t.height * scale))) for k, t in tiles.items()}
+    widths = [sum(tiles[k].width + 10 for k in row) for row in rows]
+    heights = [max(tiles[k].height for k in row) + 26 for row in rows]
+    sheet = Image.new("RGB", (max(widths), sum(heights)), "white")
     draw = ImageDraw.Draw(sheet)
     try:
         font = ImageFont.truetype("DejaVuSans.ttf", 12)
     except OSError:
         font = ImageFont.load_default()
-    x = 0
-    for (rel, width), tile in zip(columns, tiles):
-        sheet.paste(tile, (x, 26))
-        draw.text((x + 2, 6), f"{rel.replace('entries/', '').replace('/default.html', '')} @ {width} px",
-                  fill="black", font=font)
-        x += tile.width + 10
+    y = 0
+    for row, height in zip(rows, heights):
+        x = 0
+        for rel, width in row:
+            tile = tiles[rel, width]
+            sheet.paste(tile, (x, y + 26))
+            label = rel.replace("entries/", "").replace("/default.html", "")
+            draw.text((x + 2, y + 6), f"{label} @ {width} px", fill="black", font=font)
+            x += tile.width + 10
+        y += height
     sheet.save(args.output)
     print(f"wrote {args.output}")
     return 0
