@@ -38,6 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "Dicta-Sign GSL one, or a folder of .sigml), in their own category")
     parser.add_argument("--gloss", action="append", metavar="GLOSS",
                         help="with --lexicon: only the signs with this gloss (repeatable)")
+    parser.add_argument("-j", "--jobs", type=int, metavar="N",
+                        help="compile the changed entries in N worker processes (default: one per core; "
+                             "1: in this process); the site's bytes do not depend on N")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
@@ -50,12 +53,15 @@ def run(args: argparse.Namespace) -> int:
         raise fail(f"gallery folder '{src}' does not exist")
     if args.gloss and not args.lexicon:
         raise fail("--gloss chooses signs of a --lexicon: give the lexicon too")
+    if args.jobs is not None and args.jobs < 1:
+        raise fail(f"--jobs {args.jobs}: give at least 1")
     site = Path(args.output)
     if site.exists() and not site.is_dir():
         raise fail(f"cannot build into '{site}': it is a file")
     report = build_site(src, site, x3dom=args.x3dom, avatars=args.avatar, manifests=args.manifest,
                         thumbnails_on=not args.no_thumbnails, progress=not args.quiet,
-                        force=args.force, lang=args.lang, lexicon=args.lexicon, glosses=args.gloss)
+                        force=args.force, lang=args.lang, lexicon=args.lexicon, glosses=args.gloss,
+                        jobs=args.jobs)
     total = len(report.built) + len(report.skipped) + len(report.failed)
     print(f"gallery: {total} entries in {site}: {len(report.built)} built, {len(report.skipped)} unchanged, "
           f"{len(report.failed)} failed; {len(report.written)} files written", file=sys.stderr)

@@ -27,7 +27,7 @@ from ..diagnostics import StepError, fail, format_diagnostic
 from ..emit import animation_part
 from ..output import write_output
 from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir
-from . import pages, plots, thumbnails
+from . import pages, parallel, plots, thumbnails
 from .compiler import Compiled, Workshop, avatar_label
 from .i18n import catalogue, page_language, search_key
 from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
@@ -68,13 +68,16 @@ class _Writer:
 def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list[str] | None = None,
                manifests: list[Path] | None = None, thumbnails_on: bool = True,
                progress: bool = True, force: bool = False, lang: str | None = None,
-               lexicon: str | Path | None = None, glosses: list[str] | None = None) -> BuildReport:
+               lexicon: str | Path | None = None, glosses: list[str] | None = None,
+               jobs: int | None = None) -> BuildReport:
     """Build (or bring up to date) the site in `site` from the gallery folder `src`.
 
     `lang` ("el" or "en") is the language of every page; None: Greek on the
     index and the sign-language pages, English on the others (i18n.page_language).
     `lexicon` adds one page per sign of a notation lexicon (only `glosses`, when given):
-    the "dicta" category (lexicon_entries.py)."""
+    the "dicta" category (lexicon_entries.py). `jobs` processes compile the changed entries
+    (None: one per usable core; 1: in this process); the files are written here, in entry
+    order, so any `jobs` gives the same bytes (parallel.py)."""
     entries = load_manifests(list(manifests) if manifests else manifest_files(Path(src)))
     if lexicon is not None:
         from .lexicon_entries import lexicon_entries
@@ -88,27 +91,37 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     _install_static(writer)
     old = _load_state(site)
     build_key = _build_key(x3dom_js, thumbnails_on, lang)
-    shop, metas, queued = Workshop(site / "entries" / "_"), {}, []
+    metas, todo = {}, []
+    for entry in entries:
+        if avatars:
+            entry.avatars = list(avatars)
+        key = _entry_key(entry, build_key)
+        previous = old.get(entry.id)
+        if not force and previous and previous["key"] == key and all((site / p).is_file() for p in previous["outputs"]):
+            metas[entry.id] = previous
+            report.skipped.append(entry.id)
+            if not previous["ok"]:  # still broken: say so again, without recompiling
+                report.failed[entry.id] = previous["error"]
+                print(previous["error"], file=sys.stderr)
+        else:
+            metas[entry.id] = None  # keeps the index in entry order
+            todo.append((entry, key, page_language(entry.category, lang)))
+    queued = []
+    results = _compile_all(todo, Workshop(site / "entries" / "_"), (x3dom_js, x3dom_css), jobs)
     from tqdm import tqdm
 
-    with tqdm(total=len(entries), desc="gallery", unit="entry", file=sys.stderr,
-              disable=not progress, leave=False) as bar:
-        for entry in entries:
-            if avatars:
-                entry.avatars = list(avatars)
-            key = _entry_key(entry, build_key)
-            previous = old.get(entry.id)
-            if not force and previous and previous["key"] == key and all((site / p).is_file() for p in previous["outputs"]):
-                metas[entry.id] = previous
-                report.skipped.append(entry.id)
-                if not previous["ok"]:  # still broken: say so again, without recompiling
-                    report.failed[entry.id] = previous["error"]
-                    bar.write(previous["error"], file=sys.stderr)
+    with tqdm(total=len(todo), desc="gallery", unit="entry", file=sys.stderr,
+              disable=not progress or not todo, leave=False) as bar:
+        for meta, files in results:
+            for rel, data in files:
+                writer.write(rel, data)
+            metas[meta["id"]] = meta
+            if meta["ok"]:
+                report.built.append(meta["id"])
+                queued.append(meta["id"])
             else:
-                metas[entry.id] = _build_entry(entry, key, shop, writer, (x3dom_js, x3dom_css), report, bar,
-                                               page_language(entry.category, lang))
-                if metas[entry.id]["ok"]:
-                    queued.append(entry.id)
+                report.failed[meta["id"]] = meta["error"]
+                bar.write(meta["error"], file=sys.stderr)
             bar.update(1)
     _thumbnails(site, queued, metas, writer, report, thumbnails_on, progress)
     _remove_stale(site, old, metas)
@@ -118,11 +131,32 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     return report
 
 
-def _build_entry(entry: Entry, key: str, shop: Workshop, writer: _Writer, x3dom_urls, report: BuildReport,
-                 bar, lang: str) -> dict:
-    meta = {"key": key, "id": entry.id, "title": entry.title, "category": entry.category,
-            "repeat": entry.repeat, "ok": False, "error": None, "outputs": [],
-            "search": search_key(" ".join((entry.title, entry.greek, entry.english, entry.handshape)))}
+def _compile_all(todo: list, shop: Workshop, x3dom_urls, jobs: int | None):
+    """(meta, files) of each (entry, key, lang) of `todo`, in order, from `jobs` worker processes."""
+    def crashed(job, exc: BaseException):
+        entry, key, _ = job
+        return _meta(entry, key, error=internal_error(entry, exc, "compiling (its worker process died)")), []
+
+    return parallel.ordered_map(lambda job: build_entry(job[0], job[1], shop, x3dom_urls, job[2]), todo,
+                                parallel.default_jobs() if jobs is None else jobs, crashed)
+
+
+class _Collector:
+    """Stands in for the site writer in a compile: keeps (site-relative path, bytes) in write order."""
+
+    def __init__(self) -> None:
+        self.files: list[tuple[str, bytes]] = []
+
+    def write(self, rel: str, data: str | bytes) -> None:
+        self.files.append((rel, data.encode("utf-8") if isinstance(data, str) else data))
+
+
+def build_entry(entry: Entry, key: str, shop: Workshop, x3dom_urls, lang: str) -> tuple[dict, list]:
+    """One entry compiled and its pages rendered: (its state-file meta, [(site-relative path, bytes)]).
+
+    Never raises for the entry's own faults: a broken entry comes back with ok=False and its
+    diagnostic in meta["error"] and no files."""
+    meta = _meta(entry, key)
     try:
         if entry.problem is not None:
             raise StepError(entry.problem)
@@ -130,21 +164,31 @@ def _build_entry(entry: Entry, key: str, shop: Workshop, writer: _Writer, x3dom_
     except StepError as err:
         meta["error"] = "\n".join(format_diagnostic(d) for d in err.diagnostics)
     except Exception as exc:  # noqa: BLE001 - a compiler bug in one entry must not sink the site
-        meta["error"] = f"{entry.span}: error: internal error while compiling: {type(exc).__name__}: {exc}"
+        meta["error"] = internal_error(entry, exc, "compiling")
     if meta["error"] is not None:
-        report.failed[entry.id] = meta["error"]
-        bar.write(meta["error"], file=sys.stderr)
-        return meta
+        return meta, []
     labels = [c.avatar for c in compiled]
     folder = f"entries/{entry.id}"
+    out = _Collector()
     for item in compiled:
-        meta["outputs"] += _write_entry_files(entry, item, labels, folder, writer, x3dom_urls, lang)
+        meta["outputs"] += _write_entry_files(entry, item, labels, folder, out, x3dom_urls, lang)
     duration = compiled[0].animation.duration
     meta.update(ok=True, duration=round(duration, 3), length=round(duration * entry.repeat, 3),
                 avatars=labels, href=f"{folder}/{labels[0]}.html", thumbnail=None,
                 thumbnail_note="thumbnail not taken (--no-thumbnails)")
-    report.built.append(entry.id)
-    return meta
+    return meta, out.files
+
+
+def _meta(entry: Entry, key: str, error: str | None = None) -> dict:
+    """An entry's state-file record before its compile (a failed one when `error` is given)."""
+    return {"key": key, "id": entry.id, "title": entry.title, "category": entry.category,
+            "repeat": entry.repeat, "ok": False, "error": error, "outputs": [],
+            "search": search_key(" ".join((entry.title, entry.greek, entry.english, entry.handshape)))}
+
+
+def internal_error(entry: Entry, exc: BaseException, doing: str) -> str:
+    """The compiler-style line for a bug (or a dead worker) met while `doing` one entry."""
+    return f"{entry.span}: error: internal error while {doing}: {type(exc).__name__}: {exc}"
 
 
 def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: str, writer: _Writer,
