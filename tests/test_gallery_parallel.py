@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
@@ -32,20 +33,21 @@ def test_parallel_build_writes_the_serial_bytes(tmp_path):
     assert [name for name in one if one[name] != two[name]] == []
 
 
-def _square(n):
+def _square(n, dies=5):
     if n == 3:
         raise ValueError("three")
-    if n == 5:
+    if n == dies:
         os._exit(7)  # a worker dying, as on a segfault
     return n * n
 
 
-def test_ordered_map_keeps_order_and_isolates_failures():
-    items = list(range(9))
-    got = list(parallel.ordered_map(_square, items, 2, lambda item, exc: ("failed", item, type(exc).__name__)))
-    assert got[:3] == [0, 1, 4] and got[4] == 16 and got[6:] == [36, 49, 64]
-    assert got[3] == ("failed", 3, "ValueError")
-    assert got[5] == ("failed", 5, "BrokenProcessPool")
+@pytest.mark.parametrize("dies", [5, 0])  # 0: the pool breaks while items are still being handed out
+def test_ordered_map_keeps_order_and_isolates_failures(dies):
+    got = list(parallel.ordered_map(functools.partial(_square, dies=dies), list(range(9)), 2,
+                                    lambda item, exc: ("failed", item, type(exc).__name__)))
+    want = [("failed", n, "ValueError") if n == 3 else ("failed", n, "BrokenProcessPool") if n == dies
+            else n * n for n in range(9)]
+    assert got == want
 
 
 def test_serial_map_runs_here():

@@ -17,20 +17,51 @@ from __future__ import annotations
 
 import gzip
 import hashlib
+import importlib
 import json
 import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..diagnostics import StepError, fail, format_diagnostic
-from ..emit import animation_part
 from ..output import write_output
 from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir
-from . import pages, parallel, plots, thumbnails
-from .compiler import Compiled, Workshop, avatar_label
+from . import pages, parallel, thumbnails
 from .i18n import catalogue, page_language, search_key
 from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
+
+if TYPE_CHECKING:
+    from .compiler import Compiled, Workshop
+
+
+class _OnUse:
+    """A module imported at its first attribute use: an unchanged rebuild compiles nothing, so it
+    need not import the compiler, the emitters and numpy (about half a second)."""
+
+    def __init__(self, name: str) -> None:
+        self._name = name
+
+    def __getattr__(self, attr: str):
+        return getattr(importlib.import_module(self._name), attr)
+
+
+plots = _OnUse("step2vrml.gallery.plots")
+_compiler = _OnUse("step2vrml.gallery.compiler")
+
+
+def animation_part(text: str, fmt: str) -> str:
+    """emit.animation_part (imported on use, as above)."""
+    from ..emit import animation_part as part
+
+    return part(text, fmt)
+
+
+def avatar_label(avatar: str) -> str:
+    """compiler.avatar_label (imported on use, as above)."""
+    return _compiler.avatar_label(avatar)
+
 
 STATE_FILE = ".build-state.json"
 STATE_VERSION = 1
@@ -91,11 +122,11 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     _install_static(writer)
     old = _load_state(site)
     build_key = _build_key(x3dom_js, thumbnails_on, lang)
-    metas, todo = {}, []
+    metas, todo, digests = {}, [], {}
     for entry in entries:
         if avatars:
             entry.avatars = list(avatars)
-        key = _entry_key(entry, build_key)
+        key = _entry_key(entry, build_key, digests)
         previous = old.get(entry.id)
         if not force and previous and previous["key"] == key and all((site / p).is_file() for p in previous["outputs"]):
             metas[entry.id] = previous
@@ -107,7 +138,8 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
             metas[entry.id] = None  # keeps the index in entry order
             todo.append((entry, key, page_language(entry.category, lang)))
     queued = []
-    results = _compile_all(todo, Workshop(site / "entries" / "_"), (x3dom_js, x3dom_css), jobs)
+    results = _compile_all(todo, _compiler.Workshop(site / "entries" / "_") if todo else None,
+                           (x3dom_js, x3dom_css), jobs)
     from tqdm import tqdm
 
     with tqdm(total=len(todo), desc="gallery", unit="entry", file=sys.stderr,
@@ -131,7 +163,7 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     return report
 
 
-def _compile_all(todo: list, shop: Workshop, x3dom_urls, jobs: int | None):
+def _compile_all(todo: list, shop: Workshop | None, x3dom_urls, jobs: int | None):
     """(meta, files) of each (entry, key, lang) of `todo`, in order, from `jobs` worker processes."""
     def crashed(job, exc: BaseException):
         entry, key, _ = job
@@ -326,10 +358,11 @@ def _install_static(writer: _Writer) -> None:
 
 def _install_x3dom(x3dom: str | None, writer: _Writer) -> tuple[str, str]:
     """Copy X3DOM into SITE/x3dom/ (from a folder) or link it (a URL); the two URLs pages use."""
-    from ..emit.x3dom import is_url, player_urls
+    if x3dom is not None and "//" in x3dom:  # every URL form has it; a folder needs no emitter import
+        from ..emit.x3dom import is_url, player_urls
 
-    if is_url(x3dom):
-        return player_urls(x3dom)
+        if is_url(x3dom):
+            return player_urls(x3dom)
     folder = Path(x3dom) if x3dom else default_x3dom_dir()
     if folder is None:
         raise fail("no X3DOM found: node_modules/x3dom is missing",
@@ -377,28 +410,43 @@ def _build_key(x3dom_js: str, thumbnails_on: bool, lang: str | None = None) -> s
     return h.hexdigest()
 
 
-def _entry_key(entry: Entry, build_key: str) -> str:
-    """Hash of one entry's inputs: its manifest table, script, libraries and avatar files."""
+def _entry_key(entry: Entry, build_key: str, digests: dict | None = None) -> str:
+    """Hash of one entry's inputs: its manifest table, script, libraries and avatar files.
+
+    `digests` (path -> sha256 of its bytes, shared by one build's entries) reads each avatar
+    or library file once per build, not once per entry; the key is the same either way."""
+    digests = {} if digests is None else digests
     h = hashlib.sha256(build_key.encode())
     h.update(json.dumps(entry.raw, sort_keys=True, default=str).encode())
     h.update(json.dumps([entry.id, entry.avatars, entry.problem is None]).encode())
     files = [entry.script] if entry.script else []
     for inc in entry.include:
-        files += sorted(inc.rglob("*.step")) if inc.is_dir() else [inc]
-    files += [_avatar_file(a) for a in entry.avatars]
+        files += _library_files(inc, digests)
+    files += [_avatar_file(a, digests) for a in entry.avatars]
     for path in files:
-        if path is not None and path.is_file():
-            h.update(str(path).encode() + b"\0" + path.read_bytes())
+        if path is not None:
+            if path not in digests:
+                digests[path] = hashlib.sha256(path.read_bytes()).digest() if path.is_file() else None
+            if digests[path] is not None:
+                h.update(str(path).encode() + b"\0" + digests[path])
     return h.hexdigest()
 
 
-def _avatar_file(avatar: str) -> Path | None:
+def _library_files(include: Path, digests: dict) -> list[Path]:
+    if ("dir", include) not in digests:
+        digests[("dir", include)] = sorted(include.rglob("*.step")) if include.is_dir() else [include]
+    return digests[("dir", include)]
+
+
+def _avatar_file(avatar: str, digests: dict) -> Path | None:
     from ..avatar.loader import resolve_avatar
 
-    try:
-        return resolve_avatar(avatar)
-    except StepError:
-        return None
+    if ("avatar", avatar) not in digests:
+        try:
+            digests[("avatar", avatar)] = resolve_avatar(avatar)
+        except StepError:
+            digests[("avatar", avatar)] = None
+    return digests[("avatar", avatar)]
 
 
 __all__ = ["BuildReport", "build_site", "avatar_label", "default_x3dom_dir"]

@@ -20,8 +20,6 @@ from __future__ import annotations
 import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 
 # (fn, items) of the map in progress: set before the workers fork, read by them.
 _TASK: tuple[Callable, Sequence] | None = None
@@ -82,18 +80,31 @@ class _Pool:
     """One process pool running fn over some item indexes."""
 
     def __init__(self, workers: int, indexes) -> None:
+        from concurrent.futures import ProcessPoolExecutor
+
+        from concurrent.futures.process import BrokenProcessPool
+
         self.executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
-        self.futures = [(i, self.executor.submit(_run, i)) for i in indexes]
+        self.alone = len(indexes) == 1  # a break is then this item's own doing
+        self.futures = []
+        for i in indexes:
+            try:
+                self.futures.append((i, self.executor.submit(_run, i)))
+            except BrokenProcessPool as exc:  # a worker died already: results() stops at item i
+                self.futures.append((i, _Failed(exc)))
+                break
 
     def results(self) -> Iterator[tuple[int, object, BaseException | None]]:
         """(index, fn's result, None) in order; (index, None, error) for an item whose fn raised;
         (index, _BROKEN, error) and the end when the pool broke, unless it was the pool's only item."""
+        from concurrent.futures.process import BrokenProcessPool
+
         try:
             for index, future in self.futures:
                 try:
                     yield index, future.result(), None
                 except BrokenProcessPool as exc:
-                    if len(self.futures) == 1:
+                    if self.alone:
                         yield index, None, exc
                     else:
                         yield index, _BROKEN, exc
@@ -102,6 +113,16 @@ class _Pool:
                     yield index, None, exc
         finally:
             self.executor.shutdown(wait=True, cancel_futures=True)
+
+
+class _Failed:
+    """Stands in for the future of an item the broken pool would not take."""
+
+    def __init__(self, error: BaseException) -> None:
+        self.error = error
+
+    def result(self):
+        raise self.error
 
 
 def _run(index: int):
