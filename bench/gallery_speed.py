@@ -99,7 +99,7 @@ def main() -> None:
     parser.add_argument("--thumbnails", action="store_true", help="also time a build with stills")
     parser.add_argument("--skip-shipped", action="store_true")
     args = parser.parse_args()
-    jobs = str(args.jobs)
+    jobs, shipped_again = str(args.jobs), None
     print(f"cores usable: {len(os.sched_getaffinity(0))}; load average now {os.getloadavg()[0]:.1f}")
     with tempfile.TemporaryDirectory(prefix="gallery-speed-") as tmp:
         tmp = Path(tmp)
@@ -108,7 +108,8 @@ def main() -> None:
             line("serial (--jobs 1)", build(tmp / "one", "--no-thumbnails", "--force", "--jobs", "1"))
             line(f"pool (--jobs {jobs})", build(tmp / "pool", "--no-thumbnails", "--force", "--jobs", jobs))
             print(f"  serial vs pool site bytes: {same_bytes(tmp / 'one', tmp / 'pool')}")
-            line("unchanged rebuild", build(tmp / "pool", "--no-thumbnails", "--jobs", jobs))
+            shipped_again = build(tmp / "pool", "--no-thumbnails", "--jobs", jobs)
+            line("unchanged rebuild", shipped_again)
             if args.thumbnails:
                 line(f"with thumbnails (--jobs {jobs})", build(tmp / "thumbs", "--force", "--jobs", jobs))
                 line("unchanged rebuild with thumbnails", build(tmp / "thumbs", "--jobs", jobs))
@@ -121,8 +122,12 @@ def main() -> None:
             line("unchanged rebuild", again)
             per = full[1] / size
             print(f"  {per * 1000:.0f} ms CPU an entry; 10,000 entries: about {per * 10_000 / 60:.0f} min CPU, "
-                  f"{per * 10_000 / args.jobs / 60:.0f} min wall on {args.jobs} cores; unchanged rebuild about "
-                  f"{again[0] * 10_000 / size:.1f} s (it grows linearly: one hash and one stat per output)")
+                  f"{per * 10_000 / args.jobs / 60:.0f} min wall on {args.jobs} cores")
+            if shipped_again is not None and size > 109:  # start-up is fixed; the checks grow per entry
+                slope = (again[1] - shipped_again[1]) / (size - 109)
+                print(f"  unchanged rebuild: {slope * 1000:.2f} ms CPU an entry over a fixed "
+                      f"{shipped_again[1] - 109 * slope:.2f} s; 10,000 entries: about "
+                      f"{shipped_again[1] + (10_000 - 109) * slope:.1f} s CPU")
             _size = sum(p.stat().st_size for p in (tmp / f"site{size}").rglob("*") if p.is_file())
             print(f"  site size {_size / 1e6:.0f} MB ({_size / size / 1e3:.0f} kB an entry; "
                   f"10,000 entries: {_size / size * 10_000 / 1e9:.1f} GB)")
