@@ -17,20 +17,51 @@ from __future__ import annotations
 
 import gzip
 import hashlib
+import importlib
 import json
 import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..diagnostics import StepError, fail, format_diagnostic
-from ..emit import animation_part
 from ..output import write_output
 from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir
-from . import pages, plots, thumbnails
-from .compiler import Compiled, Workshop, avatar_label
+from . import pages, parallel, thumbnails
 from .i18n import catalogue, page_language, search_key
 from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
+
+if TYPE_CHECKING:
+    from .compiler import Compiled, Workshop
+
+
+class _OnUse:
+    """A module imported at its first attribute use: an unchanged rebuild compiles nothing, so it
+    need not import the compiler, the emitters and numpy (about half a second)."""
+
+    def __init__(self, name: str) -> None:
+        self._name = name
+
+    def __getattr__(self, attr: str):
+        return getattr(importlib.import_module(self._name), attr)
+
+
+plots = _OnUse("step2vrml.gallery.plots")
+_compiler = _OnUse("step2vrml.gallery.compiler")
+
+
+def animation_part(text: str, fmt: str) -> str:
+    """emit.animation_part (imported on use, as above)."""
+    from ..emit import animation_part as part
+
+    return part(text, fmt)
+
+
+def avatar_label(avatar: str) -> str:
+    """compiler.avatar_label (imported on use, as above)."""
+    return _compiler.avatar_label(avatar)
+
 
 STATE_FILE = ".build-state.json"
 STATE_VERSION = 1
@@ -68,13 +99,16 @@ class _Writer:
 def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list[str] | None = None,
                manifests: list[Path] | None = None, thumbnails_on: bool = True,
                progress: bool = True, force: bool = False, lang: str | None = None,
-               lexicon: str | Path | None = None, glosses: list[str] | None = None) -> BuildReport:
+               lexicon: str | Path | None = None, glosses: list[str] | None = None,
+               jobs: int | None = None) -> BuildReport:
     """Build (or bring up to date) the site in `site` from the gallery folder `src`.
 
     `lang` ("el" or "en") is the language of every page; None: Greek on the
     index and the sign-language pages, English on the others (i18n.page_language).
     `lexicon` adds one page per sign of a notation lexicon (only `glosses`, when given):
-    the "dicta" category (lexicon_entries.py)."""
+    the "dicta" category (lexicon_entries.py). `jobs` processes compile the changed entries
+    (None: one per usable core; 1: in this process); the files are written here, in entry
+    order, so any `jobs` gives the same bytes (parallel.py)."""
     entries = load_manifests(list(manifests) if manifests else manifest_files(Path(src)))
     if lexicon is not None:
         from .lexicon_entries import lexicon_entries
@@ -88,27 +122,38 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     _install_static(writer)
     old = _load_state(site)
     build_key = _build_key(x3dom_js, thumbnails_on, lang)
-    shop, metas, queued = Workshop(site / "entries" / "_"), {}, []
+    metas, todo, digests = {}, [], {}
+    for entry in entries:
+        if avatars and entry.scene is None:  # a cast's avatars are its scene file's
+            entry.avatars = list(avatars)
+        key = _entry_key(entry, build_key, digests)
+        previous = old.get(entry.id)
+        if not force and previous and previous["key"] == key and all((site / p).is_file() for p in previous["outputs"]):
+            metas[entry.id] = previous
+            report.skipped.append(entry.id)
+            if not previous["ok"]:  # still broken: say so again, without recompiling
+                report.failed[entry.id] = previous["error"]
+                print(previous["error"], file=sys.stderr)
+        else:
+            metas[entry.id] = None  # keeps the index in entry order
+            todo.append((entry, key, page_language(entry.category, lang)))
+    queued = []
+    results = _compile_all(todo, _compiler.Workshop(site / "entries" / "_") if todo else None,
+                           (x3dom_js, x3dom_css), jobs)
     from tqdm import tqdm
 
-    with tqdm(total=len(entries), desc="gallery", unit="entry", file=sys.stderr,
-              disable=not progress, leave=False) as bar:
-        for entry in entries:
-            if avatars and entry.scene is None:  # a cast's avatars are its scene file's
-                entry.avatars = list(avatars)
-            key = _entry_key(entry, build_key)
-            previous = old.get(entry.id)
-            if not force and previous and previous["key"] == key and all((site / p).is_file() for p in previous["outputs"]):
-                metas[entry.id] = previous
-                report.skipped.append(entry.id)
-                if not previous["ok"]:  # still broken: say so again, without recompiling
-                    report.failed[entry.id] = previous["error"]
-                    bar.write(previous["error"], file=sys.stderr)
+    with tqdm(total=len(todo), desc="gallery", unit="entry", file=sys.stderr,
+              disable=not progress or not todo, leave=False) as bar:
+        for meta, files in results:
+            for rel, data in files:
+                writer.write(rel, data)
+            metas[meta["id"]] = meta
+            if meta["ok"]:
+                report.built.append(meta["id"])
+                queued.append(meta["id"])
             else:
-                metas[entry.id] = _build_entry(entry, key, shop, writer, (x3dom_js, x3dom_css), report, bar,
-                                               page_language(entry.category, lang))
-                if metas[entry.id]["ok"]:
-                    queued.append(entry.id)
+                report.failed[meta["id"]] = meta["error"]
+                bar.write(meta["error"], file=sys.stderr)
             bar.update(1)
     _thumbnails(site, queued, metas, writer, report, thumbnails_on, progress)
     _remove_stale(site, old, metas)
@@ -118,11 +163,32 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     return report
 
 
-def _build_entry(entry: Entry, key: str, shop: Workshop, writer: _Writer, x3dom_urls, report: BuildReport,
-                 bar, lang: str) -> dict:
-    meta = {"key": key, "id": entry.id, "title": entry.title, "category": entry.category,
-            "repeat": entry.repeat, "ok": False, "error": None, "outputs": [],
-            "search": search_key(" ".join((entry.title, entry.greek, entry.english, entry.handshape)))}
+def _compile_all(todo: list, shop: Workshop | None, x3dom_urls, jobs: int | None):
+    """(meta, files) of each (entry, key, lang) of `todo`, in order, from `jobs` worker processes."""
+    def crashed(job, exc: BaseException):
+        entry, key, _ = job
+        return _meta(entry, key, error=internal_error(entry, exc, "compiling (its worker process died)")), []
+
+    return parallel.ordered_map(lambda job: build_entry(job[0], job[1], shop, x3dom_urls, job[2]), todo,
+                                parallel.default_jobs() if jobs is None else jobs, crashed)
+
+
+class _Collector:
+    """Stands in for the site writer in a compile: keeps (site-relative path, bytes) in write order."""
+
+    def __init__(self) -> None:
+        self.files: list[tuple[str, bytes]] = []
+
+    def write(self, rel: str, data: str | bytes) -> None:
+        self.files.append((rel, data.encode("utf-8") if isinstance(data, str) else data))
+
+
+def build_entry(entry: Entry, key: str, shop: Workshop, x3dom_urls, lang: str) -> tuple[dict, list]:
+    """One entry compiled and its pages rendered: (its state-file meta, [(site-relative path, bytes)]).
+
+    Never raises for the entry's own faults: a broken entry comes back with ok=False and its
+    diagnostic in meta["error"] and no files."""
+    meta = _meta(entry, key)
     try:
         if entry.problem is not None:
             raise StepError(entry.problem)
@@ -130,21 +196,31 @@ def _build_entry(entry: Entry, key: str, shop: Workshop, writer: _Writer, x3dom_
     except StepError as err:
         meta["error"] = "\n".join(format_diagnostic(d) for d in err.diagnostics)
     except Exception as exc:  # noqa: BLE001 - a compiler bug in one entry must not sink the site
-        meta["error"] = f"{entry.span}: error: internal error while compiling: {type(exc).__name__}: {exc}"
+        meta["error"] = internal_error(entry, exc, "compiling")
     if meta["error"] is not None:
-        report.failed[entry.id] = meta["error"]
-        bar.write(meta["error"], file=sys.stderr)
-        return meta
+        return meta, []
     labels = [c.avatar for c in compiled]
     folder = f"entries/{entry.id}"
+    out = _Collector()
     for item in compiled:
-        meta["outputs"] += _write_entry_files(entry, item, labels, folder, writer, x3dom_urls, lang)
+        meta["outputs"] += _write_entry_files(entry, item, labels, folder, out, x3dom_urls, lang)
     duration = compiled[0].animation.duration
     meta.update(ok=True, duration=round(duration, 3), length=round(duration * entry.repeat, 3),
                 avatars=labels, href=f"{folder}/{labels[0]}.html", thumbnail=None,
                 thumbnail_note="thumbnail not taken (--no-thumbnails)")
-    report.built.append(entry.id)
-    return meta
+    return meta, out.files
+
+
+def _meta(entry: Entry, key: str, error: str | None = None) -> dict:
+    """An entry's state-file record before its compile (a failed one when `error` is given)."""
+    return {"key": key, "id": entry.id, "title": entry.title, "category": entry.category,
+            "repeat": entry.repeat, "ok": False, "error": error, "outputs": [],
+            "search": search_key(" ".join((entry.title, entry.greek, entry.english, entry.handshape)))}
+
+
+def internal_error(entry: Entry, exc: BaseException, doing: str) -> str:
+    """The compiler-style line for a bug (or a dead worker) met while `doing` one entry."""
+    return f"{entry.span}: error: internal error while {doing}: {type(exc).__name__}: {exc}"
 
 
 def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: str, writer: _Writer,
@@ -282,10 +358,11 @@ def _install_static(writer: _Writer) -> None:
 
 def _install_x3dom(x3dom: str | None, writer: _Writer) -> tuple[str, str]:
     """Copy X3DOM into SITE/x3dom/ (from a folder) or link it (a URL); the two URLs pages use."""
-    from ..emit.x3dom import is_url, player_urls
+    if x3dom is not None and "//" in x3dom:  # every URL form has it; a folder needs no emitter import
+        from ..emit.x3dom import is_url, player_urls
 
-    if is_url(x3dom):
-        return player_urls(x3dom)
+        if is_url(x3dom):
+            return player_urls(x3dom)
     folder = Path(x3dom) if x3dom else default_x3dom_dir()
     if folder is None:
         raise fail("no X3DOM found: node_modules/x3dom is missing",
@@ -333,28 +410,45 @@ def _build_key(x3dom_js: str, thumbnails_on: bool, lang: str | None = None) -> s
     return h.hexdigest()
 
 
-def _entry_key(entry: Entry, build_key: str) -> str:
-    """Hash of one entry's inputs: its manifest table, script, libraries and avatar files."""
+def _entry_key(entry: Entry, build_key: str, digests: dict | None = None) -> str:
+    """Hash of one entry's inputs: its manifest table, script, libraries and avatar files.
+
+    `digests` (path -> sha256 of its bytes, shared by one build's entries) reads each avatar
+    or library file once per build, not once per entry; the key is the same either way."""
+    digests = {} if digests is None else digests
     h = hashlib.sha256(build_key.encode())
     h.update(json.dumps(entry.raw, sort_keys=True, default=str).encode())
     h.update(json.dumps([entry.id, entry.avatars, entry.problem is None]).encode())
     files = [entry.script] if entry.script else []
+    if entry.scene is not None:  # a cast: its scene file (the avatars it names are read by their name)
+        files.append(entry.scene)
     for inc in entry.include:
-        files += sorted(inc.rglob("*.step")) if inc.is_dir() else [inc]
-    files += [_avatar_file(a) for a in entry.avatars]
+        files += _library_files(inc, digests)
+    files += [_avatar_file(a, digests) for a in entry.avatars]
     for path in files:
-        if path is not None and path.is_file():
-            h.update(str(path).encode() + b"\0" + path.read_bytes())
+        if path is not None:
+            if path not in digests:
+                digests[path] = hashlib.sha256(path.read_bytes()).digest() if path.is_file() else None
+            if digests[path] is not None:
+                h.update(str(path).encode() + b"\0" + digests[path])
     return h.hexdigest()
 
 
-def _avatar_file(avatar: str) -> Path | None:
+def _library_files(include: Path, digests: dict) -> list[Path]:
+    if ("dir", include) not in digests:
+        digests[("dir", include)] = sorted(include.rglob("*.step")) if include.is_dir() else [include]
+    return digests[("dir", include)]
+
+
+def _avatar_file(avatar: str, digests: dict) -> Path | None:
     from ..avatar.loader import resolve_avatar
 
-    try:
-        return resolve_avatar(avatar)
-    except StepError:
-        return None
+    if ("avatar", avatar) not in digests:
+        try:
+            digests[("avatar", avatar)] = resolve_avatar(avatar)
+        except StepError:
+            digests[("avatar", avatar)] = None
+    return digests[("avatar", avatar)]
 
 
 __all__ = ["BuildReport", "build_site", "avatar_label", "default_x3dom_dir"]
