@@ -141,8 +141,9 @@ def test_run_has_flight_and_never_goes_through_the_floor(avatar, library):
     both_off = (skin["l"] > 0.01) & (skin["r"] > 0.01)
     assert both_off.sum() >= 4, "no flight phase"
     lowest = min(np.nanmin(skin["l"]), np.nanmin(skin["r"]))
-    # 6 mm: the sole's skin curves under the ball the foot rolls over (measured: 4 mm on all three)
-    assert lowest > -0.006, f"a foot goes {-lowest:.3f} m below the floor"
+    # 2 mm: the player's interpolation between the standing pose and the first solved key (nancy's
+    # longer feet dip 1.1 mm there); everywhere else the soles stay above the floor
+    assert lowest > -0.002, f"a foot goes {-lowest:.4f} m below the floor"
     assert abs(body[-1][2] - body[0][2] - 4 * 0.9) < 0.02
 
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -68,6 +68,9 @@ class Style:
     elbow: float  # elbow flexion at rest of the swing (forward, positive)
     elbow_swing: float  # extra flexion as the arm swings forward
     smooth: float  # the body's height is smoothed over +- twice this many step times
+    # metres a planted foot stands above the floor: the run's keys are sparse and the player's
+    # interpolation between them dips the rolling sole a few mm (measured 3-4 mm); 5 mm keeps it above
+    hover: float = 0.0
 
 
 WALK = Style(stance=1.2, rise=0.3, roll=0.15, heel_strike=math.radians(12), toe_off=math.radians(40),
@@ -77,7 +80,7 @@ WALK = Style(stance=1.2, rise=0.3, roll=0.15, heel_strike=math.radians(12), toe_
 RUN = Style(stance=0.7, rise=0.2, roll=0.08, heel_strike=math.radians(6), toe_off=math.radians(30),
             clearance=0.22, behind=0.3, knee=math.radians(8), compression=0.03, yaw=math.radians(7),
             list_=math.radians(2), sway=0.06, lean=math.radians(8), arm=math.radians(30),
-            elbow=math.radians(90), elbow_swing=math.radians(10), smooth=0.04)
+            elbow=math.radians(90), elbow_swing=math.radians(10), smooth=0.04, hover=0.005)
 STYLES = {"walk": WALK, "run": RUN}
 
 
@@ -96,6 +99,8 @@ class Leg:
     ball: np.ndarray  # (3,) floor point the foot rolls over at toe-off (under the toe joint, or the tip)
     tip: np.ndarray  # (3,) floor point at the front of the foot
     toe_c: np.ndarray | None  # (3,) toe joint center
+    sole: np.ndarray = field(default_factory=lambda: np.empty((0, 3)))  # (n, 3) rest skin points of the
+    # foot behind the toe joint that lie near the floor: a toe-off keeps them all above it
 
     def reach(self, knee: float) -> float:
         """Hip-to-ankle distance with the knee flexed by `knee` radians from rest."""
@@ -144,6 +149,9 @@ def legs(humanoid: Humanoid, what: str = "the gait") -> dict[str, Leg]:
         toe = humanoid.joint(f"{side}_metatarsal")
         a = np.asarray(ankle.center, float)
         pts = segment_points(humanoid, foot_joints(humanoid, side))
+        toes = set(foot_joints_below(humanoid, toe.name)) if toe is not None else set()
+        rigid = segment_points(humanoid, [j for j in foot_joints(humanoid, side) if j not in toes])
+        sole = rigid[rigid[:, 1] < floor + 0.02] if len(rigid) else rigid
         leg_len = float(hip.center[1]) - floor
         if len(pts):
             heel_z, tip_z = float(pts[:, 2].min()), float(pts[:, 2].max())
@@ -156,7 +164,17 @@ def legs(humanoid: Humanoid, what: str = "the gait") -> dict[str, Leg]:
         out[side] = Leg(hip.name, knee.name, ankle.name, toe.name if toe else None,
                         np.asarray(hip.center, float), np.asarray(knee.center, float), a,
                         np.array([a[0], floor, heel_z]), np.array([a[0], floor, ball_z]),
-                        np.array([a[0], floor, tip_z]), toe_c)
+                        np.array([a[0], floor, tip_z]), toe_c, sole)
+    return out
+
+
+def foot_joints_below(humanoid: Humanoid, name: str) -> list[str]:
+    """`name` and every joint below it."""
+    out, stack = [], [name]
+    while stack:
+        joint = stack.pop()
+        out.append(joint)
+        stack.extend(humanoid.joints[joint].children)
     return out
 
 
@@ -211,14 +229,20 @@ def plants(n: int, step: float, T: float, style: Style) -> tuple[dict[str, list[
 
 def _stance_pose(leg: Leg, p: Plant, t: float, T: float, style: Style) -> tuple[np.ndarray, float, float]:
     """(ankle position, foot pitch, toe angle) of a planted foot."""
-    shift = np.array([0.0, 0.0, p.z])
+    shift = np.array([0.0, style.hover, p.z])
     roll, rise = style.roll * T, style.rise * T
     if t < p.land + roll:
         pitch = -style.heel_strike * (1.0 - ease((t - p.land) / roll))
         return _about(leg.heel + shift, leg.ankle_c + shift, pitch), pitch, 0.0
     if t > p.lift - rise:
         pitch = style.toe_off * ease((t - (p.lift - rise)) / rise)
-        return _about(leg.ball + shift, leg.ankle_c + shift, pitch), pitch, (-pitch if leg.toe else 0.0)
+        ankle = _about(leg.ball + shift, leg.ankle_c + shift, pitch)
+        if len(leg.sole):  # the sole curves under the ball: lift the foot so none of it dips below the floor
+            c, s = math.cos(pitch), math.sin(pitch)
+            rel = leg.sole - leg.ankle_c
+            lowest = float(np.min(c * rel[:, 1] - s * rel[:, 2])) + ankle[1]
+            ankle = ankle + np.array([0.0, max(0.0, float(leg.ball[1]) - lowest), 0.0])
+        return ankle, pitch, (-pitch if leg.toe else 0.0)
     return leg.ankle_c + shift, 0.0, 0.0
 
 
@@ -247,7 +271,7 @@ def foot_pose(leg: Leg, ps: list[Plant], t: float, T: float, style: Style, leg_l
     pitch = style.toe_off + (-style.heel_strike - style.toe_off) * ease(min(1.0, u / 0.85))
     toe = -style.toe_off * (1.0 - ease(min(1.0, u / 0.3))) if leg.toe else 0.0
     lift = style.clearance * leg_len * math.sin(math.pi * u ** 0.75)
-    floor = float(leg.heel[1])
+    floor = float(leg.heel[1]) + style.hover
     ankle = start + (end - start) * ease(u)
     ankle[1] = floor - _lowest(leg, pitch, toe) + lift
     return ankle, pitch, toe, False
