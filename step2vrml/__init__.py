@@ -23,7 +23,8 @@ def compile_script(script_path_or_text, avatar, *, format: str = "wrl", **option
     `(scene, humanoids)` from `load_avatar`, or several humanoids: a list of `avatar.cast.Place`
     or `(scene, cast)` from `avatar.cast.build_cast`); `options` are evaluate()'s (entry, seed, tempo,
     objects, library, strict, name; the stdlib is the default library) and EmitOptions' fields."""
-    from .commands.compile import load_standalone_avatar, read_script
+    from .avatar.loader import load_avatar as load_standalone_avatar
+    from .inputs import read_script
     from .emit import EmitOptions, emit
     from .evaluate import evaluate
     from .step.library import stdlib_programs

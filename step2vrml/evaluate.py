@@ -95,13 +95,15 @@ class Evaluator:
         self.rng = random.Random(seed)
         self.tempo_bpm = 60.0  # the script's tempo (set_tempo)
         self.tempo_scale = 1.0 if tempo is None else tempo / 60.0  # --tempo on top of it
-        levers = {j.name: j.segment_length * np.asarray(j.rest_direction, dtype=float)
-                  for j in humanoid.joints.values() if j.segment_length and j.rest_direction is not None}
+        self.agents, self.is_cast = agents.make_agents(humanoid)
+        # each joint's segment, far end from its centre (the mm reduction's lever), by channel name
+        levers = {a.prefix + j.name: j.segment_length * np.asarray(j.rest_direction, dtype=float)
+                  for a in self.agents.values() for j in a.humanoid.joints.values()
+                  if j.segment_length and j.rest_direction is not None}
         self.timeline = Timeline(limits.max_keys, reduction, levers)
         self.warnings: list[Diagnostic] = [d for d in combined.problems if d.severity != "error"]
         self._warned: set[tuple] = set()
         self.failure: tuple[str, Span | None] | None = None
-        self.agents, self.is_cast = agents.make_agents(humanoid)
         self.select(next(iter(self.agents.values())))
         self.engine = Engine(combined.clauses, limits=_scaled_steps(limits, combined.actions))
         self.world = World(self, combined.clauses, combined.actions, objects or {})

@@ -113,3 +113,16 @@ def read_text(path: Path | str, what: str = "file", limit: int | None = None) ->
     """A bounded UTF-8 text file (scripts, manifests, subtitles): its text, or a located StepError."""
     data = read_bytes(path, what, LIMITS.max_script_bytes if limit is None else limit)
     return decode_utf8(data, str(path), what)
+
+
+def read_script(script: str) -> tuple[str, str]:
+    """(text, file name) of a script path, or of standard input for '-' (bounded, UTF-8, located errors)."""
+    import sys
+
+    if script == "-":
+        data = sys.stdin.buffer.read(LIMITS.max_script_bytes + 1)
+        if len(data) > LIMITS.max_script_bytes:
+            raise fail(f"the script on standard input is larger than {LIMITS.max_script_bytes} bytes",
+                       hint="raise the limit with --max-input-bytes N")
+        return decode_utf8(data, "<stdin>", "script"), "<stdin>"
+    return read_text(script, "script"), str(Path(script))

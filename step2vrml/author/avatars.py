@@ -113,7 +113,7 @@ def joint_menu(humanoid: Humanoid, fragment: str) -> list[JointEntry]:
 
 def load(key: str) -> LoadedAvatar:
     """Load an avatar (shipped name or path) and build its menu and rest scene; StepError when it cannot be."""
-    from ..commands.compile import load_standalone_avatar
+    from ..avatar.loader import load_avatar as load_standalone_avatar
 
     if not key.strip():
         raise fail("no avatar given: pick a shipped one or type the path of a .wrl/.x3d/.x3dv file")

@@ -24,13 +24,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-stdlib", action="store_true", help="do not load the standard STEP library")
     parser.add_argument("-I", dest="include", metavar="DIR", action="append", default=[],
                         help="also load the STEP library files of DIR (or one file); repeatable")
-    from .compile import add_limit_arguments
+    from .limits import add_limit_arguments
 
     add_limit_arguments(parser, steps=False)
 
 
 def _read_script(path: str) -> tuple[str, str]:
-    from .compile import read_script
+    from ..inputs import read_script
 
     return read_script(path)
 
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from ..check import check
     from ..step.library import load_programs, stdlib_programs
     from ..step.parser import parse
-    from .compile import apply_limits
+    from .limits import apply_limits
 
     apply_limits(args)
     text, filename = _read_script(args.script)

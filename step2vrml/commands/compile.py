@@ -31,6 +31,8 @@ from pathlib import Path
 from ..diagnostics import SOURCES, Diagnostic, fail, warning
 from ..emit import EXTENSIONS, FORMATS, format_for_path
 from ..emit.common import EmitOptions, id_part
+from ..inputs import read_script  # noqa: F401 - re-exported: step2vrml.compile_script and tests use it here
+from .limits import add_limit_arguments, apply_limits, limits_of
 
 FORMAT_NAMES = tuple(FORMATS)
 
@@ -87,46 +89,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
                         help="bvh: frames per second sampled from the tracks (default: 30)")
     add_limit_arguments(parser)
-
-
-def add_limit_arguments(parser: argparse.ArgumentParser, steps: bool = True) -> None:
-    """--max-input-bytes (and --max-steps), shared by the commands that read files and run scripts;
-    the command's run() calls apply_limits(args) first."""
-    from .. import inputs
-    from ..step.engine import Limits
-
-    if steps:
-        parser.add_argument("--max-steps", type=_positive_int, default=Limits.max_steps, metavar="N",
-                            help=f"inference steps plus actions one clip may take (default {Limits.max_steps:,}; "
-                                 "real scripts take a few thousand)")
-    default = inputs.InputLimits()
-    parser.add_argument("--max-input-bytes", type=_positive_int, metavar="N",
-                        help=f"largest input file, after gunzip (default {default.max_script_bytes >> 20} MiB "
-                             f"for scripts, subtitles and manifests, {default.max_avatar_bytes >> 20} MiB "
-                             "for avatars)")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text.replace("_", ""))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, not '{text}'") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, not '{text}'")
-    return value
-
-
-def apply_limits(args: argparse.Namespace) -> None:
-    from .. import inputs
-
-    inputs.set_max_input_bytes(getattr(args, "max_input_bytes", None))
-
-
-def limits_of(args: argparse.Namespace):
-    """The engine/evaluator Limits the options ask for."""
-    from ..step.engine import Limits
-
-    return Limits(max_steps=getattr(args, "max_steps", None) or Limits.max_steps)
 
 
 @dataclass
@@ -289,19 +251,6 @@ def load_standalone_avatar(avatar: str):
     from ..avatar.loader import load_avatar
 
     return load_avatar(avatar)
-
-
-def read_script(script: str) -> tuple[str, str]:
-    """(text, file name) of a script path, or of standard input for '-' (bounded, UTF-8, located errors)."""
-    from .. import inputs
-
-    if script == "-":
-        data = sys.stdin.buffer.read(inputs.LIMITS.max_script_bytes + 1)
-        if len(data) > inputs.LIMITS.max_script_bytes:
-            raise fail(f"the script on standard input is larger than {inputs.LIMITS.max_script_bytes} bytes",
-                       hint="raise the limit with --max-input-bytes N")
-        return inputs.decode_utf8(data, "<stdin>", "script"), "<stdin>"
-    return inputs.read_text(script, "script"), str(Path(script))
 
 
 def _evaluate(clips: list[ClipSource], humanoid, args: argparse.Namespace):

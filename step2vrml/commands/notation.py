@@ -47,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..cli import print_diagnostics
     from ..output import write_output
-    from .compile import load_standalone_avatar
+    from ..avatar.loader import load_avatar as load_standalone_avatar
 
     if args.report:
         if args.input:

@@ -48,7 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default: copy the pinned node_modules/x3dom beside the page)")
     parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
                         help="bvh: frames per second sampled from the tracks (default: 30)")
-    from .compile import add_limit_arguments
+    from .limits import add_limit_arguments
 
     add_limit_arguments(parser, steps=False)
 
@@ -57,7 +57,9 @@ def run(args: argparse.Namespace) -> int:
     from ..cli import print_diagnostics
     from ..output import write_output
     from ..sign import MAX_COMPRESSION, Lexicon, sign_cues, sign_text
-    from .compile import apply_limits, load_standalone_avatar, relocate
+    from ..avatar.loader import load_avatar as load_standalone_avatar
+    from .compile import relocate
+    from .limits import apply_limits
 
     apply_limits(args)
     if (args.text is None) == (args.srt is None):

@@ -58,7 +58,7 @@ class Workshop:
         if name not in self._avatars:
             from ..avatar.inline import relocate_urls
             from ..avatar.loader import resolve_avatar
-            from ..commands.compile import load_standalone_avatar
+            from ..avatar.loader import load_avatar as load_standalone_avatar
 
             scene, humanoids = load_standalone_avatar(name)
             if self.entry_dir is not None:
