@@ -280,3 +280,25 @@ def x_ite_stage(width: int = 480, height: int = 640) -> Iterator[Stage]:
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
+
+
+def require_browser() -> None:
+    """Fail (on CI) or skip (elsewhere) a browser test when Chromium, Playwright or the players are missing."""
+    import os
+
+    import pytest
+
+    missing = missing_requirements()
+    if missing:
+        if os.environ.get("CI"):
+            pytest.fail(f"browser tests cannot run: {missing}")
+        pytest.skip(missing)
+
+
+@contextmanager
+def players_stage(width: int = 480, height: int = 640) -> Iterator[Stage]:
+    """`x_ite_stage` with X3DOM's x3dom.js and x3dom.css beside the pages too (both players, one browser)."""
+    with x_ite_stage(width, height) as stage:
+        for name in ("x3dom.js", "x3dom.css"):
+            stage.add(X3DOM_DIST / name)
+        yield stage

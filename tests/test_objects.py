@@ -11,7 +11,6 @@ read the marker's translation in the real players.
 from __future__ import annotations
 
 import json
-import os
 from functools import lru_cache
 
 import numpy as np
@@ -306,14 +305,8 @@ _X3DOM_TRANSLATION = """(name) => {
 
 @pytest.fixture(scope="module")
 def stage():
-    missing = browserkit.missing_requirements()
-    if missing:
-        if os.environ.get("CI"):
-            pytest.fail(f"browser tests cannot run: {missing}")
-        pytest.skip(missing)
-    with browserkit.x_ite_stage() as s:
-        for name in ("x3dom.js", "x3dom.css"):
-            s.add(browserkit.X3DOM_DIST / name)
+    browserkit.require_browser()
+    with browserkit.players_stage() as s:
         yield s
 
 

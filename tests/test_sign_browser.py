@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 
 import pytest
 
@@ -38,14 +37,8 @@ _SHAPE = """() => {
 
 @pytest.fixture(scope="module")
 def stage():
-    missing = browserkit.missing_requirements()
-    if missing:
-        if os.environ.get("CI"):
-            pytest.fail(f"browser tests cannot run: {missing}")
-        pytest.skip(missing)
-    with browserkit.x_ite_stage() as s:
-        for name in ("x3dom.js", "x3dom.css"):
-            s.add(browserkit.X3DOM_DIST / name)
+    browserkit.require_browser()
+    with browserkit.players_stage() as s:
         yield s
 
 
