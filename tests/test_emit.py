@@ -615,3 +615,15 @@ def test_emit_twice_leaves_the_caller_scene_unchanged(avatar, fmt):
     assert {n: j.node.def_name for n, j in humanoid.joints.items() if j.node is not None} == joint_defs
     assert humanoid.node.def_name == snapshot[1].node.def_name
     assert any(humanoid.node is n for n in scene.nodes())  # the model still points into the caller's scene
+
+
+@pytest.mark.parametrize("fmt", ["wrl", "x3d", "x3dv"])
+def test_the_animation_part_leaves_the_avatar_and_its_world_out(fmt):
+    from step2vrml import compile_script
+    from step2vrml.emit import animation_part
+
+    text = compile_script("walk_forward(h, 0.5, 2).", "default", format=fmt)
+    part = animation_part(text, fmt)
+    assert part and len(part) < len(text) / 4
+    assert "step2vrml_Floor" not in part and "step2vrml_Viewpoints" not in part and "hanim_l_hip" in text
+    assert "Joint" not in part.split("ROUTE")[0].replace("_Rot", "")  # no avatar node before the ROUTEs

@@ -59,11 +59,13 @@ def format_for_path(path: str | Path | None, default: str = "wrl") -> str:
     return fmt
 
 
-# Where the compiler's own nodes start in each format: every DEF we add starts with step2vrml_;
-# the TouchSensor and the body wrapper (step2vrml_Touch, step2vrml_Body) sit before the avatar.
-_ADDED = {"wrl": re.compile(r"DEF step2vrml_(?!Touch\b|Body\b)"),
-          "x3dv": re.compile(r"DEF step2vrml_(?!Touch\b|Body\b)"),
-          "x3d": re.compile(r"DEF='step2vrml_(?!Touch'|Body')")}
+# Where the compiler's own nodes start in each format: every DEF we add starts with step2vrml_; the
+# ones that belong with the avatar (sent once, like it) sit before it: the TouchSensor, the body
+# wrapper, and the world (emit/world.py: the fixed viewpoints, the floor).
+_WITH_AVATAR = r"(?:Touch|Body|Viewpoints|Floor|Path_view)"
+_ADDED = {"wrl": re.compile(rf"DEF step2vrml_(?!{_WITH_AVATAR}\b)"),
+          "x3dv": re.compile(rf"DEF step2vrml_(?!{_WITH_AVATAR}\b)"),
+          "x3d": re.compile(rf"DEF='step2vrml_(?!{_WITH_AVATAR}')")}
 
 
 def animation_part(text: str, fmt: str) -> str:
@@ -71,7 +73,7 @@ def animation_part(text: str, fmt: str) -> str:
 
     From the first line holding one of our DEF names to the end: the
     TimeSensors, interpolators, caption displays, object markers and ROUTEs,
-    which follow the avatar. That is what each further clip costs a viewer
+    which follow the avatar (and its world: viewpoints and floor). That is what each further clip costs a viewer
     whose browser already holds the avatar. A file with no such node gives "".
     """
     found = _ADDED[fmt].search(text)
