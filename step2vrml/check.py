@@ -20,9 +20,10 @@ before them.
 
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from typing import Iterable, Mapping, Sequence
 
 from .actions import ARITH_FUNCTORS, ROOT_ALIASES, direction_problem
+from .agents import DEFAULT_NAMES
 from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, warning
@@ -55,9 +56,12 @@ def _var_name(v: Var) -> str:
 
 
 class _Checker:
-    def __init__(self, combined: Combined, humanoid: Humanoid | None, predicates: set[tuple[str, int]]):
+    def __init__(self, combined: Combined, humanoid: Humanoid | Mapping[str, Humanoid] | None,
+                 predicates: set[tuple[str, int]]):
         self.combined = combined
-        self.humanoid = humanoid
+        # A cast: joints are checked against the member the action names (None: standard names only).
+        self.cast = dict(humanoid) if isinstance(humanoid, Mapping) else None
+        self.humanoid = None if self.cast is not None else humanoid
         self.predicates = predicates
         self.out: list[Diagnostic] = []
 
@@ -116,10 +120,13 @@ class _Checker:
         if form.name in ("if_then_else", "choice", "disjunct"):
             self.branches(form, args, bound, span)
             return
+        outer = self.humanoid
         for role, arg in zip(form.roles, args):
             self.ROLES[role](self, arg, bound, arg.span or span, form)
         if form.indicator == "move/4":
             self.moved_part(args[1], span)
+        if self.cast is not None:
+            self.humanoid = outer
 
     def branches(self, form: voc.Form, args: tuple[Term, ...], bound: set[str], span: Span | None) -> None:
         if form.name == "if_then_else":
@@ -258,8 +265,25 @@ class _Checker:
     def role_none(self, term, bound, span, form) -> None:
         return
 
+    def role_humanoid(self, term, bound, span, form) -> None:
+        """In a cast the first argument names a member (agents.resolve's rules); alone it is not looked at."""
+        if self.cast is None:
+            return
+        self.humanoid = None
+        if isinstance(term, Var):
+            self.motion_vars(term, bound, span, f"the humanoid of {form.name}")
+            return
+        name = term.name if isinstance(term, Atom) else format_term(term)
+        if name in self.cast:
+            self.humanoid = self.cast[name]
+        elif name in DEFAULT_NAMES:
+            self.humanoid = next(iter(self.cast.values()))
+        else:
+            self.error(f"unknown humanoid '{name}'{did_you_mean(name, list(self.cast))}", span,
+                       hint="the cast: " + ", ".join(self.cast))
+
     ROLES = {
-        voc.HUMANOID: role_none, voc.JOINT: role_joint, voc.DIRECTION: role_direction,
+        voc.HUMANOID: role_humanoid, voc.JOINT: role_joint, voc.DIRECTION: role_direction,
         voc.MOVE_DIRECTION: role_move_direction, voc.DURATION: role_duration, voc.ACTION: role_action,
         voc.ACTIONS: role_actions, voc.BODY_DIRS: role_body_dirs, voc.GOAL: role_goal,
         voc.COUNT: role_value, voc.NUMBER: role_value, voc.TEXT: role_value,
@@ -348,7 +372,7 @@ def _sorted(diags: Iterable[Diagnostic]) -> list[Diagnostic]:
     return sorted(unique.values(), key=key)
 
 
-def check(program: Program, humanoid: Humanoid | None = None, *, library: Sequence[Program] = ()) -> list[Diagnostic]:
+def check(program: Program, humanoid: Humanoid | Mapping[str, Humanoid] | None = None, *, library: Sequence[Program] = ()) -> list[Diagnostic]:
     """Every diagnostic about the program (errors and warnings), in source order; never raises for bad input."""
     combined = combine(program, library)
     out: list[Diagnostic] = list(combined.problems)

@@ -163,3 +163,35 @@ def test_command_no_stdlib_and_include(tmp_path, capsys):
     capsys.readouterr()
     assert main(["check", str(script), "--no-stdlib", "-I", str(lib)]) == 2
     assert "unknown action 'nod/1'" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- a cast
+
+
+CAST_SCRIPT = "turn(anna, l_index1, front, fast),\nturn(nicos, r_elbw, up, fast),\nturn(H, r_elbow, up, fast).\n"
+
+
+@pytest.mark.parametrize("cast", [["-a", "anna=loa1", "-a", "nikos=default"], ["--scene", "{scene}"]])
+def test_command_checks_each_action_against_the_member_it_names(tmp_path, capsys, cast):
+    script = tmp_path / "cast.step"
+    script.write_text(CAST_SCRIPT)
+    scene = tmp_path / "cast.toml"
+    scene.write_text('[[humanoid]]\nname = "anna"\navatar = "loa1"\n\n'
+                     '[[humanoid]]\nname = "nikos"\navatar = "default"\nposition = [1, 0, 0]\n')
+    assert main(["check", str(script), *(a.format(scene=scene) for a in cast)]) == 2
+    err = capsys.readouterr().err
+    # anna is loa1 (no fingers): a warning; nicos is a typo for a member; the joint is checked anyway
+    assert f"{script}:1:12: warning: the avatar 'step2vrml_loa1' has no joint 'l_index1'" in err
+    assert f"{script}:2:6: error: unknown humanoid 'nicos'; did you mean 'nikos'?" in err
+    assert "note: the cast: anna, nikos" in err
+    assert f"{script}:2:13: error: unknown joint 'r_elbw'; did you mean 'r_elbow'?" in err
+    assert f"{script}:3:6: error: variable 'H' is not bound when the humanoid of turn is used" in err
+    assert err.strip().endswith("cast.step: 3 errors, 1 warning")
+
+
+def test_command_one_avatar_ignores_the_humanoid_argument(tmp_path, capsys):
+    script = tmp_path / "one.step"
+    script.write_text("turn(anybody, r_elbow, up, fast).\n")
+    assert main(["check", str(script), "-a", "default"]) == 0
+    assert main(["check", str(script), "default", "-a", "default"]) == 2
+    assert "the avatar is given twice" in capsys.readouterr().err

@@ -96,6 +96,16 @@ def row(members: list[tuple[str, str]]) -> list[Place]:
             enumerate(members)]
 
 
+def named_member(spec: str, required: bool = True) -> tuple[str, str]:
+    """(name, avatar) of `-a NAME=AVATAR`; an avatar that exists as written (a file named a=b.wrl) has no name."""
+    name, sep, avatar = spec.partition("=")
+    if sep and name.strip() and avatar.strip() and not Path(spec).is_file():
+        return name.strip(), avatar.strip()
+    if required:
+        raise fail(f"-a '{spec}': with several humanoids each needs a name: -a NAME=AVATAR, e.g. -a anna=default")
+    return "h", spec
+
+
 def read_scene_file(path: str) -> list[Place]:
     """The members of a TOML scene file; avatar files are relative to the scene file."""
     try:

@@ -39,7 +39,25 @@ from urllib.parse import quote, unquote, urlparse
 from ..diagnostics import Diagnostic, Span, StepError, fail, warning
 from .files import read_file_bytes
 from .scene import (
-    IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
+    IS,
+    ExternProto,
+    FieldDecl,
+    Import,
+    Node,
+    NodeList,
+    Proto,
+    Route,
+    Scene,
+    Use,
+    Values,
+)
+from .scene_walk import (
+    copy_statements,
+    def_names,
+    everything,
+    exports,
+    nodes_and_uses,
+    routes,
 )
 
 MAX_INLINED_NODES = 50_000  # nodes the Inlines of one avatar may add, all files together
@@ -87,7 +105,7 @@ def resolve_inlines(scene: Scene, base_dir: Path, roots: tuple[Path, ...] | None
     """A new scene with each Inline (nested ones too) replaced by a Group of the file's nodes; warnings in `.warnings`."""
     own = Path(scene.filename)
     stack = (own.resolve(),) if own.is_file() else ()
-    inliner = _Inliner(_def_names(scene.statements), roots or roots_for(base_dir), Path(base_dir))
+    inliner = _Inliner(def_names(scene.statements), roots or roots_for(base_dir), Path(base_dir))
     statements = inliner.file_statements(scene.statements, Path(base_dir), stack)
     out = Scene(scene.encoding, statements, scene.filename, scene.header, scene.version,
                 scene.profile, list(scene.components), list(scene.meta))
@@ -125,7 +143,7 @@ class _Inliner:
                     continue
             kept.append(st)
         if aliases:
-            for route in _routes(kept):
+            for route in routes(kept):
                 route.from_node = aliases.get(route.from_node, route.from_node)
                 route.to_node = aliases.get(route.to_node, route.to_node)
         return kept
@@ -194,7 +212,7 @@ class _Inliner:
         group.fields["children"] = NodeList([st for st in statements if type(st) in (Node, Use)])
         group.inner = [st for st in statements if type(st) in (Proto, ExternProto, Route)]
         if node.def_name:  # the including file's IMPORTs of this Inline become plain DEF names
-            self.exports[node.def_name] = _exports(statements)
+            self.exports[node.def_name] = exports(statements)
         return group
 
     def find(self, node: Node, base: Path) -> Path | None:
@@ -227,11 +245,11 @@ class _Inliner:
         if scene is None:
             return None
         out = copy.copy(scene)
-        out.statements = _copy(scene.statements)
+        out.statements = copy_statements(scene.statements)
         return out
 
     def count(self, child: Scene, node: Node) -> None:
-        self.added += sum(1 for _ in _nodes_and_uses(child.statements))
+        self.added += sum(1 for _ in nodes_and_uses(child.statements))
         if self.added > MAX_INLINED_NODES:
             raise fail(f"the avatar's Inlines expand to more than {MAX_INLINED_NODES} nodes", node.span,
                        hint="files that inline each other several times multiply; is this a real avatar?")
@@ -239,7 +257,7 @@ class _Inliner:
     def rename(self, child: Scene, stem: str) -> None:
         """Give the child's DEFs that collide with the scene's a '<stem>_' prefix; USEs and ROUTEs follow."""
         renamed: dict[str, str] = {}
-        nodes = list(_nodes_and_uses(child.statements))
+        nodes = list(nodes_and_uses(child.statements))
         for n in nodes:
             if type(n) is Node and n.def_name:
                 old = n.def_name
@@ -253,7 +271,7 @@ class _Inliner:
         for n in nodes:
             if type(n) is Use:  # a DEF renamed renames every DEF of that name, so by name is exact
                 n.name = renamed.get(n.name, n.name)
-        for st in _routes(child.statements):
+        for st in routes(child.statements):
             st.from_node = renamed.get(st.from_node, st.from_node)
             st.to_node = renamed.get(st.to_node, st.to_node)
         for st in child.statements:
@@ -330,7 +348,7 @@ def _rebase_urls(stmts: list, old: Path, new: Path) -> None:
 
     Inline urls stay: they are resolved against their own file's folder.
     """
-    for item in _everything(stmts):
+    for item in everything(stmts):
         if type(item) is ExternProto:
             item.urls = [rebase_url(u, old, new) for u in item.urls]
         elif type(item) is Node and item.type != "Inline":
@@ -338,34 +356,6 @@ def _rebase_urls(stmts: list, old: Path, new: Path) -> None:
                 value = item.fields.get(name)
                 if type(value) is Values:
                     value.items = [rebase_url(u, old, new) if isinstance(u, str) else u for u in value.items]
-
-
-def _everything(stmts: list):
-    """Every Node, Proto and ExternProto of the statements, PROTO bodies and node bodies included."""
-    for st in stmts:
-        kind = type(st)
-        if kind is Proto:
-            yield st
-            for d in st.interface:
-                yield from _value_nodes(d.default)
-            yield from _everything(st.body)
-        elif kind is ExternProto:
-            yield st
-        elif kind is Node:
-            yield from _value_nodes(st)
-
-
-def _value_nodes(value):
-    if type(value) is Node:
-        yield value
-        for d in value.interface:
-            yield from _value_nodes(d.default)
-        for v in value.fields.values():
-            yield from _value_nodes(v)
-        yield from _everything(value.inner)
-    elif type(value) is NodeList:
-        for n in value.nodes:
-            yield from _value_nodes(n)
 
 
 def relocate_urls(scene: Scene, avatar_dir: Path, out_dir: Path) -> list[Diagnostic]:
@@ -394,7 +384,7 @@ def relocate_urls(scene: Scene, avatar_dir: Path, out_dir: Path) -> list[Diagnos
             kept.append(url if same else rebase_url(url, avatar_dir, out_dir))
         return kept
 
-    for item in _everything(scene.statements):
+    for item in everything(scene.statements):
         if type(item) is ExternProto:
             item.urls = fix(item.urls, "EXTERNPROTO", item.span)
         elif type(item) is Node:
@@ -423,98 +413,3 @@ def rebase_url(url: str, old: Path, new: Path) -> str:
     target = Path(os.path.normpath(Path(old).resolve() / unquote(path)))
     rel = os.path.relpath(target, Path(new).resolve())
     return quote(Path(rel).as_posix()) + sep + frag
-
-
-def _copy(stmts: list) -> list:
-    """A private copy of parsed statements (nodes, values, PROTOs, ROUTEs, IMPORTs); spans and scalars are shared."""
-    out = []
-    for st in stmts:
-        kind = type(st)
-        if kind is Node or kind is Use:
-            out.append(_copy_value(st))
-        elif kind is Proto:
-            out.append(Proto(st.name, [_copy_decl(d) for d in st.interface], _copy(st.body), st.span))
-        elif kind is ExternProto:
-            out.append(ExternProto(st.name, [_copy_decl(d) for d in st.interface], list(st.urls), st.span))
-        elif kind is Route:
-            out.append(Route(st.from_node, st.from_field, st.to_node, st.to_field, st.span))
-        elif kind is Import:
-            out.append(Import(st.keyword, st.text, st.span))
-        else:
-            out.append(copy.deepcopy(st))
-    return out
-
-
-def _copy_decl(d: FieldDecl) -> FieldDecl:
-    return FieldDecl(d.access, d.type, d.name, _copy_value(d.default), d.span)
-
-
-def _copy_value(value):
-    kind = type(value)
-    if kind is Node:
-        new = Node(value.type, {k: _copy_value(v) for k, v in value.fields.items()}, value.def_name,
-                   value.span, value.container_field)
-        new.interface = [_copy_decl(d) for d in value.interface]
-        new.inner = _copy(value.inner)
-        return new
-    if kind is Use:
-        return Use(value.name, value.span)
-    if kind is NodeList:
-        return NodeList([_copy_value(n) for n in value.nodes], value.bracketed)
-    if kind is Values:
-        return Values(list(value.items), value.bracketed)
-    if kind is IS:
-        return IS(value.name, value.span)
-    return value
-
-
-def _exports(stmts: list) -> dict[str, str]:
-    """`EXPORT local AS name` statements as {name: local}."""
-    out = {}
-    for st in stmts:
-        if type(st) is Import and st.keyword == "EXPORT":
-            local, _, name = (part.strip() for part in st.text.partition(" AS "))
-            out[name or local] = local
-    return out
-
-
-def _nodes_and_uses(stmts: list):
-    """Every Node and Use of the scene graph (PROTO bodies are their own name scope), in order."""
-    for st in stmts:
-        if type(st) is Use:
-            yield st
-        elif type(st) is Node:
-            yield from _walk(st)
-
-
-def _walk(node: Node):
-    yield node
-    for d in node.interface:
-        yield from _value_items(d.default)
-    for value in node.fields.values():
-        yield from _value_items(value)
-    yield from _nodes_and_uses(node.inner)
-
-
-def _value_items(value):
-    if type(value) is Node:
-        yield from _walk(value)
-    elif type(value) is Use:
-        yield value
-    elif type(value) is NodeList:
-        for n in value.nodes:
-            yield from _walk(n) if type(n) is Node else (n,)
-
-
-def _routes(stmts: list):
-    for st in stmts:
-        if type(st) is Route:
-            yield st
-        elif type(st) is Node:
-            for n in _walk(st):
-                if type(n) is Node:
-                    yield from (r for r in n.inner if type(r) is Route)
-
-
-def _def_names(stmts: list) -> set[str]:
-    return {n.def_name for n in _nodes_and_uses(stmts) if type(n) is Node and n.def_name}

@@ -176,11 +176,13 @@ def _positionals(args: argparse.Namespace):
         if len(given) > 1:
             raise fail(f"the avatar is given twice: '-a ...' and '{given[1]}'",
                        hint="with several -a NAME=AVATAR, give only the SCRIPT")
-        from ..avatar.cast import row
+        from ..avatar.cast import named_member, row
 
-        return row([_named_avatar(spec) for spec in args.avatar_opt]), given
+        return row([named_member(spec) for spec in args.avatar_opt]), given
     if args.avatar_opt:
-        avatar = _named_avatar(args.avatar_opt[0], required=False)[1]
+        from ..avatar.cast import named_member
+
+        avatar = named_member(args.avatar_opt[0], required=False)[1]
         if len(given) > 1:
             raise fail(f"the avatar is given twice: '-a {args.avatar_opt[0]}' and '{given[1]}'",
                        hint="use either `SCRIPT AVATAR` or `-a AVATAR SCRIPT`")
@@ -193,16 +195,6 @@ def _positionals(args: argparse.Namespace):
         raise fail("no script and no avatar given", hint="usage: step2vrml SCRIPT AVATAR [-o OUT]")
     raise fail(f"no avatar given for '{given[0]}'",
                hint="usage: step2vrml SCRIPT AVATAR, or -a AVATAR (e.g. -a default)")
-
-
-def _named_avatar(spec: str, required: bool = True) -> tuple[str, str]:
-    """(name, avatar) of `-a NAME=AVATAR`; an avatar that exists as written (a file named a=b.wrl) has no name."""
-    name, sep, avatar = spec.partition("=")
-    if sep and name.strip() and avatar.strip() and not Path(spec).is_file():
-        return name.strip(), avatar.strip()
-    if required:
-        raise fail(f"-a '{spec}': with several humanoids each needs a name: -a NAME=AVATAR, e.g. -a anna=default")
-    return "h", spec
 
 
 def _clip_sources(scripts: list[str], args: argparse.Namespace) -> list[ClipSource]:

@@ -125,20 +125,17 @@ class Postures:
             for attr, symbol in (("thumbcontact", "hamthumb"), ("contactpair", "hamfinger")):
                 if getattr(hc, attr) is not None:
                     self.drop(f"{attr} '{getattr(hc, attr)}'", hc, "selected or touching digits are not modelled")
-        if hc.extfidir is not None:
-            v = space.direction(hc.extfidir)
+        # (direction word, symbol prefix, Hand vector field, Hand word field)
+        for word, prefix, vec_attr, word_attr in ((hc.extfidir, "hamextfinger", "fingers", "ext"),
+                                                  (hc.palmor, "hampalm", "palm", "pal")):
+            if word is None:
+                continue
+            v = space.direction(word)
             if v is None:
-                self.drop(f"hamextfinger{hc.extfidir}", hc)
+                self.drop(f"{prefix}{word}", hc)
             else:
-                hand.fingers = self._mirrored(v, hand) if mirror_of else v
-                hand.ext = _mirror_word(hc.extfidir) if mirror_of else hc.extfidir
-        if hc.palmor is not None:
-            v = space.direction(hc.palmor)
-            if v is None:
-                self.drop(f"hampalm{hc.palmor}", hc)
-            else:
-                hand.palm = self._mirrored(v, hand) if mirror_of else v
-                hand.pal = _mirror_word(hc.palmor) if mirror_of else hc.palmor
+                setattr(hand, vec_attr, self._mirrored(v, hand) if mirror_of else v)
+                setattr(hand, word_attr, _mirror_word(word) if mirror_of else word)
         hand.turn = None
         if hc.handshape is not None or hc.mainbend is not None:
             hand.reference = None  # a new handshape: its fingers are no longer where the part was found
