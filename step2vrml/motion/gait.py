@@ -110,6 +110,13 @@ class Leg:
         shank = _turn_x(self.ankle_c - self.knee_c, knee)
         return (self.knee_c - self.hip_c) + shank
 
+    def leg_vectors(self, knees: np.ndarray) -> np.ndarray:
+        """(n, 3) hip-to-ankle vectors for (n,) knee flexions (radians from rest)."""
+        v = self.ankle_c - self.knee_c
+        c, s = np.cos(knees), np.sin(knees)
+        shank = np.column_stack([np.full(len(knees), v[0]), c * v[1] - s * v[2], s * v[1] + c * v[2]])
+        return (self.knee_c - self.hip_c) + shank
+
 
 @dataclass(frozen=True, eq=False)
 class Plant:
@@ -192,6 +199,35 @@ def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     bw, bx, by, bz = b
     return np.array([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
                      aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
+
+
+# Row-wise forms of the above for (n, 4) quaternions and (n,) angles: the gait's IK runs on all samples at once.
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def _rx_rows(angles: np.ndarray) -> np.ndarray:
+    half = 0.5 * angles
+    zero = np.zeros(len(angles))
+    return np.column_stack([np.cos(half), np.sin(half), zero, zero])
+
+
+def _mul_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    return np.column_stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
+
+
+def _between_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """quat.between for each row of (n, 3) u and v; anti-parallel rows (never met by a leg) take its rule."""
+    u = u / np.sqrt(np.sum(u * u, axis=1))[:, None]
+    v = v / np.sqrt(np.sum(v * v, axis=1))[:, None]
+    d = np.sum(u * v, axis=1)
+    q = np.column_stack([1.0 + d, np.cross(u, v)])
+    q /= np.sqrt(np.sum(q * q, axis=1))[:, None]
+    for i in np.flatnonzero(d < -quat.PARALLEL_DOT):
+        q[i] = quat.between(u[i], v[i])
+    return q
 
 
 def ease(u: float) -> float:
@@ -319,7 +355,8 @@ class _Solver:
     @staticmethod
     def _table(leg: Leg) -> tuple[np.ndarray, np.ndarray]:
         ks = np.radians(np.linspace(-40.0, 150.0, 381))
-        ds = np.array([leg.reach(k) for k in ks])
+        v = leg.leg_vectors(ks)
+        ds = np.sqrt(np.sum(v * v, axis=1))
         i = int(np.argmax(ds))  # straight: the most a leg reaches; flex only from there on
         return ks[i:], ds[i:]
 
@@ -345,15 +382,18 @@ class _Solver:
         offset[1] = self._height(t, feet, hips, offset, env)
         return env, phase, pelvis, feet, hips, offset
 
-    def solve(self, placed: tuple, height: float) -> dict[str, np.ndarray]:
-        """The second pass: the joint rotations for a placement with the body at `height`."""
-        env, phase, pelvis, feet, hips, offset = placed
-        offset = np.array([offset[0], height, offset[2]])
+    def solve_all(self, placed: list[tuple], heights: np.ndarray) -> dict[str, np.ndarray]:
+        """The second pass for every sample at once: joint `name` -> (n, 4) rotations, the body at `heights`."""
+        pelvis = np.array([p[2] for p in placed])
+        offsets = np.array([[p[5][0], y, p[5][2]] for p, y in zip(placed, heights)])
         rots: dict[str, np.ndarray] = {self.sac.name: pelvis} if self.sac is not None else {}
         for side, leg in self.legs.items():
-            ankle, pitch, toe, _ = feet[side]
-            rots.update(self._leg(side, leg, hips[side], ankle - offset, pitch, toe, pelvis))
-        rots.update(self._arms(env, phase))
+            feet = [p[3][side] for p in placed]
+            ankle = np.array([f[0] for f in feet]) - offsets
+            pitch, toe = np.array([f[1] for f in feet]), np.array([f[2] for f in feet])
+            rots.update(self._leg(side, leg, np.array([p[4][side] for p in placed]), ankle, pitch, toe, pelvis))
+        arms = [self._arms(p[0], p[1]) for p in placed]
+        rots.update({name: np.array([a[name] for a in arms]) for name in arms[0]})
         return rots
 
     def _height(self, t, feet, hips, offset, env) -> float:
@@ -384,14 +424,17 @@ class _Solver:
         return 0.0
 
     def _leg(self, side, leg: Leg, hip, ankle, pitch, toe, pelvis) -> dict[str, np.ndarray]:
+        """One leg's rotations for all samples: hip, ankle (n, 3), pitch and toe (n,) radians, pelvis (n, 4)."""
         w = ankle - hip
-        knee = self.knee_for(side, float(np.linalg.norm(w)))
-        thigh = quat.between(leg.leg_vector(knee), w)
-        shank = _mul(thigh, _rx(knee))
-        out = {leg.hip: _mul(quat.conj(pelvis), thigh), leg.knee: _rx(knee),
-               leg.ankle: _mul(quat.conj(shank), _rx(pitch))}
+        ks, ds = self.table[side]
+        knee = np.interp(np.sqrt(np.sum(w * w, axis=1)), ds[::-1], ks[::-1])
+        thigh = _between_rows(leg.leg_vectors(knee), w)
+        rx_knee = _rx_rows(knee)
+        shank = _mul_rows(thigh, rx_knee)
+        out = {leg.hip: _mul_rows(pelvis * _CONJ, thigh), leg.knee: rx_knee,
+               leg.ankle: _mul_rows(shank * _CONJ, _rx_rows(pitch))}
         if leg.toe is not None:
-            out[leg.toe] = _rx(toe)
+            out[leg.toe] = _rx_rows(toe)
         return out
 
     def _arms(self, env: float, phase: float) -> dict[str, np.ndarray]:
@@ -433,8 +476,7 @@ def synthesize(humanoid: Humanoid, kind: str, step: float, n: int, step_time: fl
     times = np.linspace(0.0, solver.end, count)
     placed = [solver.place(float(t)) for t in times]
     heights = smooth_below(np.array([p[5][1] for p in placed]), max(1, round(style.smooth * step_time * SAMPLE_RATE)))
-    samples = [solver.solve(p, y) for p, y in zip(placed, heights)]
-    rotations = {name: quat.same_hemisphere(np.array([r[name] for r in samples])) for name in samples[0]}
+    rotations = {name: quat.same_hemisphere(qs) for name, qs in solver.solve_all(placed, heights).items()}
     offsets = np.array([[p[5][0], y, p[5][2]] for p, y in zip(placed, heights)])
     return Gait(times, rotations, offsets, solver.end)
 

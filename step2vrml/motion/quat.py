@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 EPS = 1e-12  # below this a vector or quaternion part counts as zero
-_PARALLEL_DOT = 1.0 - 1e-12  # |cos| above this: directions are (anti-)parallel
+PARALLEL_DOT = 1.0 - 1e-12  # |cos| above this: directions are (anti-)parallel
 # Preferred halfway directions for a half-turn (see `perpendicular`): front,
 # then up, then left, so a limb flipped end to end swings through the front.
 _HALFWAY_PREFERENCE = (
@@ -171,7 +171,7 @@ def between(u, v, hint=None) -> np.ndarray:
     u = _unit3(u, "direction")
     v = _unit3(v, "direction")
     d = float(np.dot(u, v))
-    if d < -_PARALLEL_DOT:
+    if d < -PARALLEL_DOT:
         p = perpendicular(u, hint)
         return np.concatenate(([0.0], np.cross(u, p)))
     # (1 + cos, sin * axis) is twice the half-angle quaternion, unnormalised.
