@@ -211,25 +211,6 @@ def _rx_rows(angles: np.ndarray) -> np.ndarray:
     return np.column_stack([np.cos(half), np.sin(half), zero, zero])
 
 
-def _mul_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    aw, ax, ay, az = a.T
-    bw, bx, by, bz = b.T
-    return np.column_stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
-
-
-def _between_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """quat.between for each row of (n, 3) u and v; anti-parallel rows (never met by a leg) take its rule."""
-    u = u / np.sqrt(np.sum(u * u, axis=1))[:, None]
-    v = v / np.sqrt(np.sum(v * v, axis=1))[:, None]
-    d = np.sum(u * v, axis=1)
-    q = np.column_stack([1.0 + d, np.cross(u, v)])
-    q /= np.sqrt(np.sum(q * q, axis=1))[:, None]
-    for i in np.flatnonzero(d < -quat.PARALLEL_DOT):
-        q[i] = quat.between(u[i], v[i])
-    return q
-
-
 def ease(u: float) -> float:
     """timing.ease for one number (smootherstep, clipped to [0, 1])."""
     u = min(1.0, max(0.0, u))
@@ -428,11 +409,11 @@ class _Solver:
         w = ankle - hip
         ks, ds = self.table[side]
         knee = np.interp(np.sqrt(np.sum(w * w, axis=1)), ds[::-1], ks[::-1])
-        thigh = _between_rows(leg.leg_vectors(knee), w)
+        thigh = quat.between_rows(leg.leg_vectors(knee), w)
         rx_knee = _rx_rows(knee)
-        shank = _mul_rows(thigh, rx_knee)
-        out = {leg.hip: _mul_rows(pelvis * _CONJ, thigh), leg.knee: rx_knee,
-               leg.ankle: _mul_rows(shank * _CONJ, _rx_rows(pitch))}
+        shank = quat.mul(thigh, rx_knee)
+        out = {leg.hip: quat.mul(pelvis * _CONJ, thigh), leg.knee: rx_knee,
+               leg.ankle: quat.mul(shank * _CONJ, _rx_rows(pitch))}
         if leg.toe is not None:
             out[leg.toe] = _rx_rows(toe)
         return out

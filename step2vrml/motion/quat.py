@@ -178,6 +178,18 @@ def between(u, v, hint=None) -> np.ndarray:
     return normalize(np.concatenate(([1.0 + d], np.cross(u, v))))
 
 
+def between_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """`between` for each row of (n, 3) u and v, as (n, 4); anti-parallel rows take its rule (hint: none)."""
+    u = u / np.sqrt(np.sum(u * u, axis=1))[:, None]
+    v = v / np.sqrt(np.sum(v * v, axis=1))[:, None]
+    d = np.sum(u * v, axis=1)
+    q = np.column_stack([1.0 + d, np.cross(u, v)])
+    q /= np.sqrt(np.sum(q * q, axis=1))[:, None]
+    for i in np.flatnonzero(d < -PARALLEL_DOT):
+        q[i] = between(u[i], v[i])
+    return q
+
+
 def slerp(a, b, t):
     """Spherical interpolation from a (t=0) to b (t=1) the short way; t scalar -> (4,), array (n,) -> (n, 4)."""
     a = normalize(a)
