@@ -1,16 +1,21 @@
-"""Nothing in, bitrate figures printed out: kbps (gzip) of the animation part, angle mode vs mm mode, and the largest errors.
+"""Nothing in, bitrate figures printed out: kbps (gzip) of the animation part, angle mode vs mm mode, and the largest errors a player shows.
 
 Three clips on the default avatar: the walk (gallery/body/walk.step), ten
 signed words (`sign_text` of the first ten single-word, non-function,
-non-numeral lexicon keys in sorted order) and one
-fingerspelled word. Each is evaluated three times: with `--reduce
-angle:0.5` (the old rule), `--reduce mm:2` (the far end of each joint's
-segment within 2 mm) and nearly unreduced (`angle:1e-6`, the reference).
-For each mode: gzip bytes of `emit.animation_part` of the VRML file per
-second of clip, in kbit/s; and, over every joint track sampled at the
-reference's key times, the largest displacement of the segment's far end
-(mm, the joint's own rotation: a per-joint local measure) and the largest
-angle (degrees) from the reference.
+non-numeral lexicon keys in sorted order) and one fingerspelled word. Each
+is evaluated with `--reduce angle:0.5` (the old rule), `--reduce mm:2` (the
+default: every point of each joint's chain within 2 mm) and nearly
+unreduced (`angle:1e-6`, the reference). For each mode: gzip bytes of
+`emit.animation_part` of the VRML file per second of clip, in kbit/s; and,
+from the numbers as written in that file (read back, so the rounding
+counts), interpolated as a player does, against the reference at its keys
+and at 120 Hz:
+- `chain mm`: the largest chord a joint's own rotation error sweeps at its
+  chain's reach (`motion.reduce.chain_reach`: the rule mm mode keeps);
+- `deg`: the largest angle error of any joint;
+- `world mm`: the largest displacement of any joint centre or segment end
+  in the body (forward kinematics: the parents' errors add up);
+- `foot mm` (the walk): the largest displacement of the ankles and toes.
 
     python bench/bitrate.py
 """
@@ -19,6 +24,7 @@ from __future__ import annotations
 
 import gzip
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +33,7 @@ from step2vrml.avatar.loader import load_avatar
 from step2vrml.emit import EmitOptions, animation_part, emit
 from step2vrml.evaluate import evaluate
 from step2vrml.motion import quat
-from step2vrml.motion.reduce import Reduction, far_end_displacement
+from step2vrml.motion.reduce import Reduction, chain_reach
 from step2vrml.sign import Lexicon, gsl_library, sign_text
 from step2vrml.step.library import stdlib_programs
 from step2vrml.step.parser import parse
@@ -36,42 +42,97 @@ ROOT = Path(__file__).resolve().parent.parent
 WALK = ROOT / "gallery" / "body" / "walk.step"
 MODES = ("angle:0.5", "mm:2")
 REFERENCE = "angle:0.000001"
+_INTERP = re.compile(r"DEF step2vrml_clip_(\w+)_Rot OrientationInterpolator \{\s*key \[([^\]]*)\]\s*keyValue \[([^\]]*)\]")
 
 
-def _sampled(track, times) -> np.ndarray:
-    """(n, 4) the player's slerp of a reduced track at `times`."""
-    out = []
-    for t in times:
-        k = int(np.searchsorted(track.times, t, side="right"))
-        if k >= len(track.times):
-            out.append(track.rotations[-1])
-            continue
-        a, b = track.rotations[max(k - 1, 0)], track.rotations[k]
-        dt = track.times[k] - track.times[max(k - 1, 0)]
-        u = 0.0 if dt <= 0 else (t - track.times[k - 1]) / dt
-        out.append(quat.slerp(a, b, min(max(u, 0.0), 1.0)))
-    return np.array(out)
+def _slerped(times: np.ndarray, rotations: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """(len(at), 4) what a player shows of the keys (times, rotations) at the times `at`."""
+    k = np.clip(np.searchsorted(times, at, side="right"), 1, len(times) - 1) if len(times) > 1 else None
+    if k is None:
+        return np.tile(rotations[0], (len(at), 1))
+    a, b = rotations[k - 1], rotations[k]
+    dt = times[k] - times[k - 1]
+    u = np.clip(np.where(dt > 0, (at - times[k - 1]) / np.where(dt > 0, dt, 1.0), 1.0), 0.0, 1.0)
+    d = np.einsum("ij,ij->i", a, b)
+    b = np.where((d < 0)[:, None], -b, b)
+    theta = np.arccos(np.clip(np.abs(d), 0.0, 1.0))
+    s = np.sin(theta)
+    near = s < 1e-9
+    wa = np.where(near, 1 - u, np.sin((1 - u) * theta) / np.where(near, 1.0, s))
+    wb = np.where(near, u, np.sin(u * theta) / np.where(near, 1.0, s))
+    out = wa[:, None] * a + wb[:, None] * b
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
-def _errors(reduced, reference, humanoid) -> tuple[float, float]:
-    """(largest far-end displacement mm, largest angle degrees) of reduced's joint tracks from the reference's."""
-    mm = deg = 0.0
+def _written(text: str, duration: float) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Joint name -> (times, quaternions) read back from the VRML animation part's numbers."""
+    out = {}
+    for name, key, value in _INTERP.findall(text):
+        times = np.array(key.split(), dtype=float) * duration
+        aa = np.array(value.split(), dtype=float).reshape(-1, 4)
+        axis = aa[:, :3] / np.linalg.norm(aa[:, :3], axis=1, keepdims=True)
+        half = 0.5 * aa[:, 3:]
+        out[name] = (times, np.hstack([np.cos(half), np.sin(half) * axis]))
+    return out
+
+
+def _world(humanoid, pose: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
+    """Point name -> (n, 3) body-frame positions of every joint centre and segment end under `pose`."""
+    rot: dict[str, np.ndarray] = {}
+    pos: dict[str, np.ndarray] = {}
+    out = {}
+    ident = np.tile(quat.identity(), (n, 1))
+
+    def turn(q, v):  # rows of q applied to rows (or one) v
+        u, w = q[:, 1:], q[:, :1]
+        v = np.broadcast_to(v, u.shape)
+        uv = np.cross(u, v)
+        return v + 2.0 * w * uv + 2.0 * np.cross(u, uv)
+
+    def visit(name):
+        if name in rot:
+            return
+        joint = humanoid.joints[name]
+        local = pose.get(name, ident)
+        if joint.parent is None:
+            rot[name], pos[name] = local, np.tile(np.asarray(joint.center, float), (n, 1))
+        else:
+            visit(joint.parent)
+            parent = humanoid.joints[joint.parent]
+            rot[name] = quat.mul(rot[joint.parent], local)
+            pos[name] = pos[joint.parent] + turn(rot[joint.parent], np.asarray(joint.center - parent.center, float))
+        out[name] = pos[name]
+        if joint.segment_length and joint.rest_direction is not None:
+            out[name + ":end"] = pos[name] + turn(rot[name], joint.segment_length * np.asarray(joint.rest_direction))
+
+    for name in humanoid.joints:
+        visit(name)
+    return out
+
+
+def _errors(written, reference, humanoid, reaches) -> tuple[float, float, float, float]:
+    """(chain mm, deg, world mm, foot mm) of the written tracks against the reference's."""
+    at = np.union1d(np.arange(0.0, reference.duration, 1 / 120.0), [reference.duration])
+    chain = deg = 0.0
+    got_pose, ref_pose = {}, {}
     for name, ref in reference.tracks.items():
-        got = reduced.tracks.get(name)
-        # A dropped track leaves the joint at its initial value, the reference's first key.
-        values = _sampled(got, ref.times) if got is not None else np.tile(ref.rotations[0], (len(ref.times), 1))
-        deg = max(deg, math.degrees(float(np.max(quat.angles_between(values, ref.rotations)))))
-        joint = humanoid.joints.get(name)
-        if joint is not None and joint.segment_length and joint.rest_direction is not None:
-            lever = joint.segment_length * np.asarray(joint.rest_direction, dtype=float)
-            mm = max(mm, 1000.0 * float(np.max(far_end_displacement(ref.rotations, values, lever))))
-    return mm, deg
+        at_all = np.union1d(at, ref.times)
+        want = _slerped(ref.times, ref.rotations, at_all)
+        times, rots = written.get(name, (np.zeros(1), ref.rotations[:1]))  # a dropped track stays at its start
+        got = _slerped(times, rots, at_all)
+        angles = quat.angles_between(got, want)
+        deg = max(deg, math.degrees(float(np.max(angles))))
+        chain = max(chain, 2000.0 * reaches.get(name, 0.0) * float(np.max(np.sin(0.5 * angles))))
+        got_pose[name], ref_pose[name] = _slerped(times, rots, at), _slerped(ref.times, ref.rotations, at)
+    a, b = _world(humanoid, got_pose, len(at)), _world(humanoid, ref_pose, len(at))
+    moved = {k: 1000.0 * float(np.max(np.linalg.norm(a[k] - b[k], axis=1))) for k in a}
+    feet = [v for k, v in moved.items() if re.search(r"ankle|metatarsal|tarsal|toe", k)]
+    return chain, deg, max(moved.values()), max(feet, default=0.0)
 
 
-def _kbps(animation, scene, humanoid) -> tuple[float, int]:
+def _emitted(animation, scene, humanoid) -> str:
     text = emit("wrl", scene, humanoid, [animation], EmitOptions(loop=True, start="load", title="bitrate"), [])
-    part = gzip.compress(animation_part(text, "wrl").encode("utf-8"), 9, mtime=0)
-    return 8 * len(part) / 1000.0 / animation.duration, len(part)
+    return animation_part(text, "wrl")
 
 
 def _words(lexicon) -> list[str]:
@@ -91,19 +152,24 @@ def _clips(humanoid, lexicon):
 def main() -> None:
     scene, humanoids = load_avatar("default")
     humanoid = humanoids[0]
+    reaches = chain_reach(humanoid.joints)
     lexicon = Lexicon.load()
     print("ten words:", _words(lexicon))
-    print(f"{'clip':20} {'mode':10} {'s':>6} {'keys':>6} {'gzip B':>7} {'kbps':>6} {'max mm':>7} {'max deg':>8}")
+    print(f"{'clip':20} {'mode':10} {'s':>6} {'keys':>6} {'gzip B':>7} {'kbps':>6} "
+          f"{'chain mm':>8} {'deg':>6} {'world mm':>8} {'foot mm':>7}")
     for label, run in _clips(humanoid, lexicon):
         reference = run(Reduction.parse(REFERENCE))
         rates = []
         for mode in MODES:
             anim = run(Reduction.parse(mode))
-            kbps, size = _kbps(anim, scene, humanoid)
+            text = _emitted(anim, scene, humanoid)
+            size = len(gzip.compress(text.encode("utf-8"), 9, mtime=0))
+            kbps = 8 * size / 1000.0 / anim.duration
             keys = sum(len(t.times) for t in anim.tracks.values())
-            mm, deg = _errors(anim, reference, humanoid)
+            chain, deg, world, foot = _errors(_written(text, anim.duration), reference, humanoid, reaches)
             rates.append(kbps)
-            print(f"{label:20} {mode:10} {anim.duration:6.2f} {keys:6d} {size:7d} {kbps:6.2f} {mm:7.2f} {deg:8.3f}")
+            print(f"{label:20} {mode:10} {anim.duration:6.2f} {keys:6d} {size:7d} {kbps:6.2f} "
+                  f"{chain:8.2f} {deg:6.2f} {world:8.2f} {foot:7.2f}")
         print(f"{label:20} {'ratio':10} {'':6} {'':6} {'':7} {rates[1] / rates[0]:6.2f}  (mm / angle)")
 
 

@@ -62,7 +62,7 @@ from . import actions, agents, gaits
 from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
-from .motion.reduce import Reduction
+from .motion.reduce import Reduction, chain_reach
 from .motion.tracks import Animation, Caption, PositionTrack, RotationTrack
 from .resources import STDLIB_DIR
 from .step import vocabulary
@@ -96,11 +96,9 @@ class Evaluator:
         self.tempo_bpm = 60.0  # the script's tempo (set_tempo)
         self.tempo_scale = 1.0 if tempo is None else tempo / 60.0  # --tempo on top of it
         self.agents, self.is_cast = agents.make_agents(humanoid)
-        # each joint's segment, far end from its centre (the mm reduction's lever), by channel name
-        levers = {a.prefix + j.name: j.segment_length * np.asarray(j.rest_direction, dtype=float)
-                  for a in self.agents.values() for j in a.humanoid.joints.values()
-                  if j.segment_length and j.rest_direction is not None}
-        self.timeline = Timeline(limits.max_keys, reduction, levers)
+        # how far each joint's chain reaches from its centre (the mm reduction's lever), by channel name
+        reaches = {a.prefix + name: r for a in self.agents.values() for name, r in chain_reach(a.humanoid.joints).items()}
+        self.timeline = Timeline(limits.max_keys, reduction, reaches)
         self.warnings: list[Diagnostic] = [d for d in combined.problems if d.severity != "error"]
         self._warned: set[tuple] = set()
         self.failure: tuple[str, Span | None] | None = None
@@ -429,7 +427,8 @@ def _humanoid_tracks(built, prefix: str) -> dict:
     rotations = {n[len(prefix):]: v for n, v in built.rotations.items() if n.startswith(prefix)}
     positions = {n[len(prefix):]: v for n, v in built.positions.items() if n.startswith(prefix)}
     body, trans, root = rotations.get("body"), positions.get("body"), positions.get("root")
-    return {"tracks": {n: RotationTrack(n, ts, qs) for n, (ts, qs) in sorted(rotations.items()) if n != "body"},
+    return {"tracks": {n: RotationTrack(n, ts, qs, built.resolutions.get(prefix + n))
+                       for n, (ts, qs) in sorted(rotations.items()) if n != "body"},
             "translation": PositionTrack("body", *trans) if trans else None,
             "root_translation": PositionTrack("root", *root) if root else None,
             "body_rotation": RotationTrack("body", *body) if body else None}

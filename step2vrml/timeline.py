@@ -62,6 +62,7 @@ from __future__ import annotations
 
 import bisect
 import itertools
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -72,9 +73,8 @@ from .diagnostics import Diagnostic, Span, did_you_mean, fail, warning
 from .motion import quat
 from .motion.reduce import (
     Reduction,
-    far_end_displacement,
-    reduce_far_end_tracks,
     reduce_position_tracks,
+    reduce_reach_tracks,
     reduce_rotation_tracks,
     sample_eased_position,
     sample_eased_rotation,
@@ -186,6 +186,29 @@ class Channel:
             vs = np.vstack([vs[keep], self._curve(i, cut)[None, :]])
         return ts, vs
 
+    def runs(self) -> list[tuple[int, int]]:
+        """(first, last) segment indices of each piece reduced as one: an eased segment alone, or a
+        run of linear segments (a gait's keys) each starting where the previous one stops."""
+        out: list[tuple[int, int]] = []
+        for i, seg in enumerate(self.segments):
+            prev = self.segments[i - 1] if i else None
+            if prev is not None and prev.linear and seg.linear and abs(seg.start - prev.end) <= _EPS_T \
+                    and self._cut(i - 1) >= prev.end - _EPS_T:  # joined end to start, the earlier one not cut
+                out[-1] = (out[-1][0], i)
+            else:
+                out.append((i, i))
+        return out
+
+    def run_samples(self, first: int, last: int) -> tuple[np.ndarray, np.ndarray]:
+        """The dense samples of segments first..last (`runs`): each segment's piece, the shared joins once."""
+        ts, vs = self._piece(first)
+        parts_t, parts_v = [ts], [vs]
+        for i in range(first + 1, last + 1):
+            t, v = self._piece(i)
+            parts_t.append(t[1:])
+            parts_v.append(v[1:])
+        return np.concatenate(parts_t), np.vstack(parts_v)
+
     def keys(self, duration: float, reducer: "Reducer") -> tuple[np.ndarray, np.ndarray, int]:
         """(times, values, dense sample count): the reduced track from 0 to `duration`.
 
@@ -199,10 +222,10 @@ class Channel:
         values: list[np.ndarray] = [self.initial.reshape(1, -1)]
         dense = 1
         last = 0.0
-        for i, seg in enumerate(self.segments):
-            rel, vs, n = reducer.piece(self, i)
+        for first, final in self.runs():
+            rel, vs, n = reducer.piece(self, first, final)
             dense += n
-            ts = seg.start + rel
+            ts = self.segments[first].start + rel
             keep = slice(1, None) if ts[0] <= last + _EPS_T else slice(None)
             if len(ts[keep]):  # the first key is dropped when the previous one already holds it
                 times.append(ts[keep])
@@ -215,68 +238,92 @@ class Channel:
         v = np.vstack(values)
         if self.kind == ROTATION:
             v = quat.same_hemisphere(quat.normalize(v))
-        return t, v, dense
+        inner = _held(v)
+        return t[~inner], v[~inner], dense
+
+
+# Keys closer than this in every component are one value: a hold's two ends come from the same
+# target, equal or a few ulps apart, while any motion a player shows differs by far more.
+_SAME_VALUE = 1e-12
+
+
+def _held(values: np.ndarray) -> np.ndarray:
+    """(n,) bool: the keys inside a hold (the same value as both neighbours), which interpolation
+    between the neighbours reproduces exactly, so they can go."""
+    out = np.zeros(len(values), dtype=bool)
+    if len(values) > 2:
+        same = np.all(np.abs(np.diff(values, axis=0)) <= _SAME_VALUE, axis=1)
+        out[1:-1] = same[:-1] & same[1:]
+    return out
 
 
 class Reducer:
     """Per-segment sampling and key reduction, cached: a repeated motion (a walk cycle) is done once."""
 
-    def __init__(self, reduction: Reduction = Reduction(), levers: dict[str, np.ndarray] | None = None) -> None:
+    def __init__(self, reduction: Reduction = Reduction(), reaches: dict[str, float] | None = None) -> None:
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, int]] = {}
         self.reduction = reduction
-        self.levers = (levers or {}) if reduction.mode == "mm" else {}  # joint name -> (3,) metres
+        self.reaches = (reaches or {}) if reduction.mode == "mm" else {}  # channel target -> metres (chain_reach)
 
-    def _key(self, ch: Channel, i: int) -> tuple:
-        seg = ch.segments[i]
-        lever = ch.target if ch.kind == ROTATION and ch.target in self.levers else None
-        return (ch.kind, ch._froms[i].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
-                round(ch._cut(i) - seg.start, 9), lever)
+    def _lever(self, ch: Channel):
+        return ch.target if ch.kind == ROTATION and ch.target in self.reaches else None
+
+    def _key(self, ch: Channel, first: int, last: int) -> tuple:
+        """What a piece's reduced keys depend on: an eased segment by its ends and timing (so a repeated
+        motion is reduced once), a linear run by its samples."""
+        seg = ch.segments[first]
+        if seg.linear:
+            ts, vs = ch.run_samples(first, last)
+            return (ch.kind, "run", (ts - seg.start).tobytes(), vs.tobytes(), self._lever(ch))
+        return (ch.kind, ch._froms[first].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
+                round(ch._cut(first) - seg.start, 9), self._lever(ch))
+
+    def resolution(self, target: str) -> float | None:
+        """Radians a written key of the channel may be off (mm mode, a joint with a reach): the angle
+        whose chord at the reach is the rounding share of the tolerance; None: the emitters' own."""
+        if target not in self.reaches:
+            return None
+        return 2.0 * math.asin(min(1.0, self.reduction.rounding_m() / (2.0 * self.reaches[target])))
 
     def still(self, ch: Channel, values: np.ndarray) -> bool:
         """Whether, in mm mode, a rotation track never leaves the channel's initial value by more than
         the tolerance (so it can be left out: the joint stays where the avatar has it)."""
         if self.reduction.mode != "mm" or ch.kind != ROTATION:
             return False
-        if ch.target in self.levers:
-            moved = far_end_displacement(ch.initial, values, self.levers[ch.target])
+        if ch.target in self.reaches:
+            moved = 2.0 * self.reaches[ch.target] * np.sin(0.5 * quat.angles_between(ch.initial, values))
             return bool(np.all(moved <= self.reduction.tol / 1000.0))
         angles = quat.angles_between(ch.initial, values)
         return bool(np.all(np.degrees(angles) <= self.reduction.fallback_deg()))
 
     def prepare(self, channels) -> None:
-        """Sample every segment of the channels not yet cached and reduce them all in one batch
-        (one vectorised pass per split depth, over every track, instead of one per track)."""
+        """Sample every piece (`Channel.runs`) of the channels not yet cached and reduce them all in one
+        batch (one vectorised pass per split depth, over every track, instead of one per track)."""
         pending: dict[tuple, tuple[np.ndarray, np.ndarray, float]] = {}
         for ch in channels:
             if ch.segments:
                 ch._resolve(len(ch.segments) - 1)
-            for i, seg in enumerate(ch.segments):
-                if seg.linear:  # piece() keeps a linear segment's ends as they are
-                    continue
-                key = self._key(ch, i)
+            for first, last in ch.runs():
+                key = self._key(ch, first, last)
                 if key not in self._cache and key not in pending:
-                    pending[key] = (*ch._piece(i), seg.start)
+                    pending[key] = (*ch.run_samples(first, last), ch.segments[first].start)
         angle = [k for k in pending if k[0] == ROTATION and k[-1] is None]
         lever = [k for k in pending if k[0] == ROTATION and k[-1] is not None]
         moves = [k for k in pending if k[0] == POSITION]
         done = [(angle, reduce_rotation_tracks([pending[k][:2] for k in angle], self.reduction.fallback_deg())),
                 (moves, reduce_position_tracks([pending[k][:2] for k in moves], POSITION_TOL_M))]
         if lever:
-            done.append((lever, reduce_far_end_tracks([pending[k][:2] for k in lever],
-                                                      [self.levers[k[-1]] for k in lever],
-                                                      self.reduction.tol / 1000.0)))
+            done.append((lever, reduce_reach_tracks([pending[k][:2] for k in lever],
+                                                    [self.reaches[k[-1]] for k in lever],
+                                                    self.reduction.interpolation_m())))
         for keys, kept in done:
             for key, keep in zip(keys, kept):
                 ts, vs, start = pending[key]
                 self._cache[key] = (ts[keep] - start, vs[keep], len(ts))
 
-    def piece(self, ch: Channel, i: int) -> tuple[np.ndarray, np.ndarray, int]:
-        """(kept times relative to the segment's start, kept values, dense sample count) of segment i."""
-        seg = ch.segments[i]
-        if seg.linear:  # kept as its two ends (the gait's own keys): nothing to reduce
-            ts, vs = ch._piece(i)
-            return ts - seg.start, vs, len(ts)
-        key = self._key(ch, i)
+    def piece(self, ch: Channel, first: int, last: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """(kept times relative to the piece's start, kept values, dense sample count) of segments first..last."""
+        key = self._key(ch, first, last)
         if key not in self._cache:
             self.prepare([ch])
         return self._cache[key]
@@ -298,15 +345,16 @@ class Built:
     keys_before: int  # dense samples over all tracks
     keys_after: int  # kept keys over all tracks
     warnings: list[Diagnostic] = field(default_factory=list)
+    resolutions: dict[str, float] = field(default_factory=dict)  # channel target -> radians a written key may be off
 
 
 class Timeline:
     """Every channel, the captions, and the undo log."""
 
     def __init__(self, max_keys: int = 1_000_000, reduction: Reduction = Reduction(),
-                 levers: dict[str, np.ndarray] | None = None) -> None:
+                 reaches: dict[str, float] | None = None) -> None:
         self.reduction = reduction  # how rotation tracks are reduced
-        self.levers = levers or {}  # joint name -> (3,) metres, its segment at rest (mm mode)
+        self.reaches = reaches or {}  # channel target -> metres, the joint's chain_reach (mm mode)
         self.channels: dict[str, Channel] = {}
         self.captions: list[CaptionEntry] = []
         self.max_keys = max_keys
@@ -361,7 +409,7 @@ class Timeline:
         positions: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         before = after = 0
         warnings = []
-        reducer = Reducer(self.reduction, self.levers)
+        reducer = Reducer(self.reduction, self.reaches)
         reducer.prepare(self.channels.values())
         for ch in self.channels.values():
             if not ch.segments:
@@ -373,7 +421,8 @@ class Timeline:
                 continue
             (rotations if ch.kind == ROTATION else positions)[ch.target] = (times, values)
             after += len(times)
-        return Built(rotations, positions, before, after, warnings)
+        resolutions = {t: r for t in rotations if (r := reducer.resolution(t)) is not None}
+        return Built(rotations, positions, before, after, warnings, resolutions)
 
 
 def _line(span: Span | None) -> str:

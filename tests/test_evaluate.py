@@ -372,8 +372,9 @@ def test_entry_and_objects(humanoid):
 
 
 def test_keyframe_figures_on_the_standard_library(humanoid):
-    """keys before and after reduction over the standard library's movements (the figure for the docs)."""
-    src = "walk_forward(h, 0.7, 4), run(h, 0.9, 2), jump(h), greet(h), bow(h), nod(h), shake_head(h), shrug(h)."
+    """keys before and after reduction over the standard library's eased movements (the figure for the docs;
+    the gaits' keys are solved and thinned by the gait, so their samples are already sparse)."""
+    src = "jump(h), greet(h), bow(h), nod(h), shake_head(h), shrug(h)."
     anim = run(src, humanoid)
     tracks = list(anim.tracks.values()) + [t for t in (anim.translation, anim.body_rotation) if t is not None]
     after = sum(len(t.times) for t in tracks)

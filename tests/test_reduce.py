@@ -216,7 +216,7 @@ def test_tracks_reduced_together_keep_what_each_keeps_alone():
         [R.reduce_position_keys(t, p, 1e-3).tolist() for t, p in moves]
 
 
-def _max_far_end_error(times, quats, keep, lever):
+def _max_chord_error(times, quats, keep, reach):
     err = 0.0
     for i, j in zip(keep[:-1], keep[1:]):
         if j - i < 2:
@@ -224,37 +224,43 @@ def _max_far_end_error(times, quats, keep, lever):
         dt = times[j] - times[i]
         u = np.zeros(j - i - 1) if dt <= 0 else (times[i + 1 : j] - times[i]) / dt
         interp = Q.slerp(quats[i], quats[j], u)
-        err = max(err, float(np.max(R.far_end_displacement(interp, quats[i + 1 : j], lever))))
+        err = max(err, float(np.max(2 * reach * np.sin(0.5 * Q.angles_between(interp, quats[i + 1 : j])))))
     return err
 
 
 @SETTINGS
 @given(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1), st.floats(0.1, 3.0)), min_size=1, max_size=4),
        st.floats(0.0005, 0.01), st.floats(0.01, 0.9))
-def test_far_end_reduction_stays_within_tolerance(turns, tol, length):
+def test_reach_reduction_keeps_every_sample_within_tolerance(turns, tol, reach):
     segs = [(Q.from_axis_angle((x, y, z + 1e-3), 2.5 * abs(x)), dur) for x, y, z, dur in turns]
     times, quats = _eased_track(segs)
-    lever = np.array([0.0, -length, 0.0])
-    keep = R.reduce_far_end_tracks([(times, quats)], [lever], tol)[0]
+    keep = R.reduce_reach_tracks([(times, quats)], [reach], tol)[0]
     assert keep[0] == 0 and keep[-1] == len(times) - 1
-    assert _max_far_end_error(times, quats, keep, lever) <= tol * (1 + 1e-6)
+    assert _max_chord_error(times, quats, keep, reach) <= tol * (1 + 1e-6)
 
 
-def test_a_long_bone_keeps_more_keys_than_a_short_one():
+def test_a_long_chain_keeps_more_keys_than_a_short_one():
     times, quats = _eased_track([(Q.from_axis_angle((1, 0, 0), -1.5), 2.0), (Q.identity(), 1.0)])
-    arm, finger = ([(0.0, -0.6, 0.0)], [(0.0, -0.02, 0.0)])
-    long_keys = R.reduce_far_end_tracks([(times, quats)], arm, 0.002)[0]
-    short_keys = R.reduce_far_end_tracks([(times, quats)], finger, 0.002)[0]
-    assert len(short_keys) < len(long_keys)
-    # A turn about the bone itself does not move its far end: only the ends are kept.
-    twist = _eased_track([(Q.from_axis_angle((0, 1, 0), 1.0), 2.0)])
-    assert R.reduce_far_end_tracks([twist], arm, 0.002)[0].tolist() == [0, len(twist[0]) - 1]
+    arm = R.reduce_reach_tracks([(times, quats)], [0.7], 0.002)[0]
+    finger = R.reduce_reach_tracks([(times, quats)], [0.02], 0.002)[0]
+    assert len(finger) < len(arm)
+    # tracks reduced together keep what each keeps alone
+    both = R.reduce_reach_tracks([(times, quats), (times, quats)], [0.7, 0.02], 0.002)
+    assert [k.tolist() for k in both] == [arm.tolist(), finger.tolist()]
 
 
-def test_far_end_displacement_is_the_chord():
-    q = Q.from_axis_angle((0, 0, 1), 0.5)
-    d = R.far_end_displacement(Q.identity()[None, :], q[None, :], (0.3, 0.0, 0.0))
-    assert np.allclose(d, 2 * 0.3 * math.sin(0.25))
+def test_chain_reach_adds_the_segments_below():
+    from step2vrml.avatar.model import Joint
+
+    def joint(name, y, parent=None, children=(), length=None):
+        return Joint(name, name, None, np.array([0.0, y, 0.0]), parent, list(children), segment_length=length)
+
+    joints = {"shoulder": joint("shoulder", 1.4, None, ["elbow"], 0.3),
+              "elbow": joint("elbow", 1.1, "shoulder", ["wrist"], 0.25),
+              "wrist": joint("wrist", 0.85, "elbow", [], 0.18),
+              "lonely": joint("lonely", 0.0)}
+    reach = R.chain_reach(joints)
+    assert reach == pytest.approx({"shoulder": 0.73, "elbow": 0.43, "wrist": 0.18})  # no geometry: no reach
 
 
 @pytest.mark.parametrize("text, mode, tol", [("angle:0.5", "angle", 0.5), ("mm:2", "mm", 2.0), ("mm", "mm", 2.0),

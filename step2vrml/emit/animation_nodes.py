@@ -168,7 +168,7 @@ def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duratio
 def _orientation(def_name: str, track: RotationTrack, duration: float) -> Node:
     return node("OrientationInterpolator", def_name,
                 key=vals(key_items(track.times, duration), True),
-                keyValue=vals(rotation_items(track.rotations), True))
+                keyValue=vals(rotation_items(track.rotations, track.resolution), True))
 
 
 def _position(def_name: str, track: PositionTrack, duration: float) -> Node:

@@ -83,9 +83,51 @@ def axis_angles(quaternions: np.ndarray) -> np.ndarray:
     return out
 
 
-def rotation_items(quaternions: np.ndarray) -> list[int | float]:
-    """Flat SFRotation numbers for an MFRotation keyValue."""
-    return numbers(axis_angles(quaternions).ravel(), ROTATION_DECIMALS)
+def rotation_items(quaternions: np.ndarray, resolution: float | None = None) -> list[int | float]:
+    """Flat SFRotation numbers for an MFRotation keyValue: ROTATION_DECIMALS each, or, given a
+    `resolution` (radians), per key the fewest decimals (axis, angle) that keep it that close."""
+    if resolution is None:
+        return numbers(axis_angles(quaternions).ravel(), ROTATION_DECIMALS)
+    aa = axis_angles(quaternions)
+    d_axis, d_angle = _shortest_decimals(aa, resolution)
+    out: list[int | float] = []
+    for row, da, dn in zip(aa, d_axis, d_angle):
+        angle = number(row[3], int(dn))
+        out.extend((0, 0, 1, 0) if angle == 0 else (*numbers(row[:3], int(da)), angle))
+    return out
+
+
+def _shortest_decimals(aa: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per axis-angle row (n, 4), the (axis, angle) decimals, 0..ROTATION_DECIMALS, with the fewest
+    digits (3 per axis decimal, 1 per angle decimal; on a tie the finer axis) whose rounded rotation,
+    axis normalised as players do, is within `resolution` radians of the row's. The comparison is
+    on a grid of 1e-6 of the resolution, so a last-bit difference does not change the digits; the
+    full ROTATION_DECIMALS stand when nothing coarser fits."""
+    n, top = len(aa), ROTATION_DECIMALS
+    want = _quats(aa[:, :3], aa[:, 3])
+    choices = sorted(((3 * a + b, -a, a, b) for a in range(top + 1) for b in range(top + 1)))
+    best_axis = np.full(n, top)
+    best_angle = np.full(n, top)
+    settled = np.zeros(n, dtype=bool)
+    for _, _, da, dn in choices:
+        axis = np.round(aa[:, :3], da)
+        angle = np.round(aa[:, 3], dn)
+        length = np.linalg.norm(axis, axis=1)
+        ok_axis = (length > 0) | (angle == 0)
+        got = _quats(np.where(ok_axis[:, None], axis, (0.0, 0.0, 1.0)), np.where(angle == 0, 0.0, angle))
+        cos_half = np.minimum(np.abs(np.einsum("ij,ij->i", got, want)), 1.0)
+        err = 2.0 * np.arccos(cos_half)
+        fits = ok_axis & (np.round(err / resolution, 6) <= 1.0) & ~settled
+        best_axis[fits], best_angle[fits] = da, dn
+        settled |= fits
+    return best_axis, best_angle
+
+
+def _quats(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """(n, 4) w x y z of axis (n, 3, any length but 0) and angle (n,) radians rows."""
+    unit = axes / np.linalg.norm(axes, axis=1, keepdims=True)
+    half = 0.5 * np.asarray(angles, dtype=float)[:, None]
+    return np.hstack([np.cos(half), np.sin(half) * unit])
 
 
 def position_items(positions: np.ndarray) -> list[int | float]:

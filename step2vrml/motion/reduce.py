@@ -11,9 +11,15 @@ together (`reduce_*_tracks`), is split in one vectorised pass, so the total is
 O(n * depth) arithmetic in about depth numpy passes.
 
 Rotation error: the angle between slerp and sample (`angle` mode, the same
-tolerance for every joint), or the displacement in metres of the far end of
-the joint's segment (`reduce_far_end_tracks`, `mm` mode: 0.5 degrees is 0.2 mm
-on a 2 cm finger bone but 6 mm on the whole arm). `Reduction` names the mode.
+tolerance for every joint), or the chord that angle sweeps at the joint's
+reach, in metres (`reduce_reach_tracks`, `mm` mode: 0.5 degrees is 0.2 mm on
+a 2 cm finger bone but 6 mm on the whole arm). The reach (`chain_reach`) is
+the farthest the joint's chain can be from its centre, its segment and every
+segment below it end to end: a shoulder's error moves the fingertips, not
+only the elbow, and a hip's the toes (with the upper leg alone as the lever,
+a walk's planted feet slid 15 mm). `Reduction` names the mode and splits its
+tolerance between the interpolation (80 %) and the rounding of the written
+numbers (20 %, `Reduction.rounding_m`, used by the emitters).
 """
 
 from __future__ import annotations
@@ -47,7 +53,7 @@ def _unit_rows(q: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
-def _rotation_errors(times, once, twice, i, j, rest: bool = False):
+def _rotation_errors(times, once, twice, i, j):
     """(errors (m,), span of each (m,)): angle between the slerp of each span's ends and each inner sample.
 
     The slerp is `quat.slerp` written out per span (short way, normalised lerp when the ends
@@ -67,24 +73,15 @@ def _rotation_errors(times, once, twice, i, j, rest: bool = False):
     wb = np.where(nr, u, np.sin(u * th) / sn)
     interp = _unit_rows(_unit_rows(wa[:, None] * a[span] + wb[:, None] * b[span]))
     r = quat.mul(quat.conj(interp), twice[inner])
-    if rest:
-        return None, span, r
     return 2.0 * np.arctan2(np.linalg.norm(r[:, 1:], axis=-1), np.abs(r[:, 0])), span
 
 
-def _far_end_errors(times, once, twice, levers, i, j):
-    """(errors (m,) metres, span of each (m,)): how far each span's slerp puts the far end of the
-    joint's segment (its `levers` row, metres, the joint's rest frame) from where the sample puts it.
-
-    |R_interp v - R_sample v| = |v - R_r v| with r = interp^-1 sample: a per-joint local measure
-    (the joint's own rotation relative to its parent; the parents' errors are not added).
-    """
-    angles, span, r = _rotation_errors(times, once, twice, i, j, rest=True)
-    v = levers[i][span]
-    u, w = r[:, 1:], r[:, :1]
-    uv = np.cross(u, v)
-    moved = 2.0 * w * uv + 2.0 * np.cross(u, uv)  # R_r v - v for unit r
-    return np.sqrt(np.add.reduce(moved * moved, axis=-1)), span
+def _reach_errors(times, once, twice, reaches, i, j):
+    """(errors (m,) metres, span of each (m,)): the chord 2 R sin(angle / 2) that each span's slerp
+    error turns a point at the track's `reaches` row (metres) through: the most any point of the
+    joint's chain moves, whatever the axis of the error and the pose of the joints below."""
+    angles, span = _rotation_errors(times, once, twice, i, j)
+    return 2.0 * reaches[i][span] * np.sin(0.5 * angles), span
 
 
 def _position_errors(times, positions, i, j):
@@ -173,31 +170,46 @@ def reduce_rotation_tracks(tracks, tol_deg: float = 0.5) -> list[np.ndarray]:
     return _douglas_peucker(lengths, lambda i, j: _rotation_errors(times, once, twice, i, j), tol)
 
 
-def reduce_far_end_tracks(tracks, levers, tol_m: float = 0.002) -> list[np.ndarray]:
-    """Like `reduce_rotation_tracks`, but the error is the displacement, in metres, of the far end of
-    each track's segment: `levers` (k, 3) float, metres, the segment (length times rest direction)."""
+def reduce_reach_tracks(tracks, reaches, tol_m: float = 0.002) -> list[np.ndarray]:
+    """Like `reduce_rotation_tracks`, but the error is the chord, in metres, that the angle error
+    sweeps at each track's reach: `reaches` (k,) float, metres (`chain_reach`)."""
     lengths, times, quats = _joined(tracks, 4, "rotation keys")
-    levers = np.asarray(levers, dtype=float).reshape(len(lengths), 3)
-    rows = np.repeat(levers, lengths, axis=0)
+    rows = np.repeat(np.asarray(reaches, dtype=float).reshape(len(lengths)), lengths)
     once = quat.normalize(quats) if len(quats) else quats
     twice = _unit_rows(once) if len(quats) else quats
-    return _douglas_peucker(lengths, lambda i, j: _far_end_errors(times, once, twice, rows, i, j), tol_m)
+    return _douglas_peucker(lengths, lambda i, j: _reach_errors(times, once, twice, rows, i, j), tol_m)
 
 
-def far_end_displacement(a, b, lever) -> np.ndarray:
-    """(n,) metres: how far rotations b (n, 4) move the tip `lever` (3,) from where rotations a put it."""
-    r = quat.mul(quat.conj(quat.normalize(a)), quat.normalize(b))
-    v = np.broadcast_to(np.asarray(lever, dtype=float), r[..., 1:].shape)
-    u, w = r[..., 1:], r[..., :1]
-    uv = np.cross(u, v)
-    return np.linalg.norm(2.0 * w * uv + 2.0 * np.cross(u, uv), axis=-1)
+def chain_reach(joints) -> dict[str, float]:
+    """Joint name -> metres: the farthest any point of the joint's chain (its segment's far end and
+    every joint below with theirs) can be from its centre, the lengths along the chain added (the
+    most a bent chain can reach), for the joints with some geometry below them.
+
+    `joints`: name -> avatar Joint (center, children, segment_length, rest_direction)."""
+    out: dict[str, float] = {}
+
+    def reach(name: str) -> float:
+        if name not in out:
+            joint = joints[name]
+            best = float(joint.segment_length or 0.0)
+            for child in joint.children:
+                if child in joints:
+                    gap = float(np.linalg.norm(np.asarray(joints[child].center, float) - np.asarray(joint.center, float)))
+                    best = max(best, gap + reach(child))
+            out[name] = best
+        return out[name]
+
+    for name in joints:
+        reach(name)
+    return {name: r for name, r in out.items() if r > 0.0}
 
 
 @dataclass(frozen=True)
 class Reduction:
     """How rotation tracks are reduced: `angle` (tol degrees, the same for every joint) or `mm`
-    (tol millimetres of the far end of each joint's segment; a joint with no segment, and the
-    body, is held to the angle a point LEVER_FALLBACK_M from it turns through for tol mm)."""
+    (tol millimetres at each joint's chain reach, interpolation and rounding together; a joint
+    with no reach, and the body, is held to the angle a point LEVER_FALLBACK_M from it turns
+    through for tol mm)."""
 
     mode: str = "mm"  # "mm" or "angle"
     tol: float = 2.0  # millimetres (mm) or degrees (angle)
@@ -216,12 +228,21 @@ class Reduction:
             raise ValueError(f"--reduce: the tolerance must be a positive number, not {tol}")
         return cls(mode, value)
 
+    def interpolation_m(self) -> float:
+        """mm mode: metres the interpolation between kept keys may be off (the rest is rounding's)."""
+        return (1.0 - ROUNDING_SHARE) * self.tol / 1000.0
+
+    def rounding_m(self) -> float:
+        """mm mode: metres the written (rounded) keys may add at a chain's reach."""
+        return ROUNDING_SHARE * self.tol / 1000.0
+
     def fallback_deg(self) -> float:
         """The angle tolerance, degrees, for tracks with no lever."""
         return self.tol if self.mode == "angle" else math.degrees(self.tol / 1000.0 / LEVER_FALLBACK_M)
 
 
 LEVER_FALLBACK_M = 0.5
+ROUNDING_SHARE = 0.2  # mm mode: the part of the tolerance left to the written numbers' rounding
 
 
 def reduce_position_tracks(tracks, tol_m: float = 0.001) -> list[np.ndarray]:

@@ -39,6 +39,7 @@ class RotationTrack:
     target: str  # joint `name` as in the avatar file, or "body"
     times: np.ndarray  # (n,) float seconds, non-decreasing
     rotations: np.ndarray  # (n, 4) float, w x y z, unit, neighbours in one hemisphere
+    resolution: float | None = None  # radians: the rounding error a written key may have; None: the emitters' own
 
     def __post_init__(self) -> None:
         times = np.asarray(self.times, dtype=float)
