@@ -6,8 +6,8 @@ position. Every `turn`/`move` schedules one `Segment` on its channel: from
 the channel's value at the segment's start to an absolute target, with the
 ease-in/ease-out profile (`motion.timing.ease`), slerp for rotations and a
 straight line for positions; a `linear` segment (the gait's solved keys,
-`gait.py`) has no easing and is kept as its two ends, since the player's
-own interpolation between them is the motion.
+`gait.py`) has no easing: the player's own interpolation between its ends
+is the motion, and a run of them is reduced as one track of its ends.
 
 Overlaps: a channel's segments are ordered by start time (ties: the one
 scheduled later). Where a segment starts before the previous one has ended,
@@ -25,13 +25,16 @@ Tracks: each segment of a channel is sampled densely (30 samples per
 second, the exact eased curve: `motion.reduce.sample_eased_*`) and reduced
 to the fewest keys that keep the player's interpolation close to the
 samples (`motion.reduce.reduce_*_tracks`, all segments of a build in one
-batch): by default the far end of each joint's segment within 2 mm, and
-tracks that never move that far left out (`Reduction`; angle mode: 0.5
-degrees for every joint), positions within 1 mm; the
-pieces are joined with a key at 0 (the initial value), holds between
-segments and a key at the clip's end. Reducing per segment keeps every
-segment's start and end, which a hold needs anyway, and lets a repeated
-motion (a walk cycle) be reduced once.
+batch): by default every point of each joint's chain within 2 mm (its
+`chain_reach`, 80 % of it for the interpolation, the rest left to the
+written numbers: `Built.resolutions`), and tracks that never move that far
+left out (`Reduction`; angle mode: 0.5 degrees for every joint), positions
+within 1 mm. A run of linear segments (a gait's solved keys) is one piece,
+its keys the samples. The pieces are joined with a key at 0 (the initial
+value), holds between segments and a key at the clip's end, and the keys
+inside a hold (equal to both neighbours) dropped. Reducing per segment keeps
+every segment's start and end, which a hold needs anyway, and lets a
+repeated motion be reduced once.
 
 World: the rest of the simulated state, the world objects, lives here too
 (`World`), with the built-ins the rule engine calls to read and change the

@@ -63,8 +63,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, metavar="N",
                         help="seed for choice() (default: 0)")
     parser.add_argument("--reduce", type=_reduction, default="mm:2", metavar="MODE:TOL",
-                        help="keyframe reduction of rotations: mm:MILLIMETRES (the far end of each joint's "
-                             "segment; default mm:2) or angle:DEGREES (every joint alike, e.g. angle:0.5)")
+                        help="keyframe reduction of rotations: mm:MILLIMETRES (any point of each joint's "
+                             "chain; default mm:2) or angle:DEGREES (every joint alike, e.g. angle:0.5)")
     parser.add_argument("--entry", action="append", default=[], metavar="NAME",
                         help="compile this script (or action) instead of the top-level actions; "
                              "repeat for one clip per entry")

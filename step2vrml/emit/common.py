@@ -4,7 +4,10 @@ Precision of everything the emitters write (one rule for every encoding, so
 files are small and byte-identical for identical inputs):
 
 - rotations (axis components and angle) to 4 decimals: an angle error of at
-  most 5e-5 rad, ~0.003 degrees (a step of 1e-4 rad is ~0.006 degrees);
+  most 5e-5 rad, ~0.003 degrees (a step of 1e-4 rad is ~0.006 degrees); a
+  rotation track with a `resolution` (mm mode: the radians its chain's reach
+  allows the rounding) takes per key the fewest decimals, axis and angle
+  apart, whose rotation stays that close (a finger's `0 0 -1 1.75`);
 - translations to 4 decimals (0.1 mm);
 - interpolator keys (fractions of the clip) to 5 decimals (10 us per second
   of clip); times in seconds (JSON) to 5 decimals as well;
