@@ -17,7 +17,7 @@ and at 120 Hz:
   in the body (forward kinematics: the parents' errors add up);
 - `foot mm` (the walk): the largest displacement of the ankles and toes.
 
-    python bench/bitrate.py
+    python bench/bitrate.py [MODE ...]    (default: angle:0.5 mm:2; e.g. mm:4 mm:8 for the curve)
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from __future__ import annotations
 import gzip
 import math
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -149,7 +150,7 @@ def _clips(humanoid, lexicon):
         yield label, lambda r, p=program: evaluate(p, humanoid, tempo=60.0, library=gsl_library(), reduction=r)
 
 
-def main() -> None:
+def main(modes: tuple[str, ...] = MODES) -> None:
     scene, humanoids = load_avatar("default")
     humanoid = humanoids[0]
     reaches = chain_reach(humanoid.joints)
@@ -160,7 +161,7 @@ def main() -> None:
     for label, run in _clips(humanoid, lexicon):
         reference = run(Reduction.parse(REFERENCE))
         rates = []
-        for mode in MODES:
+        for mode in modes:
             anim = run(Reduction.parse(mode))
             text = _emitted(anim, scene, humanoid)
             size = len(gzip.compress(text.encode("utf-8"), 9, mtime=0))
@@ -170,8 +171,10 @@ def main() -> None:
             rates.append(kbps)
             print(f"{label:20} {mode:10} {anim.duration:6.2f} {keys:6d} {size:7d} {kbps:6.2f} "
                   f"{chain:8.2f} {deg:6.2f} {world:8.2f} {foot:7.2f}")
-        print(f"{label:20} {'ratio':10} {'':6} {'':6} {'':7} {rates[1] / rates[0]:6.2f}  (mm / angle)")
+        if len(rates) > 1:
+            print(f"{label:20} {'ratio':10} {'':6} {'':6} {'':7} {rates[-1] / rates[0]:6.2f}  "
+                  f"({modes[-1]} / {modes[0]})")
 
 
 if __name__ == "__main__":
-    main()
+    main(tuple(sys.argv[1:]) or MODES)

@@ -4,13 +4,14 @@ emitters' per-track rounding of rotation keys, checked against the dense motion.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 
 from step2vrml.emit.common import ROTATION_DECIMALS, rotation_items
 from step2vrml.motion import quat as Q
-from step2vrml.motion.reduce import Reduction
+from step2vrml.motion.reduce import LEVER_FALLBACK_M, Reduction
 from step2vrml.timeline import ROTATION, Timeline
 
 REACH = 0.3  # metres: about a forearm and hand from the elbow
@@ -95,3 +96,50 @@ def test_a_coarse_resolution_writes_short_numbers():
     q = Q.from_axis_angle((0, 0, -1), 1.7453)
     assert rotation_items(q[None, :], 0.01) == [0, 0, -1, 1.75]
     assert rotation_items(Q.identity()[None, :], 0.01) == [0, 0, 1, 0]
+
+
+# ---------------------------------------------------------------- whole clips, as written
+
+_INTERP = re.compile(r"DEF step2vrml_clip_(\w+)_Rot OrientationInterpolator \{\s*key \[([^\]]*)\]\s*keyValue \[([^\]]*)\]")
+
+
+@pytest.fixture(scope="module")
+def avatar():
+    from step2vrml.avatar.loader import load_avatar
+
+    scene, humanoids = load_avatar("default")
+    return scene, humanoids[0]
+
+
+@pytest.mark.parametrize("text", [
+    "walk_forward(h, 0.7, 2).",
+    "turn(h, r_shoulder, front, fast), turn(h, r_elbow, rotation(1, 0, 0, -1.2), fast), "
+    "par([turn(h, r_shoulder, up, slow), turn(h, r_wrist, rotation(0, 1, 1, 0.8), fast)]), pose_reset(h).",
+    "greet(h), nod(h).",
+])
+def test_written_clips_stay_within_the_tolerance_at_every_sample(text, avatar):
+    """Every joint of the file as written (numbers read back, slerped as a player does) is within 2 mm,
+    at its chain's reach, of the nearly unreduced motion at each of that motion's samples."""
+    from step2vrml.emit import EmitOptions, animation_part, emit
+    from step2vrml.evaluate import evaluate
+    from step2vrml.motion.reduce import chain_reach
+    from step2vrml.step.library import stdlib_programs
+    from step2vrml.step.parser import parse
+
+    scene, humanoid = avatar
+    program, library = parse(text, "clip.step"), stdlib_programs()
+    reference = evaluate(program, humanoid, library=library, reduction=Reduction("angle", 1e-6))
+    reduced = evaluate(program, humanoid, library=library, reduction=Reduction("mm", 2.0))
+    part = animation_part(emit("wrl", scene, humanoid, [reduced], EmitOptions(), []), "wrl")
+    written = {}
+    for name, key, value in _INTERP.findall(part):
+        written[name] = (np.array(key.split(), dtype=float) * reduced.duration, _read_back(value.split()))
+    assert written
+    reach = chain_reach(humanoid.joints)
+    worst = 0.0
+    for name, track in reference.tracks.items():
+        times, quats = written.get(name, (np.zeros(1), track.rotations[:1]))  # left out: stays at its start
+        got = _player(times, quats, track.times) if len(times) > 1 else np.tile(quats[0], (len(track.times), 1))
+        chord = 2 * reach.get(name, LEVER_FALLBACK_M) * np.sin(0.5 * Q.angles_between(got, track.rotations))
+        worst = max(worst, float(np.max(chord)))
+    assert worst <= 0.002 * (1 + 1e-6), f"{worst * 1000:.3f} mm"
