@@ -113,8 +113,8 @@ def avatar():
 
 @pytest.mark.parametrize("text", [
     "walk_forward(h, 0.7, 2).",
-    "turn(h, r_shoulder, front, fast), turn(h, r_elbow, rotation(1, 0, 0, -1.2), fast), "
-    "par([turn(h, r_shoulder, up, slow), turn(h, r_wrist, rotation(0, 1, 1, 0.8), fast)]), pose_reset(h).",
+    ("turn(h, r_shoulder, front, fast), turn(h, r_elbow, rotation(1, 0, 0, -1.2), fast), "
+     "par([turn(h, r_shoulder, up, slow), turn(h, r_wrist, rotation(0, 1, 1, 0.8), fast)]), pose_reset(h)."),
     "greet(h), nod(h).",
 ])
 def test_written_clips_stay_within_the_tolerance_at_every_sample(text, avatar):
