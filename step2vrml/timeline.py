@@ -576,14 +576,14 @@ class World:
         return b.unify(args[2], self._point("position", joint.center))
 
     def joint_position(self, engine, args, b, span):
-        from .motion.kinematics import world_positions
+        from .motion.kinematics import chain_from_root, joint_world_position
 
         self.ev.select_for(args[0], b, span)
         joint = self._named_joint(args[1], b, span, "get_joint_position")
         ev, t = self.ev, self.now
-        key_prefix = ev.agent.prefix + "joint:"
-        pose = {ch.target[len(ev.agent.prefix):]: ch.value_at(t) for key, ch in ev.timeline.channels.items()
-                if key.startswith(key_prefix)}
-        points = world_positions(ev.humanoid, pose, actions.body_translation(ev).value_at(t),
-                                 actions.body_rotation(ev).value_at(t), actions.root_translation(ev).value_at(t))
-        return b.unify(args[2], self._point("position", points[joint.name]))
+        key_prefix, chain = ev.agent.prefix + "joint:", set(chain_from_root(ev.humanoid, joint.name))
+        pose = {name: ch.value_at(t) for key, ch in ev.timeline.channels.items()
+                if key.startswith(key_prefix) and (name := ch.target[len(ev.agent.prefix):]) in chain}
+        point = joint_world_position(ev.humanoid, pose, joint.name, actions.body_translation(ev).value_at(t),
+                                     actions.body_rotation(ev).value_at(t), actions.root_translation(ev).value_at(t))
+        return b.unify(args[2], self._point("position", point))

@@ -56,14 +56,29 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
     ones (inline.py); the Inlines skipped are warnings in `scene.warnings`.
     """
     path = resolve_avatar(path_or_name)
+    held = _HELD.get(path)
+    data = read_file_bytes(path)
+    if held is not None and held[0] == data:
+        return held[1], held[2]
     # Cached only for files without Inlines: an inlined file's bytes, and which ones
     # --allow-path lets in, would have to be part of the key.
-    data = read_file_bytes(path)
     scene, humanoids, _inlined = cache.cached("avatar", [str(path), data], lambda: _load_avatar(path),
                                               store=lambda found: not found[2])
     if scene.warnings and str(path) not in SOURCES.texts:  # a hit: let the warnings quote their lines
         SOURCES.add(str(path), data.decode("utf-8", "replace"))
     return scene, humanoids
+
+
+# Avatars parsed once and handed out as they are (resident.py): only for a process whose every
+# request runs in a forked child, which may change its copy without touching the parent's.
+_HELD: dict[Path, tuple[bytes, Scene, list[Humanoid]]] = {}
+
+
+def hold_avatar(path_or_name: str) -> None:
+    """Parse the avatar now and let later load_avatar calls return these very objects while its bytes are unchanged."""
+    path = resolve_avatar(path_or_name)
+    scene, humanoids = load_avatar(path_or_name)
+    _HELD[path] = (read_file_bytes(path), scene, humanoids)
 
 
 def _load_avatar(path: Path) -> tuple[Scene, list[Humanoid], bool]:

@@ -50,13 +50,23 @@ def corners(lines: list[str], size: float, offset: float = 0.0) -> np.ndarray:
 
 def inside(view: View, anchor, lines: list[str], size: float, offset: float = 0.0) -> bool:
     """Whether the whole plate at text height `size` lies inside the view's frame."""
+    return _plate_inside(_framing(view, anchor), lines, size, offset)
+
+
+def _framing(view: View, anchor) -> tuple[np.ndarray, float] | None:
+    """(the anchor across and up in the view's frame (2,), the frame's half extent there), or None behind it."""
     local = quat.rotate(quat.conj(view.orientation), np.asarray(anchor, float) - view.position)
     depth = -local[2]
     if depth <= 1e-6:
+        return None
+    return local[:2], MARGIN * math.tan(view.field_of_view / 2) * depth
+
+
+def _plate_inside(framing: tuple[np.ndarray, float] | None, lines: list[str], size: float, offset: float) -> bool:
+    if framing is None:
         return False
-    limit = MARGIN * math.tan(view.field_of_view / 2) * depth
-    pts = corners(lines, size, offset) + local[:2]
-    return bool(np.all(np.abs(pts) <= limit))
+    pts = corners(lines, size, offset) + framing[0]
+    return bool(np.all(np.abs(pts) <= framing[1]))
 
 
 def fitted_size(anchor, lines: list[str], size: float, views: list[View], offset: float = 0.0) -> float:
@@ -65,7 +75,9 @@ def fitted_size(anchor, lines: list[str], size: float, views: list[View], offset
     A view that cannot see even the smallest plate (the anchor outside its
     frame, or behind it) is left out: no height would help there.
     """
-    fits = lambda v, s: inside(v, anchor, lines, s, offset)  # noqa: E731
+    # The anchor's place in each frame does not change with the height: found once, not per bisection step.
+    framings = {id(v): _framing(v, anchor) for v in views}
+    fits = lambda v, s: _plate_inside(framings[id(v)], lines, s, offset)  # noqa: E731
     low = MIN_SHRINK * size
     usable = [v for v in views if fits(v, low)]
     if all(fits(v, size) for v in usable):

@@ -108,6 +108,39 @@ def world_positions(
     return _body_transform(points, body_translation, body_rotation, root_translation)
 
 
+def chain_from_root(humanoid: Humanoid, name: str) -> list[str]:
+    """The joint names from the root down to `name` (a joint's position depends on these joints only)."""
+    chain = [name]
+    while humanoid.joints[chain[-1]].parent is not None:
+        chain.append(humanoid.joints[chain[-1]].parent)
+    return chain[::-1]
+
+
+def joint_world_position(
+    humanoid: Humanoid,
+    pose: Pose | None,
+    name: str,
+    body_translation=(0.0, 0.0, 0.0),
+    body_rotation=None,
+    root_translation=(0.0, 0.0, 0.0),
+) -> np.ndarray:
+    """`world_positions(...)[name]`, computed along the joint's chain to the root only (the same arithmetic)."""
+    _check_pose(humanoid, pose)
+    chain = chain_from_root(humanoid, name)
+    rot = quat.identity()
+    point = None
+    for i, joint_name in enumerate(chain):
+        joint = humanoid.joints[joint_name]
+        center = np.asarray(joint.center, dtype=float)
+        if i == 0:
+            point = center.copy()
+        else:
+            offset = center - np.asarray(humanoid.joints[chain[i - 1]].center, dtype=float)
+            point = point + quat.rotate(rot, offset)  # rot is the parent's world rotation
+        rot = quat.normalize(quat.mul(rot, _local(pose, joint_name)))
+    return _body_transform({name: point}, body_translation, body_rotation, root_translation)[name]
+
+
 def site_position(
     humanoid: Humanoid,
     pose: Pose | None,

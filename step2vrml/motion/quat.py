@@ -42,7 +42,13 @@ def normalize(q) -> np.ndarray:
     """q scaled to unit length; works row-wise on (n, 4). A zero quaternion is an error."""
     q = np.asarray(q, dtype=float)
     n = np.linalg.norm(q, axis=-1, keepdims=True)
-    if np.any(~np.isfinite(n)) or np.any(n < EPS):
+    # One min and one max instead of four array tests: this runs for every joint of every pose.
+    # A NaN norm fails `low >= EPS`; an infinite one fails `high < inf`.
+    if n.size == 1:
+        low = high = float(n.flat[0])
+    else:
+        low, high = (float(n.min()), float(n.max())) if n.size else (EPS, 0.0)
+    if not (low >= EPS and high < np.inf):
         raise ValueError("cannot normalise a zero or non-finite quaternion")
     return q / n
 
