@@ -1,4 +1,4 @@
-"""The command line: `step2vrml SCRIPT AVATAR` compiles; subcommands inspect, validate, check, gallery, sign, author, notation.
+"""The command line: `step2vrml SCRIPT AVATAR` compiles; subcommands inspect, validate, check, gallery, sign, author, serve, notation.
 
 `main(argv) -> int` never raises for bad input: a `StepError` is printed in
 compiler style and gives exit status 2; argparse's own usage errors also exit 2.
@@ -23,6 +23,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "gallery": ("gallery", "build the static web gallery"),
     "sign": ("sign", "turn Greek text (or subtitles) into a signed animation"),
     "author": ("author", "serve the interactive authoring page on 127.0.0.1"),
+    "serve": ("serve", "answer compile and sign requests from a warm process over HTTP on 127.0.0.1"),
     "notation": ("notation", "perform a HamNoSys or SiGML sign on an avatar, or report on a lexicon"),
 }
 

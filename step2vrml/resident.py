@@ -124,15 +124,13 @@ def serve_request(request: Request, budget: Budget = DEFAULT_BUDGET, max_steps: 
 
 def run_command(argv: list[str], stdin_text: str) -> Reply:
     """`step2vrml ARGV` in this process with its standard streams in memory (the child's side of serve_request)."""
-    from .cli import build_parser
-
     out, err = io.BytesIO(), io.StringIO()
     saved = sys.stdin, sys.stdout, sys.stderr
     sys.stdin = io.TextIOWrapper(io.BytesIO(stdin_text.encode("utf-8")), encoding="utf-8")
     sys.stdout = io.TextIOWrapper(out, encoding="utf-8", newline="")
     sys.stderr = err
     try:
-        args = build_parser([argv[0]]).parse_args(argv)
+        args = _parser(argv[0]).parse_args(argv)
         args.run(args)
         sys.stdout.flush()
         return Reply(True, out.getvalue(), err.getvalue())
@@ -143,6 +141,17 @@ def run_command(argv: list[str], stdin_text: str) -> Reply:
                      diagnostics=[diagnostic_json(fail(err.getvalue().strip().splitlines()[-1]).diagnostics[0])])
     finally:
         sys.stdin, sys.stdout, sys.stderr = saved
+
+
+_PARSERS: dict[str, object] = {}  # command -> its argument parser, built once (in the zygote, by warm())
+
+
+def _parser(command: str):
+    if command not in _PARSERS:
+        from .cli import build_parser
+
+        _PARSERS[command] = build_parser([command])
+    return _PARSERS[command]
 
 
 def diagnostic_json(diag: Diagnostic) -> dict:
@@ -157,21 +166,35 @@ _WARM = False
 
 
 def warm() -> None:
-    """Make this process the warm zygote: imports, the stdlib, the shipped avatars held, one sign and the walk compiled."""
+    """Make this process the warm zygote: imports, the stdlib, the shipped avatars held, each compiled once.
+
+    The warm-up compiles one sign on every shipped avatar and the walk on
+    the default one, which fills every lazy import and per-process cache
+    (generated clause code, the writer's formatted avatar lists); then the
+    avatars are held afresh, so no request sees what the warm-up did to
+    them, and gc.freeze() moves everything into the permanent generation: the
+    children's collections then never touch (and copy) the zygote's pages.
+    """
     global _WARM
     if _WARM:
         return
+    import gc
+
     from .avatar.loader import hold_avatar, shipped_avatars
     from .resources import data_dir
-    from .step.library import stdlib_programs
 
-    stdlib_programs()
-    # Compiled before the avatars are held, so nothing the warm-up does is seen by a request.
+    names = list(shipped_avatars())
+    for name in names:
+        hold_avatar(name)
     walk = data_dir("gallery") / "body" / WARM_SCRIPT
-    for request in (Request("sign", WARM_SIGN), Request("compile", walk.read_text(encoding="utf-8"))):
+    warm_ups = [Request("sign", WARM_SIGN, name) for name in names]
+    warm_ups.append(Request("compile", walk.read_text(encoding="utf-8")))
+    for request in warm_ups:
         reply = run_command(argv_of(request), request.text)
         if not reply.ok:
             raise StepError([Diagnostic("error", d["message"]) for d in reply.diagnostics])
-    for name in shipped_avatars():
+    for name in names:
         hold_avatar(name)
+    gc.collect()
+    gc.freeze()
     _WARM = True

@@ -14,7 +14,8 @@ bytes. A request whose Origin header names another site is refused (403),
 so no other web page can drive the API from the user's browser. Avatars are
 read only from the shipped ones and the folders given with --allow-path (and
 the folder of `-a FILE`). Each avatar load and compile runs in a worker
-process killed at its CPU/memory/time budget (`worker.py`); at most
+process killed at its CPU/memory/time budget (`worker.py`), forked from
+this server warmed as the resident compiler (`resident.warm`); at most
 MAX_THREADS connections are served at once (more wait in the listen queue),
 and a connection idle for IDLE_TIMEOUT_S seconds is closed. Requests are not
 logged.
@@ -297,18 +298,22 @@ def make_server(host: str = "127.0.0.1", port: int = 0, avatar: str = "default",
 
 
 def _preload() -> None:
-    """Import what the workers run before any thread starts: a forked child then never waits on an import lock."""
+    """Warm the server as the resident compiler's zygote (resident.warm) before any thread starts.
+
+    Every worker is a fork of this process: it inherits the imports, the
+    parsed stdlib and the held shipped avatars, so a compile costs its own
+    work only, and a forked child never waits on an import lock.
+    """
+    from .. import resident
     from ..check import check  # noqa: F401
-    from ..emit import emit  # noqa: F401
-    from ..evaluate import evaluate  # noqa: F401
+    from ..emit.x3dom import x3dom_scene_fragment  # noqa: F401
     from ..motion.kinematics import local_rotation_for_direction  # noqa: F401
     from ..notation.hamnosys import read_hamnosys  # noqa: F401
     from ..notation.realise import realise  # noqa: F401
     from ..notation.sigml import read_sigml_text  # noqa: F401
-    from ..step.library import stdlib_programs
-    from ..step.parser import parse  # noqa: F401
+    from .collide import body_passes  # noqa: F401
 
-    stdlib_programs()
+    resident.warm()
 
 
 @contextmanager

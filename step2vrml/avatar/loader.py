@@ -77,6 +77,7 @@ _HELD: dict[Path, tuple[bytes, Scene, list[Humanoid]]] = {}
 def hold_avatar(path_or_name: str) -> None:
     """Parse the avatar now and let later load_avatar calls return these very objects while its bytes are unchanged."""
     path = resolve_avatar(path_or_name)
+    _HELD.pop(path, None)  # held again: parsed afresh, whatever was done to the objects held before
     scene, humanoids = load_avatar(path_or_name)
     _HELD[path] = (read_file_bytes(path), scene, humanoids)
 

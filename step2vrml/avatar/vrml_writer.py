@@ -61,8 +61,32 @@ def write_node(node: Node | Use, indent: int = 0, *, encoding: str = "vrml97") -
     return "\n".join(writer.lines)
 
 
+# A process that writes the same avatar many times (the resident compiler, the gallery) formats its
+# long lists (coordinates, normals, indices) once: texts by content, one scalar type per list, so
+# 1 and 1.0 or True and 1 (equal as keys, written differently) never share an entry.
+MEMO_ITEMS = 16  # lists at least this long are remembered (shorter ones format as fast as they are found)
+MEMO_SIZE = 8192  # entries kept; the memo starts afresh when it is full
+_FORMATTED: dict[tuple, str] = {}
+
+
 def format_values(values: Values, indent: int = 0) -> str:
     """Scalars as a field value: `0 1 0`, `[ "a" "b" ]`, or a wrapped list whose lines sit at `indent`+1."""
+    items = values.items
+    if len(items) < MEMO_ITEMS:
+        return _format_values(values, indent)
+    kinds = set(map(type, items))
+    if len(kinds) != 1:
+        return _format_values(values, indent)
+    key = (kinds.pop(), values.bracketed, indent, tuple(items))
+    text = _FORMATTED.get(key)
+    if text is None:
+        if len(_FORMATTED) >= MEMO_SIZE:
+            _FORMATTED.clear()
+        text = _FORMATTED[key] = _format_values(values, indent)
+    return text
+
+
+def _format_values(values: Values, indent: int) -> str:
     items = values.items
     words = [format_scalar(v) for v in items]
     pad = "\n" + INDENT * (indent + 1)

@@ -1,0 +1,55 @@
+"""`step2vrml serve [--port N] [--host H] [--cpu-seconds S] [--max-steps N]`: options in; the resident compiler answering HTTP JSON compile requests on 127.0.0.1 until Ctrl-C out (exit 0).
+
+POST /compile {"script", "avatar", "format"} or POST /sign {"text",
+"avatar", "format"} answers with the same bytes `step2vrml compile` or
+`step2vrml sign` would write, from a warm process (serve.py, resident.py):
+about a tenth of a cold command's CPU for one sign.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..diagnostics import fail
+from .limits import _positive_int
+
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--port", type=int, default=8717, metavar="N",
+                        help="the port to listen on (default 8717; 0 picks a free one)")
+    parser.add_argument("--host", default="127.0.0.1", metavar="ADDRESS",
+                        help="the address to listen on (default 127.0.0.1); any other must be given explicitly")
+    parser.add_argument("--cpu-seconds", type=_positive_int, default=10, metavar="S",
+                        help="CPU seconds each request may take before it is stopped (default 10)")
+    parser.add_argument("--memory-mib", type=_positive_int, default=1536, metavar="MIB",
+                        help="memory each request may add to the warm process (default 1536 MiB)")
+    parser.add_argument("--max-steps", type=_positive_int, default=None, metavar="N",
+                        help="inference steps plus actions one compile may take (default: the command line's)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..author.worker import Budget
+    from ..serve import make_server
+
+    if not 0 <= args.port <= 65535:
+        raise fail(f"--port {args.port}: a port is a number from 0 to 65535")
+    budget = Budget(cpu_s=args.cpu_seconds, memory_bytes=args.memory_mib << 20)
+    try:
+        server = make_server(args.host, args.port, budget, args.max_steps)
+    except OSError as exc:
+        raise fail(f"cannot listen on {args.host}:{args.port}: {exc.strerror or exc}",
+                   hint="another program may be using the port; try --port 0") from None
+    if args.host not in LOOPBACK:
+        print(f"step2vrml serve: warning: listening on {args.host}: other machines can use this compiler",
+              file=sys.stderr)
+    print(f"step2vrml serve: serving {server.url} (POST /compile, /sign; Ctrl-C stops)", file=sys.stderr, flush=True)
+    try:
+        server.serve_forever(poll_interval=0.25)
+    except KeyboardInterrupt:
+        print("step2vrml serve: stopped", file=sys.stderr)
+    finally:
+        server.server_close()
+    return 0

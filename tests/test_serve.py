@@ -1,0 +1,120 @@
+"""The resident compiler (resident.py) and `step2vrml serve` (serve.py): CLI bytes, budgets, diagnostics over HTTP."""
+
+from __future__ import annotations
+
+import http.client
+import json
+import os
+import subprocess
+import sys
+import threading
+from urllib.parse import unquote
+
+import pytest
+
+from step2vrml import resident
+from step2vrml.author.worker import Budget
+from step2vrml.serve import running
+
+WAVE = "seq([turn(h, r_shoulder, up, fast), turn(h, r_elbow, left_up, fast)]).\n"
+RUNAWAY = "script(spin(H), A) :- between(1, inf, _), fail.\nspin(h).\n"  # backtracks forever, never nests
+
+
+@pytest.fixture(scope="module")
+def srv():
+    # a 1 s CPU budget and no step limit in the way: only the budget can stop RUNAWAY
+    with running(budget=Budget(cpu_s=1), max_steps=10**12) as server:
+        yield server
+
+
+def post(srv, path: str, body: dict | bytes, headers: dict | None = None):
+    conn = http.client.HTTPConnection(*srv.server_address[:2], timeout=120)
+    data = body if isinstance(body, bytes) else json.dumps(body).encode("utf-8")
+    try:
+        conn.request("POST", path, body=data, headers={"Content-Type": "application/json", **(headers or {})})
+        resp = conn.getresponse()
+        return resp.status, dict(resp.getheaders()), resp.read()
+    finally:
+        conn.close()
+
+
+def cli(*argv: str, stdin: str = "") -> bytes:
+    proc = subprocess.run([sys.executable, "-m", "step2vrml", *argv], input=stdin.encode("utf-8"),
+                          capture_output=True, env=dict(os.environ), check=True)
+    return proc.stdout
+
+
+def test_the_resident_engine_writes_the_command_lines_bytes(srv):
+    sign = resident.serve_request(resident.Request("sign", "Καλημέρα"))
+    assert sign.ok and sign.output == cli("sign", "Καλημέρα", "-a", "default", "--format", "wrl")
+    assert "ΚΑΛΗΜΕΡΑ" in sign.report
+    wave = resident.serve_request(resident.Request("compile", WAVE, "second", "x3d", seed=3))
+    assert wave.ok and wave.output == cli("compile", "-", "-a", "second", "--format", "x3d", "--seed", "3",
+                                          stdin=WAVE)
+
+
+def test_serve_answers_with_the_engines_bytes_and_report(srv):
+    status, headers, body = post(srv, "/sign", {"text": "Καλημέρα", "avatar": "default", "format": "wrl"})
+    assert status == 200 and headers["Content-Type"] == "model/vrml"
+    assert body == resident.serve_request(resident.Request("sign", "Καλημέρα")).output
+    assert "ΚΑΛΗΜΕΡΑ" in unquote(headers["X-Step2vrml-Report"])
+    status, _, body = post(srv, "/compile", {"script": WAVE, "format": "x3dv", "reply": "json"})
+    reply = json.loads(body)
+    assert status == 200 and reply["ok"] and reply["output"].startswith("#X3D")
+
+
+def test_bad_input_is_a_located_compiler_style_diagnostic(srv):
+    status, _, body = post(srv, "/compile", {"script": "seq([\n  turn(h, r_elbw, up, fast)]).\n"})
+    diag = json.loads(body)["diagnostics"][0]
+    assert status == 422 and (diag["file"], diag["line"], diag["column"]) == ("<stdin>", 2, 11)
+    assert "did you mean 'r_elbow'" in diag["text"] and diag["text"].splitlines()[-1].strip().startswith("^")
+    status, _, body = post(srv, "/sign", {"text": "Καλημέρα", "avatar": "defualt"})
+    assert status == 422 and "did you mean 'default'" in json.loads(body)["diagnostics"][0]["text"]
+    status, _, body = post(srv, "/compile", b"{not json")
+    assert status == 400 and not json.loads(body)["ok"]
+    status, _, _ = post(srv, "/compile", b"x" * (1 << 20))
+    assert status == 413
+
+
+def test_a_step_budget_overrun_is_located():
+    reply = resident.serve_request(resident.Request("compile", RUNAWAY), max_steps=2_000)
+    diag = reply.diagnostics[0]
+    assert not reply.ok and diag["file"] == "<stdin>" and diag["line"] == 1 and "steps" in diag["message"]
+
+
+def test_a_runaway_is_stopped_at_its_cpu_budget_while_a_concurrent_request_is_answered(srv):
+    order: list[str] = []
+    result: dict = {}
+
+    def runaway():
+        result["runaway"] = post(srv, "/compile", {"script": RUNAWAY})
+        order.append("runaway")
+
+    thread = threading.Thread(target=runaway)
+    thread.start()
+    status, _, body = post(srv, "/sign", {"text": "Καλημέρα"})
+    order.append("sign")
+    thread.join(timeout=300)
+    assert status == 200 and body.startswith(b"#VRML V2.0")
+    status, _, body = result["runaway"]
+    text = json.loads(body)["diagnostics"][0]["text"]
+    assert status == 422 and "was stopped" in text  # at its CPU budget, or its wall-clock one on a busy machine
+    assert order == ["sign", "runaway"]
+
+
+def test_serve_refuses_other_hosts_and_sites(srv):
+    status, _, _ = post(srv, "/sign", {"text": "Καλημέρα"}, {"Host": "evil.example"})
+    assert status == 403
+    host = f"127.0.0.1:{srv.server_address[1]}"
+    status, _, _ = post(srv, "/sign", {"text": "Καλημέρα"}, {"Host": host, "Origin": "http://evil.example"})
+    assert status == 403
+
+
+@pytest.mark.parametrize("payload, words", [({"script": 3}, "'script' (a string)"),
+                                            ({"script": "wait(1).", "format": "html"}, "unknown format"),
+                                            ({"script": "wait(1).", "seed": "x"}, "'seed' an integer"),
+                                            ({"script": "x" * 200_001}, "at most 200000")])
+def test_request_fields_are_checked(payload, words):
+    with pytest.raises(resident.StepError) as err:
+        resident.request_from_json(payload, "compile")
+    assert words in str(err.value)
