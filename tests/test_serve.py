@@ -72,8 +72,8 @@ def test_bad_input_is_a_located_compiler_style_diagnostic(srv):
     assert status == 422 and "did you mean 'default'" in json.loads(body)["diagnostics"][0]["text"]
     status, _, body = post(srv, "/compile", b"{not json")
     assert status == 400 and not json.loads(body)["ok"]
-    status, _, _ = post(srv, "/compile", b"x" * (1 << 20))
-    assert status == 413
+    status, _, body = post(srv, "/compile", b"{}", {"Content-Length": str(1 << 20)})  # refused before it is read
+    assert status == 413 and "at most" in json.loads(body)["diagnostics"][0]["message"]
 
 
 def test_a_step_budget_overrun_is_located():
