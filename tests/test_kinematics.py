@@ -322,3 +322,21 @@ def test_reach_drops_the_elbow_down_and_out(chain, target):
 def test_reach_needs_a_target():
     with pytest.raises(ValueError):
         ik.reach(H, {})
+
+
+def test_one_joints_position_is_the_whole_skeletons_to_the_bit(humanoid):
+    rng = np.random.default_rng(7)
+    pose = {name: Q.normalize(rng.normal(size=4)) for name in list(humanoid.joints)[::3]}
+    body = ((0.1, -0.2, 0.3), Q.normalize([0.9, 0.1, 0.3, -0.2]), (0.0, 0.05, 0.01))
+    every = K.world_positions(humanoid, pose, *body)
+    for name in humanoid.joints:
+        assert K.joint_world_position(humanoid, pose, name, *body).tobytes() == every[name].tobytes()
+    assert K.chain_from_root(humanoid, "r_wrist")[-3:] == ["r_shoulder", "r_elbow", "r_wrist"]
+
+
+@pytest.mark.parametrize("bad", [[0, 0, 0, 0], [np.nan, 1, 0, 0], [np.inf, 0, 0, 0],
+                                 [[1, 0, 0, 0], [0, 0, 0, 0]], [[1, 0, 0, 0], [np.nan, 0, 0, 0]]])
+def test_normalize_refuses_zero_and_non_finite_quaternions(bad):
+    with pytest.raises(ValueError):
+        Q.normalize(bad)
+    assert Q.normalize(np.zeros((0, 4))).shape == (0, 4)

@@ -491,3 +491,15 @@ def test_mutated_corpus_text_raises_only_step_errors(data):
     except StepError as err:
         assert err.diagnostics and err.diagnostics[0].span is not None
         format_diagnostic(err.diagnostics[0])
+
+
+def test_long_lists_are_formatted_once_and_by_type():
+    from step2vrml.avatar import vrml_writer as W
+    from step2vrml.avatar.scene import Values
+
+    floats = Values([0.5 * i for i in range(40)], True)
+    first = W.format_values(floats, 2)
+    assert W.format_values(Values(list(floats.items), True), 2) is first  # the remembered text
+    # equal as keys, written differently: never one entry
+    assert W.format_values(Values([True] * 20, True), 0) != W.format_values(Values([1] * 20, True), 0)
+    assert W.format_values(Values([1e15] * 20, True), 0) != W.format_values(Values([10**15] * 20, True), 0)
