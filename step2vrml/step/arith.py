@@ -47,8 +47,10 @@ class _Eval:
         return fail(message + where, span)
 
     def value(self, term: Term) -> Num:
-        term = self.bindings.deref(term)
         kind = type(term)
+        if kind is Var:
+            term = self.bindings.deref(term)
+            kind = type(term)
         if kind is Number:
             return term.value
         if kind is Struct:
@@ -72,9 +74,15 @@ class _Eval:
             close = hint.split("'")[1] if hint else None
             hint = f"; did you mean '{close}/{arities[close]}'?" if close else ""
             raise self.error(f"unknown arithmetic function '{name}/{len(args)}'{hint}", term)
-        values = [self.value(a) for a in args]
+        value = self.value
         try:
-            result = fn(*values)
+            # the arguments in order (an error in the first is the one reported), no list for 1 or 2
+            if len(args) == 2:
+                result = fn(value(args[0]), value(args[1]))
+            elif len(args) == 1:
+                result = fn(value(args[0]))
+            else:
+                result = fn(*[value(a) for a in args])
         except ZeroDivisionError:
             raise self.error("division by zero", term) from None
         except _ArithError as exc:
