@@ -53,20 +53,23 @@ def inside(view: View, anchor, lines: list[str], size: float, offset: float = 0.
     return _plate_inside(_framing(view, anchor), lines, size, offset)
 
 
-def _framing(view: View, anchor) -> tuple[np.ndarray, float] | None:
-    """(the anchor across and up in the view's frame (2,), the frame's half extent there), or None behind it."""
+def _framing(view: View, anchor) -> tuple[float, float, float] | None:
+    """(the anchor across and up in the view's frame, the frame's half extent there), or None behind it."""
     local = quat.rotate(quat.conj(view.orientation), np.asarray(anchor, float) - view.position)
     depth = -local[2]
     if depth <= 1e-6:
         return None
-    return local[:2], MARGIN * math.tan(view.field_of_view / 2) * depth
+    return float(local[0]), float(local[1]), float(MARGIN * math.tan(view.field_of_view / 2) * depth)
 
 
-def _plate_inside(framing: tuple[np.ndarray, float] | None, lines: list[str], size: float, offset: float) -> bool:
+def _plate_inside(framing: tuple[float, float, float] | None, lines: list[str], size: float, offset: float) -> bool:
+    """`corners(...) + anchor` inside the frame, in Python floats (the same sums; the bisection calls it often)."""
     if framing is None:
         return False
-    pts = corners(lines, size, offset) + framing[0]
-    return bool(np.all(np.abs(pts) <= framing[1]))
+    across, up, limit = framing
+    width, height = plate_extent(lines, size)
+    x0, x1 = offset - size / 2, offset + width - size / 2
+    return all(abs(v) <= limit for v in (x0 + across, x1 + across, -height / 2 + up, height / 2 + up))
 
 
 def fitted_size(anchor, lines: list[str], size: float, views: list[View], offset: float = 0.0) -> float:
