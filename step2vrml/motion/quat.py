@@ -89,6 +89,11 @@ def mul(a, b) -> np.ndarray:
     """Hamilton product a*b (rotate by b, then by a); broadcasts over leading axes."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
+    if a.shape == (4,) and b.shape == (4,):  # the common case, in Python floats: the same IEEE sums, 5x faster
+        aw, ax, ay, az = a.tolist()
+        bw, bx, by, bz = b.tolist()
+        return np.array([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                         aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
     aw, ax, ay, az = np.moveaxis(a, -1, 0)
     bw, bx, by, bz = np.moveaxis(b, -1, 0)
     return np.stack(
@@ -110,7 +115,7 @@ def conj(q) -> np.ndarray:
 
 def to_matrix(q) -> np.ndarray:
     """(3, 3) rotation matrix of q (column vectors: v' = M @ v)."""
-    w, x, y, z = normalize(q)
+    w, x, y, z = normalize(q).tolist()  # Python floats: the same IEEE arithmetic as numpy scalars, faster
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
