@@ -22,6 +22,7 @@ from __future__ import annotations
 import functools
 import http.server
 import json
+import sys
 import threading
 from contextlib import contextmanager
 from typing import Iterator
@@ -64,6 +65,12 @@ class ResidentServer(http.server.ThreadingHTTPServer):
             super().process_request_thread(request, client_address)
         finally:
             self.slots.release()
+
+    def handle_error(self, request, client_address) -> None:
+        """A client that hangs up is no error; anything else is one line on stderr, never a traceback."""
+        exc = sys.exc_info()[1]
+        if not isinstance(exc, (ConnectionError, TimeoutError)):
+            print(f"step2vrml serve: error: {type(exc).__name__}: {exc}", file=sys.stderr)
 
     @property
     def url(self) -> str:

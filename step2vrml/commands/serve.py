@@ -3,7 +3,7 @@
 POST /compile {"script", "avatar", "format"} or POST /sign {"text",
 "avatar", "format"} answers with the same bytes `step2vrml compile` or
 `step2vrml sign` would write, from a warm process (serve.py, resident.py):
-about a tenth of a cold command's CPU for one sign.
+a fifth of a cold command's CPU for one sign (bench/resident.py).
 """
 
 from __future__ import annotations
