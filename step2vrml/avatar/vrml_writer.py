@@ -64,7 +64,7 @@ def write_node(node: Node | Use, indent: int = 0, *, encoding: str = "vrml97") -
 # A process that writes the same avatar many times (the resident compiler, the gallery) formats its
 # long lists (coordinates, normals, indices) once: texts by content, one scalar type per list, so
 # 1 and 1.0 or True and 1 (equal as keys, written differently) never share an entry.
-MEMO_ITEMS = 16  # lists at least this long are remembered (shorter ones format as fast as they are found)
+MEMO_ITEMS = 2  # lists at least this long are remembered (a single value formats as fast as it is found)
 MEMO_SIZE = 8192  # entries kept; the memo starts afresh when it is full
 _FORMATTED: dict[tuple, str] = {}
 
