@@ -171,9 +171,10 @@ def warm() -> None:
     The warm-up compiles one sign on every shipped avatar and the walk on
     the default one, which fills every lazy import and per-process cache
     (generated clause code, the writer's formatted avatar lists); then the
-    avatars are held afresh, so no request sees what the warm-up did to
-    them, and gc.freeze() moves everything into the permanent generation: the
-    children's collections then never touch (and copy) the zygote's pages.
+    avatars are held (loader.hold_avatar: each forked child is handed the
+    parsed objects, which the warm-up never touched), and gc.freeze() moves
+    everything into the permanent generation: the children's collections
+    then never touch (and copy) the zygote's pages.
     """
     global _WARM
     if _WARM:
@@ -184,8 +185,6 @@ def warm() -> None:
     from .resources import data_dir
 
     names = list(shipped_avatars())
-    for name in names:
-        hold_avatar(name)
     walk = data_dir("gallery") / "body" / WARM_SCRIPT
     warm_ups = [Request("sign", WARM_SIGN, name) for name in names]
     warm_ups.append(Request("compile", walk.read_text(encoding="utf-8")))

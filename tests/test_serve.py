@@ -118,3 +118,21 @@ def test_request_fields_are_checked(payload, words):
     with pytest.raises(resident.StepError) as err:
         resident.request_from_json(payload, "compile")
     assert words in str(err.value)
+
+
+def test_held_avatars_go_once_to_each_forked_child_only(srv):
+    from step2vrml.avatar import loader
+
+    held = loader._HELD[loader.resolve_avatar("default")][1]
+    assert loader.load_avatar("default")[0] is not held  # the warm process itself reads as usual
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: its first load is the held scene, a second one (another cast member) is not
+        first, second = loader.load_avatar("default")[0], loader.load_avatar("default")[0]
+        os.write(write, bytes([first is held, second is held]))
+        os._exit(0)
+    os.close(write)
+    answer = os.read(read, 2)
+    os.waitpid(pid, 0)
+    os.close(read)
+    assert answer == b"\x01\x00"

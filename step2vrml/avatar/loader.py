@@ -19,6 +19,7 @@ it holds them; a file with Inlines is read each time, since what it inlines
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from .. import cache
@@ -56,10 +57,10 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
     ones (inline.py); the Inlines skipped are warnings in `scene.warnings`.
     """
     path = resolve_avatar(path_or_name)
-    held = _HELD.get(path)
     data = read_file_bytes(path)
-    if held is not None and held[0] == data:
-        return held[1], held[2]
+    held = _hand_out(path, data)
+    if held is not None:
+        return held
     # Cached only for files without Inlines: an inlined file's bytes, and which ones
     # --allow-path lets in, would have to be part of the key.
     scene, humanoids, _inlined = cache.cached("avatar", [str(path), data], lambda: _load_avatar(path),
@@ -69,17 +70,34 @@ def load_avatar(path_or_name: str) -> tuple[Scene, list[Humanoid]]:
     return scene, humanoids
 
 
-# Avatars parsed once and handed out as they are (resident.py): only for a process whose every
-# request runs in a forked child, which may change its copy without touching the parent's.
+# Avatars parsed once by a warm process (resident.py) and handed out as they are, only in the
+# processes it forks: each child gets the objects once (its copy-on-write pages are its own, so it
+# may change them without touching the parent's); the holder itself, a second load in the same
+# child (two cast members of one avatar) and a changed file read the avatar as usual.
 _HELD: dict[Path, tuple[bytes, Scene, list[Humanoid]]] = {}
+_HOLDER = [0]  # the pid of the process that holds them
+_GIVEN: dict[int, set[Path]] = {}  # pid -> the held avatars that process has been handed
 
 
 def hold_avatar(path_or_name: str) -> None:
-    """Parse the avatar now and let later load_avatar calls return these very objects while its bytes are unchanged."""
+    """Parse the avatar now; the processes this one forks get these very objects from load_avatar (once each)."""
     path = resolve_avatar(path_or_name)
-    _HELD.pop(path, None)  # held again: parsed afresh, whatever was done to the objects held before
+    _HELD.pop(path, None)  # held again: parsed afresh
     scene, humanoids = load_avatar(path_or_name)
     _HELD[path] = (read_file_bytes(path), scene, humanoids)
+    _HOLDER[0] = os.getpid()
+
+
+def _hand_out(path: Path, data: bytes) -> tuple[Scene, list[Humanoid]] | None:
+    held = _HELD.get(path)
+    pid = os.getpid()
+    if held is None or pid == _HOLDER[0] or held[0] != data:
+        return None
+    given = _GIVEN.setdefault(pid, set())
+    if path in given:
+        return None
+    given.add(path)
+    return held[1], held[2]
 
 
 def _load_avatar(path: Path) -> tuple[Scene, list[Humanoid], bool]:
