@@ -104,13 +104,15 @@ def check(request: Request) -> None:
 
 def argv_of(request: Request, max_steps: int | None = None) -> list[str]:
     """The command line that compiles `request` to standard output (the script comes on standard input)."""
-    common = ["-a", request.avatar, "--format", request.format] + ([] if request.loop else ["--no-loop"])
+    # Values ride in `--option=value` and the text after `--`: a text or an entry that starts with
+    # '-' is never taken for an option (a sign text '--script=FILE' must not write FILE).
+    common = [f"--avatar={request.avatar}", f"--format={request.format}"] + ([] if request.loop else ["--no-loop"])
     if request.kind == "sign":
-        return ["sign", request.text, *common, "--speed", repr(float(request.speed))]
-    argv = ["compile", "-", *common, "--seed", str(request.seed)]
+        return ["sign", *common, f"--speed={float(request.speed)!r}", "--", request.text]
+    argv = ["compile", *common, f"--seed={request.seed}"]
     if request.entry is not None:
-        argv += ["--entry", request.entry]
-    return argv + ([] if max_steps is None else ["--max-steps", str(max_steps)])
+        argv.append(f"--entry={request.entry}")
+    return argv + ([] if max_steps is None else [f"--max-steps={max_steps}"]) + ["--", "-"]
 
 
 def serve_request(request: Request, budget: Budget = DEFAULT_BUDGET, max_steps: int | None = None) -> Reply:

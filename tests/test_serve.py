@@ -136,3 +136,11 @@ def test_held_avatars_go_once_to_each_forked_child_only(srv):
     os.waitpid(pid, 0)
     os.close(read)
     assert answer == b"\x01\x00"
+
+
+def test_a_text_that_looks_like_an_option_is_only_text(tmp_path):
+    target = tmp_path / "written.step"
+    reply = resident.serve_request(resident.Request("sign", f"--script={target}"))
+    assert not reply.ok and "nothing to sign" in reply.diagnostics[0]["message"] and not target.exists()
+    reply = resident.serve_request(resident.Request("compile", "x :- true.\nx.\n", entry="--strict"))
+    assert not reply.ok and "--strict" in reply.diagnostics[0]["text"]  # an entry, not the --strict option
