@@ -50,13 +50,26 @@ def corners(lines: list[str], size: float, offset: float = 0.0) -> np.ndarray:
 
 def inside(view: View, anchor, lines: list[str], size: float, offset: float = 0.0) -> bool:
     """Whether the whole plate at text height `size` lies inside the view's frame."""
+    return _plate_inside(_framing(view, anchor), lines, size, offset)
+
+
+def _framing(view: View, anchor) -> tuple[float, float, float] | None:
+    """(the anchor across and up in the view's frame, the frame's half extent there), or None behind it."""
     local = quat.rotate(quat.conj(view.orientation), np.asarray(anchor, float) - view.position)
     depth = -local[2]
     if depth <= 1e-6:
+        return None
+    return float(local[0]), float(local[1]), float(MARGIN * math.tan(view.field_of_view / 2) * depth)
+
+
+def _plate_inside(framing: tuple[float, float, float] | None, lines: list[str], size: float, offset: float) -> bool:
+    """`corners(...) + anchor` inside the frame, in Python floats (the same sums; the bisection calls it often)."""
+    if framing is None:
         return False
-    limit = MARGIN * math.tan(view.field_of_view / 2) * depth
-    pts = corners(lines, size, offset) + local[:2]
-    return bool(np.all(np.abs(pts) <= limit))
+    across, up, limit = framing
+    width, height = plate_extent(lines, size)
+    x0, x1 = offset - size / 2, offset + width - size / 2
+    return all(abs(v) <= limit for v in (x0 + across, x1 + across, -height / 2 + up, height / 2 + up))
 
 
 def fitted_size(anchor, lines: list[str], size: float, views: list[View], offset: float = 0.0) -> float:
@@ -65,7 +78,9 @@ def fitted_size(anchor, lines: list[str], size: float, views: list[View], offset
     A view that cannot see even the smallest plate (the anchor outside its
     frame, or behind it) is left out: no height would help there.
     """
-    fits = lambda v, s: inside(v, anchor, lines, s, offset)  # noqa: E731
+    # The anchor's place in each frame does not change with the height: found once, not per bisection step.
+    framings = {id(v): _framing(v, anchor) for v in views}
+    fits = lambda v, s: _plate_inside(framings[id(v)], lines, s, offset)  # noqa: E731
     low = MIN_SHRINK * size
     usable = [v for v in views if fits(v, low)]
     if all(fits(v, size) for v in usable):
