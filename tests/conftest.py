@@ -9,6 +9,12 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests draw the same examples on every run and machine: CI must not pass or fail by luck,
+# and a failure found once is found again. No example database is written into the checkout.
+settings.register_profile("step2vrml", derandomize=True, database=None)
+settings.load_profile("step2vrml")
 
 # Every test (and every command a test runs in a subprocess, which inherits the
 # environment) caches into a private folder, never the user's ~/.cache (step2vrml/cache.py).

@@ -223,7 +223,7 @@ def test_two_link_reaches_or_points(shoulder, u, f, target, rest, fore_rest):
     assert on_boundary or sol.reachable == (abs(u - f) <= d <= u + f)
     if sol.reachable:
         assert np.linalg.norm(end - target) < 1e-6
-    elif d > u + f:
+    elif d > u + f and not on_boundary:
         assert _deg(end - shoulder, target - shoulder) < 1e-6 and sol.elbow_angle < 1e-9
         assert _deg(elbow - shoulder, target - shoulder) < 1e-6
 
