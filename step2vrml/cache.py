@@ -117,15 +117,33 @@ def load(where: Path, name: str) -> tuple[object] | None:
     return (entry[1],)
 
 
+# Set by a one-shot command (cli.py): what it loads lives until the process ends.
+_LOADS_LAST = False
+
+
+def loads_last_the_process() -> None:
+    """Say that what is loaded from now on lives as long as the process (a one-shot command)."""
+    global _LOADS_LAST
+    _LOADS_LAST = True
+
+
 def _unpickle(data: bytes) -> object:
     """pickle.loads with the cyclic garbage collector paused: the ~16,000 small objects of
-    the stdlib would otherwise set off collections that find nothing (~40% of the load)."""
+    the stdlib would otherwise set off collections that find nothing (~40% of the load).
+
+    In a one-shot command (loads_last_the_process), then gc.freeze(): the collector
+    stops scanning what was loaded (and everything older), which would otherwise be
+    walked again by every later collection of the older generations, for nothing.
+    A long process (the gallery, the authoring server) loads avatars again and again
+    and drops them, so there the objects stay collectable."""
     paused = gc.isenabled()
     gc.disable()
     try:
         return pickle.loads(data)
     finally:
         if paused:
+            if _LOADS_LAST:
+                gc.freeze()
             gc.enable()
 
 

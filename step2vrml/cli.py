@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import os
 import sys
 from typing import Iterable
 
@@ -26,6 +27,9 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "notation": ("notation", "perform a HamNoSys or SiGML sign on an avatar, or report on a lexicon"),
 }
 
+
+# Commands that run for long and load and drop many things (see _one_shot).
+LONG_RUNNING = frozenset({"gallery", "author", "serve"})
 
 # Commands that read avatars, and so take --allow-path (avatar/inline.py confines urls).
 AVATAR_COMMANDS = frozenset({"compile", "inspect", "validate", "check", "gallery", "sign", "author", "notation"})
@@ -81,7 +85,26 @@ class _Version(argparse.Action):
         parser.exit()
 
 
+# numpy's OpenBLAS (and an MKL or OpenMP build's pool) starts one spinning thread per
+# core when numpy is imported. step2vrml only multiplies 3-4 element vectors and small
+# matrices, which BLAS never hands to threads, so those threads do no work and cost a
+# cold command ~0.05-0.13 s of CPU (bench/cold_compile.py). setdefault: a user's own
+# setting wins; it must run before anything imports numpy.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def single_thread_blas() -> None:
+    """Ask numpy's BLAS for one thread (see BLAS_THREAD_VARIABLES), unless the user chose."""
+    for variable in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(variable, "1")
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; argv None means the process's own (the console script, `python -m`),
+    and only then does main() tune the process (BLAS threads, the garbage collector)."""
+    whole_process = argv is None
+    if whole_process:
+        single_thread_blas()
     argv = list(sys.argv[1:] if argv is None else argv)
     # `step2vrml walk.step avatar.wrl` is `step2vrml compile walk.step avatar.wrl`
     if argv and argv[0] not in SUBCOMMANDS and argv[0] not in ("-h", "--help", "--version"):
@@ -93,6 +116,8 @@ def main(argv: list[str] | None = None) -> int:
         if not getattr(args, "run", None):
             parser.print_help(sys.stderr)
             return 2
+        if whole_process and args.command not in LONG_RUNNING:
+            _one_shot()
         allow = getattr(args, "allow_path", None)
         if not allow:  # nothing to add: spare the command the import of the Inline resolver
             return int(args.run(args) or 0)
@@ -109,6 +134,19 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+
+
+def _one_shot() -> None:
+    """A command that compiles once and exits: what it has imported, and what it loads from
+    the cache, lives until the process ends, so the cyclic garbage collector need not keep
+    scanning it (gc.freeze; ~10% of a cold compile's CPU otherwise). Its own garbage is
+    still collected as usual."""
+    import gc
+
+    from . import cache
+
+    gc.freeze()
+    cache.loads_last_the_process()
 
 
 def print_diagnostics(diagnostics) -> None:

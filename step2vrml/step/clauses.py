@@ -8,7 +8,8 @@ arguments; a clause variable first met in the head simply *is* the caller's
 term, only variables first met elsewhere become fresh `Name#<n>` variables.
 The first calls walk the templates; from the 20th the clause runs as Python
 code written for it (`_CodeGen`), about twice as fast. `Predicate` keeps a
-predicate's clauses with a first-argument index.
+predicate's clauses with a first-argument index; it templates them on the
+predicate's first call, so a run pays only for the predicates it calls.
 
 All of this depends on the clause alone, never on an evaluation, so it is
 made once per Clause object (`compiled(clause)`, kept on the clause) and
@@ -271,20 +272,33 @@ def _slots(templates) -> set[int]:
 
 
 class Predicate:
-    """The clauses of one user predicate, with a lazily built first-argument index."""
+    """The clauses of one user predicate, compiled on the predicate's first call, with a lazily
+    built first-argument index.
 
-    __slots__ = ("clauses", "compiled", "index", "unindexed")
+    A run calls a few dozen of the standard library's ~400 predicates: compiling
+    only those keeps a cold command from templating ~470 clauses it never uses.
+    """
+
+    __slots__ = ("clauses", "_compiled", "index", "unindexed")
 
     def __init__(self, clauses: list[Clause] | None = None) -> None:
         self.clauses: list[Clause] = list(clauses or ())
-        self.compiled: list[Compiled] = [compiled(c) for c in self.clauses]
+        self._compiled: list[Compiled] | None = None  # made by the first call (`compiled`)
         self.index: dict | None = None
         self.unindexed: list[Compiled] = []
+
+    @property
+    def compiled(self) -> list[Compiled]:
+        made = self._compiled
+        if made is None:  # two threads may both make it; the Compiled objects are shared (clause memo)
+            made = self._compiled = [compiled(c) for c in self.clauses]
+        return made
 
     def add(self, clause: Clause) -> None:
         """Append a clause; a call already running sees only the clauses there were when it began."""
         self.clauses.append(clause)
-        self.compiled.append(compiled(clause))
+        if self._compiled is not None:
+            self._compiled.append(compiled(clause))
         self.index = None
 
     def copy(self) -> "Predicate":

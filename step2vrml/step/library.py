@@ -125,12 +125,20 @@ def classify(sentence: Sentence, scripts: dict[tuple[str, int], Span]) -> Clause
     """What one sentence is: a clause, a top-level action group, or an error about it."""
     kind = _classify(sentence, scripts)
     if isinstance(kind, Clause):
-        inner = deepest(sentence.term, MAX_CLAUSE_LIST, list_tails=True)
+        inner = _too_deep(sentence)
         if inner is not None:
             return Diagnostic("error", f"a list in a rule or fact longer than {MAX_CLAUSE_LIST} items (or a term "
                               f"nested that deep)", inner.span or sentence.span,
                               hint="build a long list at run time (numlist/3, findall/3), or split it")
     return kind
+
+
+def _too_deep(sentence: Sentence) -> Term | None:
+    """classify()'s depth check, kept on the sentence (its term never changes)."""
+    found = sentence.memo.get("deepest")
+    if found is None:
+        found = sentence.memo["deepest"] = (deepest(sentence.term, MAX_CLAUSE_LIST, list_tails=True),)
+    return found[0]
 
 
 def _classify(sentence: Sentence, scripts: dict[tuple[str, int], Span]) -> Clause | TopLevel | Diagnostic:
@@ -250,6 +258,7 @@ def _library_kind(sentence: Sentence, scripts: dict[tuple[str, int], Span], scri
             return clause
     kind = classify(sentence, scripts)
     if isinstance(kind, Clause):
+        kind.memo = sentence.memo  # the clause's facts live with the sentence: see _prepare
         if len(_LIBRARY_CLAUSES) >= _LIBRARY_CLAUSES_MAX:
             _LIBRARY_CLAUSES.clear()
         term = sentence.term
@@ -320,6 +329,26 @@ def _atom_calls(terms: list[Term]) -> tuple[tuple[tuple[str, int], str], ...]:
     return tuple(dict.fromkeys(found))
 
 
+def _prepare(program: Program) -> Program:
+    """Work out what combine() and humanoid_atoms() read off each library sentence, so that
+    it is stored with the parsed stdlib and a cold run reads it instead of walking every term.
+
+    The memos are those a sentence's Clause would make (_library_kind shares the
+    dict): the depth check, and for a rule or fact its calls and the names its body mentions."""
+    for sentence in program.sentences:
+        _too_deep(sentence)
+        term = sentence.term
+        if isinstance(term, Struct) and term.functor == ":-" and len(term.args) == 2:
+            head, body = term.args
+        elif isinstance(term, Struct) and term.functor in (":-", ","):
+            continue  # a directive or an action group: never a clause
+        else:
+            head, body = term, TRUE
+        sentence.memo["atom_calls"] = _atom_calls([head, body])
+        sentence.memo["mentioned"] = frozenset(_names_in(body))
+    return program
+
+
 def _parse_file(path: Path) -> Program:
     from .parser import parse
 
@@ -335,7 +364,7 @@ def _stdlib() -> tuple[Program, ...]:
         parts = [item for p in paths for item in (str(p), p.read_bytes())]
     except OSError:  # unreadable: _parse_file says which file, in compiler style
         return tuple(_parse_file(p) for p in paths)
-    programs = cache.cached("stdlib", parts, lambda: tuple(_parse_file(p) for p in paths))
+    programs = cache.cached("stdlib", parts, lambda: tuple(_prepare(_parse_file(p)) for p in paths))
     for program in programs:  # what parse() registers, so diagnostics can quote library lines
         SOURCES.add(program.filename, program.source)
     return programs

@@ -160,6 +160,9 @@ class Sentence:
 
     term: Term
     span: Span
+    # Facts read off the term alone (library.py: its depth check, the names its clause
+    # calls), made once; the standard library's come with it from the cache (cache.py).
+    memo: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 @dataclass
