@@ -171,3 +171,40 @@ def test_same_hemisphere(qs, flips):
     assert np.allclose(out[0], qs[0])
     assert np.all(np.einsum("ij,ij->i", out[1:], out[:-1]) >= 0)
     assert all(_same_rotation(o, q) for o, q in zip(out, qs))
+
+
+def _reference_normalize(q):
+    """normalize() as first written, through np.linalg.norm: the fast path must match it bit for bit."""
+    q = np.asarray(q, dtype=float)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    if np.any(~np.isfinite(n)) or np.any(n < Q.EPS):
+        raise ValueError("cannot normalise a zero or non-finite quaternion")
+    return q / n
+
+
+def _reference_mul(a, b):
+    aw, ax, ay, az = np.moveaxis(np.asarray(a, float), -1, 0)
+    bw, bx, by, bz = np.moveaxis(np.asarray(b, float), -1, 0)
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], axis=-1)
+
+
+def test_fast_paths_give_the_same_bits():
+    """The one-quaternion paths of normalize, mul and to_matrix (written for speed) change no output byte."""
+    rng = np.random.default_rng(12)
+    for _ in range(2_000):
+        scale = 10.0 ** rng.integers(-5, 6)
+        a, b = rng.normal(size=4) * scale, rng.normal(size=4)
+        assert Q.normalize(a).tobytes() == _reference_normalize(a).tobytes()
+        assert Q.mul(a, b).tobytes() == _reference_mul(a, b).tobytes()
+        w, x, y, z = _reference_normalize(a)
+        m = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+        assert Q.to_matrix(a).tobytes() == m.tobytes()
+    rows = rng.normal(size=(7, 4))
+    assert Q.normalize(rows).tobytes() == _reference_normalize(rows).tobytes()
+    assert Q.mul(rows, rows[0]).tobytes() == _reference_mul(rows, rows[0]).tobytes()
+    for bad in ([0.0, 0, 0, 0], [np.nan, 1, 0, 0], [np.inf, 0, 0, 0], [[1.0, 0, 0, 0], [0.0, 0, 0, 0]]):
+        with pytest.raises(ValueError, match="cannot normalise"):
+            Q.normalize(bad)

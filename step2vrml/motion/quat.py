@@ -12,6 +12,8 @@ Conventions, fixed for the whole motion stage:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 EPS = 1e-12  # below this a vector or quaternion part counts as zero
@@ -41,8 +43,14 @@ def _unit3(v, what: str = "vector") -> np.ndarray:
 def normalize(q) -> np.ndarray:
     """q scaled to unit length; works row-wise on (n, 4). A zero quaternion is an error."""
     q = np.asarray(q, dtype=float)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
-    if np.any(~np.isfinite(n)) or np.any(n < EPS):
+    # np.linalg.norm(q, axis=-1, keepdims=True)'s own arithmetic, without its dispatch:
+    # this runs for every key of every joint, mostly on one (4,) quaternion
+    n = np.sqrt(np.add.reduce(q * q, axis=-1, keepdims=True))
+    if q.ndim == 1:
+        length = float(n[0])
+        if not EPS <= length < math.inf:  # NaN fails both comparisons
+            raise ValueError("cannot normalise a zero or non-finite quaternion")
+    elif not (np.isfinite(n).all() and (n >= EPS).all()):
         raise ValueError("cannot normalise a zero or non-finite quaternion")
     return q / n
 
@@ -83,6 +91,15 @@ def mul(a, b) -> np.ndarray:
     """Hamilton product a*b (rotate by b, then by a); broadcasts over leading axes."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
+    if a.shape == b.shape == (4,):  # one by one, as Python floats: the same IEEE operations, faster
+        aw, ax, ay, az = a.tolist()
+        bw, bx, by, bz = b.tolist()
+        return np.array([
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ])
     aw, ax, ay, az = np.moveaxis(a, -1, 0)
     bw, bx, by, bz = np.moveaxis(b, -1, 0)
     return np.stack(
@@ -104,7 +121,8 @@ def conj(q) -> np.ndarray:
 
 def to_matrix(q) -> np.ndarray:
     """(3, 3) rotation matrix of q (column vectors: v' = M @ v)."""
-    w, x, y, z = normalize(q)
+    unit = normalize(q)
+    w, x, y, z = unit.tolist() if unit.ndim == 1 else unit  # floats: numpy scalars' arithmetic, faster
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],

@@ -8,8 +8,8 @@ arguments; a clause variable first met in the head simply *is* the caller's
 term, only variables first met elsewhere become fresh `Name#<n>` variables.
 The first calls walk the templates; from the 20th the clause runs as Python
 code written for it (`_CodeGen`), about twice as fast. `Predicate` keeps a
-predicate's clauses with a first-argument index; it templates them on the
-predicate's first call, so a run pays only for the predicates it calls.
+predicate's clauses with a first-argument index. A clause is templated when
+it is first tried, so a run pays only for the clauses it reaches.
 
 All of this depends on the clause alone, never on an evaluation, so it is
 made once per Clause object (`compiled(clause)`, kept on the clause) and
@@ -50,24 +50,37 @@ def clause_of(term: Term, span: Span) -> Clause:
 
 
 class Compiled:
-    """One clause as templates: ints are variable slots, tuples non-ground compounds, terms constants."""
+    """One clause as templates: ints are variable slots, tuples non-ground compounds, terms constants.
+
+    Only the first-argument key is made up front (the index needs it); the
+    templates are made when the clause is first tried (`prepare`), so a fact
+    table of which a run reads three rows templates three clauses."""
 
     __slots__ = ("clause", "names", "head", "args", "body", "key", "whole_body", "run", "calls")
 
     def __init__(self, clause: Clause):
-        slots: dict[str, int] = {}
         self.clause = clause
-        self.head = template(clause.head, slots)
-        head_args = clause.head.args if type(clause.head) is Struct else ()
-        self.args = tuple(template(a, slots) for a in head_args)  # a ground head still unifies per argument
-        self.whole_body = template(clause.body, slots)
-        goals = conjuncts(clause.body)
-        self.body = tuple(template(g, slots) for g in reversed(goals))
-        self.names = tuple(slots)
         first = clause.head.args[0] if isinstance(clause.head, Struct) and clause.head.args else None
         self.key = None if first is None or type(first) is Var else term_key(first)
         self.calls = 0
+        self.names = None  # with head, args, body, whole_body: made by prepare()
+        self.run = self._first_call
+
+    def prepare(self) -> "Compiled":
+        """Make the templates (once; two threads may both make them, the same ones)."""
+        if self.names is not None:
+            return self
+        made = self.clause.memo.get("templates")  # the cached stdlib brings its own (library.py)
+        if made is None:
+            made = self.clause.memo["templates"] = templates(self.clause.head, self.clause.body)
+        self.head, self.args, self.whole_body, self.body, names = made
+        self.names = names  # last: the templates are all there once names is
+        return self
+
+    def _first_call(self, args, b, sfx):
+        self.prepare()
         self.run = self._warm_up  # generating code costs a few ms: only for clauses in use
+        return self._warm_up(args, b, sfx)
 
     def _warm_up(self, args, b, sfx):
         self.calls += 1
@@ -75,6 +88,17 @@ class Compiled:
             deep = max((_depth(t) for t in (*self.args, *self.body)), default=0) > _MAX_GENERATED_DEPTH
             self.run = _interpreted(self) if deep else _CodeGen(self).function()
         return interpret(self, args, b, sfx)
+
+
+def templates(head: Term, body: Term) -> tuple:
+    """(head, head arguments, whole body, body goals last first, slot names) of a clause, as templates."""
+    slots: dict[str, int] = {}
+    head_t = template(head, slots)
+    head_args = head.args if type(head) is Struct else ()
+    args = tuple(template(a, slots) for a in head_args)  # a ground head still unifies per argument
+    whole_body = template(body, slots)
+    goals = tuple(template(g, slots) for g in reversed(conjuncts(body)))
+    return head_t, args, whole_body, goals, tuple(slots)
 
 
 def compiled(clause: Clause) -> "Compiled":

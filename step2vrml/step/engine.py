@@ -173,7 +173,7 @@ class Engine:
         return list(pred.clauses) if pred else []
 
     def rename(self, clause: Clause) -> Clause:
-        compiled = compiled_of(clause)
+        compiled = compiled_of(clause).prepare()
         env = [None] * len(compiled.names)
         suffix = self._suffix()
         head = build(compiled.head, env, compiled.names, suffix)

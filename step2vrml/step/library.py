@@ -36,6 +36,7 @@ from .. import cache
 from ..diagnostics import SOURCES, Diagnostic, Span, StepError, fail, warning
 from ..resources import STDLIB_DIR
 from . import vocabulary
+from .clauses import templates
 from .engine import Clause
 from .syntax import Atom, Program, Sentence, Struct, Term, deepest, format_term
 
@@ -334,7 +335,8 @@ def _prepare(program: Program) -> Program:
     it is stored with the parsed stdlib and a cold run reads it instead of walking every term.
 
     The memos are those a sentence's Clause would make (_library_kind shares the
-    dict): the depth check, and for a rule or fact its calls and the names its body mentions."""
+    dict): the depth check, and for a rule or fact its calls, the names its body
+    mentions and the engine's templates."""
     for sentence in program.sentences:
         _too_deep(sentence)
         term = sentence.term
@@ -346,6 +348,11 @@ def _prepare(program: Program) -> Program:
             head, body = term, TRUE
         sentence.memo["atom_calls"] = _atom_calls([head, body])
         sentence.memo["mentioned"] = frozenset(_names_in(body))
+        if sentence.memo["deepest"][0] is None:  # else never a clause
+            try:
+                sentence.memo["templates"] = templates(head, body)  # the engine's (clauses.py)
+            except RecursionError:  # a long list: the engine makes them under its own stack limit
+                pass
     return program
 
 
