@@ -3,7 +3,12 @@
 Each figure is the median CPU time (user + system, from the child's rusage)
 of --runs fresh `python -m step2vrml ...` processes, beside the median of
 `python -c "import numpy"` measured in the same run (the issue-12 yardstick:
-a cold compile should cost at most 1.2x that, and at most 0.30 s). Cases:
+a cold compile should cost at most 1.2x that, and at most 0.30 s). The
+yardstick is printed both ways: plain, and with OPENBLAS_NUM_THREADS=1
+(and OMP/MKL), since numpy's OpenBLAS spins one thread per core at import
+for nothing and the command line asks for one thread (cli.py), so the fair
+comparison is with the one-thread import; each line gives its ratio to both.
+Cases:
 
 - sign: `step2vrml sign Καλημέρα -a default -o OUT.wrl`
 - walk: `step2vrml gallery/body/walk.step default -o OUT.wrl`
@@ -63,8 +68,12 @@ def main() -> int:
         base["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), base.get("PYTHONPATH")]))
         base["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pyc")
         numpy_cpu = median_cpu([sys.executable, "-c", "import numpy"], base, args.runs)
+        one_thread = dict(base, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+        numpy_one = median_cpu([sys.executable, "-c", "import numpy"], one_thread, args.runs)
         label = 'python -c "import numpy"'
         print(f"{label:<34} {numpy_cpu:6.3f} s CPU")
+        print(f"{'  the same, OPENBLAS_NUM_THREADS=1':<34} {numpy_one:6.3f} s CPU")
+        print(f"{'goal':<34} {0.30:6.3f} s CPU and at most 1.2x import numpy")
         previous = numpy_cpu
         outputs: dict[tuple[str, str], bytes] = {}
         for case, template in CASES.items():
@@ -75,7 +84,7 @@ def main() -> int:
                 cpu = median_cpu(argv, env, args.runs)
                 outputs[case, mode] = out.read_bytes()
                 print(f"{case + ', cache ' + mode:<34} {cpu:6.3f} s CPU  {cpu / numpy_cpu:5.2f}x import numpy  "
-                      f"{cpu / previous:5.2f}x the line above")
+                      f"{cpu / numpy_one:5.2f}x one-thread import numpy  {cpu / previous:5.2f}x the line above")
                 previous = cpu
             same = outputs[case, "off"] == outputs[case, "on"]
             print(f"{'':<34} output bytes cache off == on: {same}")

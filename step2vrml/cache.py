@@ -63,11 +63,23 @@ def folder() -> Path | None:
 def code_stamp() -> str:
     """A digest of the package's version and its source files' sizes and mtimes."""
     digest = hashlib.sha256(f"{FORMAT} {sys.version_info[:2]} {PACKAGE_DIR}\n".encode())
-    for path in sorted(PACKAGE_DIR.rglob("*")):
-        if path.suffix in (".py", ".lark"):
-            st = path.stat()
-            digest.update(f"{path.relative_to(PACKAGE_DIR)} {st.st_size} {st.st_mtime_ns}\n".encode())
+    for name, st in sorted(_source_files(str(PACKAGE_DIR), "")):
+        digest.update(f"{name} {st.st_size} {st.st_mtime_ns}\n".encode())
     return digest.hexdigest()
+
+
+def _source_files(folder: str, prefix: str) -> list[tuple[str, os.stat_result]]:
+    """(relative name, stat) of each .py and .lark file under folder; os.scandir rather than
+    Path.rglob, which costs a cold command ~5 ms, and no walk into __pycache__."""
+    found = []
+    with os.scandir(folder) as entries:
+        for entry in entries:
+            if entry.is_dir(follow_symlinks=False):
+                if entry.name != "__pycache__":
+                    found += _source_files(entry.path, f"{prefix}{entry.name}/")
+            elif entry.name.endswith((".py", ".lark")):
+                found.append((prefix + entry.name, entry.stat()))
+    return found
 
 
 def key(kind: str, parts: Iterable[bytes | str]) -> str:

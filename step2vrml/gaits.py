@@ -26,7 +26,7 @@ import numpy as np
 
 from . import actions
 from .diagnostics import fail
-from .motion import gait, quat
+from .motion import quat
 from .step.syntax import Struct
 
 MIN_STEP_S = 0.1  # a step shorter than this cannot be followed by the legs (or the eye)
@@ -51,6 +51,8 @@ def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
             if ev.humanoid.joint(f"{side}_{part}") is None:
                 raise fail(f"{name} needs the joint '{side}_{part}', which the avatar '{ev.humanoid.name}' lacks",
                            span)
+    from .motion import gait  # noqa: PLC0415 - lazy: a script that does not walk never needs the solver
+
     legs = gait.legs(ev.humanoid)
     leg_len = min(float(leg.hip_c[1] - leg.heel[1]) for leg in legs.values())
     longest = MAX_STEP_LEGS[kind] * leg_len

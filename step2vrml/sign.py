@@ -53,7 +53,7 @@ import tomllib
 import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 from .avatar.model import Humanoid
 from .diagnostics import SOURCES, fail
@@ -61,7 +61,9 @@ from .motion.tracks import Animation
 from .resources import STDLIB_DIR
 from .greektext import PUNCTUATION, normalize
 from .signlex import NotationSigns
-from .srt import Cue
+
+if TYPE_CHECKING:  # subtitles' module is imported by the caller that reads them (commands/sign.py)
+    from .srt import Cue
 
 GSL_DIR = STDLIB_DIR / "gsl"
 MAX_COMPRESSION = 1.6  # signing may be played at most this much faster to fit a cue
@@ -113,9 +115,18 @@ class Lexicon:
 
     @classmethod
     def load(cls, path: Path | None = None) -> "Lexicon":
+        """The lexicon of a lexicon.toml (the shipped one by default), read from the user's
+        cache (cache.py, keyed by the file's name and bytes) when it holds it."""
+        from . import cache
+
         path = path or GSL_DIR / "lexicon.toml"
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
+        text = data.decode("utf-8")
         SOURCES.add(str(path), text)
+        return cache.cached("lexicon", [str(path), data], lambda: cls._parse(path, text))
+
+    @classmethod
+    def _parse(cls, path: Path, text: str) -> "Lexicon":
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

@@ -285,3 +285,94 @@ def test_version_and_help_still_work() -> None:
     assert top.returncode == 0 and all(name in top.stdout for name in ("compile", "gallery", "sign", "check"))
     sub = subprocess.run([sys.executable, "-m", "step2vrml", "sign", "-h"], capture_output=True, text=True, cwd=ROOT)
     assert sub.returncode == 0 and "--srt" in sub.stdout
+
+
+# ---------------------------------------------------------------- made when first needed
+
+LAZY_PROGRAM = """colour(red, 1).
+colour(green, 2).
+colour(blue, 3).
+weigh(X, W) :- colour(X, N), W is N * 2.
+weigh(X, W) :- W is X + heavy.
+"""
+
+
+def _answers(prepare_first: bool) -> list[str]:
+    """What a few goals give (answers, or the error with its location) over a fresh parse of LAZY_PROGRAM."""
+    from step2vrml.diagnostics import format_diagnostic
+
+    rules = combine(parse(LAZY_PROGRAM, "lazy.step"), []).clauses
+    if prepare_first:  # as the engine did before: every clause templated before the first call
+        for clause in rules:
+            clauses_mod.compiled(clause).prepare()
+    engine, out = Engine(rules), []
+    for goal in ("weigh(green, W)", "colour(C, 3)", "weigh(7, W)"):
+        b = Bindings()
+        try:
+            out.append(str(engine.first(parse_term(goal), b) and (b.resolve(parse_term("W")),
+                                                                   b.resolve(parse_term("C")))))
+        except StepError as err:
+            out.append(format_diagnostic(err.diagnostics[0]))
+    return out
+
+
+def test_clauses_made_on_first_try_answer_and_fail_as_clauses_made_up_front() -> None:
+    lazy, eager = _answers(False), _answers(True)
+    assert lazy == eager
+    assert "lazy.step:5:" in lazy[2] and "heavy" in lazy[2]  # the error keeps its file:line:col
+
+
+def test_only_the_clauses_a_run_tries_are_templated() -> None:
+    rules = combine(parse(LAZY_PROGRAM, "lazy.step"), []).clauses
+    engine = Engine(rules)
+    assert engine.first(parse_term("colour(blue, N)"), Bindings())
+    made = [clauses_mod.compiled(c).names is not None for c in rules]
+    assert made == [False, False, True, False, False]  # the index led straight to the third fact
+    assert engine.rename(rules[4]).span == rules[4].span  # rename templates the clause it is given
+
+
+def test_the_cached_stdlib_brings_the_memos_a_fresh_parse_makes(tmp_path, monkeypatch) -> None:
+    """The templates, calls and names stored with the stdlib entry equal those worked out anew."""
+    from step2vrml.step.clauses import templates
+
+    monkeypatch.setenv("STEP2VRML_CACHE", str(tmp_path / "cache"))
+    library_mod._stdlib.cache_clear()
+    try:
+        library_mod._stdlib()  # a miss: parsed, prepared and stored
+        library_mod._stdlib.cache_clear()
+        programs = library_mod._stdlib()  # a hit: read back
+        assert list((tmp_path / "cache").glob("stdlib-*.pickle"))
+        checked = 0
+        for program in programs:
+            fresh = {id(s): s for s in program.sentences}
+            for sentence in fresh.values():
+                memo = sentence.memo
+                if "templates" not in memo:
+                    continue
+                kind = library_mod.classify(sentence, {})
+                if not isinstance(kind, Clause):  # a lone action term, ignored in a library
+                    continue
+                assert memo["templates"] == templates(kind.head, kind.body)
+                assert memo["atom_calls"] == library_mod._atom_calls([kind.head, kind.body])
+                assert memo["mentioned"] == frozenset(library_mod._names_in(kind.body))
+                checked += 1
+        assert checked > 300
+    finally:
+        library_mod._stdlib.cache_clear()
+
+
+def test_only_the_whole_process_command_tunes_the_process(tmp_path) -> None:
+    """main(argv) leaves the process alone; the process's own one-shot command asks for one BLAS
+    thread and freezes the heap (gc.freeze), which changes no output byte."""
+    out_a, out_b = tmp_path / "a.wrl", tmp_path / "b.wrl"
+    code = ("import gc, os, sys\nfrom step2vrml.cli import main\n"
+            f"assert main(['sign', 'Καλημέρα', '-a', 'default', '-o', {str(out_a)!r}]) == 0\n"
+            "print(gc.get_freeze_count() == 0, 'OPENBLAS_NUM_THREADS' not in os.environ)\n"
+            f"sys.argv = ['step2vrml', 'sign', 'Καλημέρα', '-a', 'default', '-o', {str(out_b)!r}]\n"
+            "assert main() == 0\n"
+            "print(gc.get_freeze_count() > 0, os.environ['OPENBLAS_NUM_THREADS'])\n")
+    env = {k: v for k, v in __import__("os").environ.items() if not k.endswith("_NUM_THREADS")}
+    done = subprocess.run([sys.executable, "-c", code], env=dict(env, PYTHONPATH=str(ROOT)), check=True,
+                          capture_output=True, text=True)
+    assert done.stdout.split() == ["True", "True", "True", "1"]
+    assert out_a.read_bytes() == out_b.read_bytes()

@@ -34,11 +34,10 @@ the first member (the members stand side by side in the world frame).
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from ..avatar.cast import Cast
 from ..avatar.model import Humanoid
 from ..avatar.scene import Node, NodeList, Scene, Values
 from ..diagnostics import Diagnostic, fail, warning
@@ -51,6 +50,9 @@ from .convert import convert
 from .strip import strip_animation
 from .world import add_world
 from .tree import Memo, clone, clone_scene, find_def, insert_after, replace
+
+if TYPE_CHECKING:  # a cast's module (and its TOML) is imported only when a cast comes
+    from ..avatar.cast import Cast
 
 Target = Literal["vrml97", "x3d", "x3dv", "x3dom"]
 
@@ -65,7 +67,7 @@ def assemble(scene: Scene, humanoid: Humanoid | Cast, animations: list[Animation
     scene = clone_scene(scene, memo)
     names = Names.of(scene)
     cast = None
-    if isinstance(humanoid, Cast):
+    if not isinstance(humanoid, Humanoid):  # a Cast
         targets, cast, humanoid_def, wrap = _cast_targets(scene, _Mine(memo), humanoid, animations, names,
                                                           options, warnings)
     else:
