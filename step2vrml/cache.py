@@ -33,13 +33,20 @@ from __future__ import annotations
 
 import functools
 import gc
-import hashlib
 import os
 import pickle
 import stat
 import sys
 from pathlib import Path
 from typing import Callable, Iterable, TypeVar
+
+try:  # CPython's own SHA-256: importing hashlib loads OpenSSL, ~5 ms of a cold command
+    from _sha2 import sha256  # Python 3.12+
+except ImportError:
+    try:
+        from _sha256 import sha256  # Python 3.11
+    except ImportError:  # another Python: the same digest through hashlib
+        from hashlib import sha256
 
 FORMAT = 1  # bump when the layout of an entry changes
 STALE_SECONDS = 7 * 24 * 3600  # an entry of other code unused this long is removed when we write
@@ -62,7 +69,7 @@ def folder() -> Path | None:
 @functools.lru_cache(maxsize=1)
 def code_stamp() -> str:
     """A digest of the package's version and its source files' sizes and mtimes."""
-    digest = hashlib.sha256(f"{FORMAT} {sys.version_info[:2]} {PACKAGE_DIR}\n".encode())
+    digest = sha256(f"{FORMAT} {sys.version_info[:2]} {PACKAGE_DIR}\n".encode())
     for name, st in sorted(_source_files(str(PACKAGE_DIR), "")):
         digest.update(f"{name} {st.st_size} {st.st_mtime_ns}\n".encode())
     return digest.hexdigest()
@@ -84,7 +91,7 @@ def _source_files(folder: str, prefix: str) -> list[tuple[str, os.stat_result]]:
 
 def key(kind: str, parts: Iterable[bytes | str]) -> str:
     """The entry name for `kind` built from `parts` (file names and file bytes, in order)."""
-    digest = hashlib.sha256(f"{kind}\0{code_stamp()}\0".encode())
+    digest = sha256(f"{kind}\0{code_stamp()}\0".encode())
     for part in parts:
         data = part.encode("utf-8", "surrogatepass") if isinstance(part, str) else part
         digest.update(len(data).to_bytes(8, "little"))

@@ -49,7 +49,6 @@
 from __future__ import annotations
 
 import re
-import tomllib
 import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -127,6 +126,8 @@ class Lexicon:
 
     @classmethod
     def _parse(cls, path: Path, text: str) -> "Lexicon":
+        import tomllib  # noqa: PLC0415 - only a cache miss parses the TOML
+
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

@@ -198,3 +198,11 @@ def test_stale_entries_of_other_code_are_pruned_when_writing(folder):
     cache.cached("stdlib", [b"x"], lambda: "built")
     assert not other.exists() and recent.exists()
     assert cache.cached("stdlib", [b"x"], lambda: "rebuilt") == "built"
+
+
+def test_the_digest_is_sha256_whichever_module_gives_it():
+    """cache.py takes CPython's own SHA-256 (hashlib would load OpenSSL): keys must not change with it."""
+    import hashlib
+
+    assert cache.sha256(b"step2vrml").hexdigest() == hashlib.sha256(b"step2vrml").hexdigest()
+    assert cache.key("k", [b"a", "b"]) == cache.key("k", [b"a", "b"])

@@ -297,7 +297,7 @@ weigh(X, W) :- W is X + heavy.
 """
 
 
-def _answers(prepare_first: bool) -> list[str]:
+def _lazy_outcomes(prepare_first: bool) -> list[str]:
     """What a few goals give (answers, or the error with its location) over a fresh parse of LAZY_PROGRAM."""
     from step2vrml.diagnostics import format_diagnostic
 
@@ -317,7 +317,7 @@ def _answers(prepare_first: bool) -> list[str]:
 
 
 def test_clauses_made_on_first_try_answer_and_fail_as_clauses_made_up_front() -> None:
-    lazy, eager = _answers(False), _answers(True)
+    lazy, eager = _lazy_outcomes(False), _lazy_outcomes(True)
     assert lazy == eager
     assert "lazy.step:5:" in lazy[2] and "heavy" in lazy[2]  # the error keeps its file:line:col
 
