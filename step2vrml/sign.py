@@ -48,6 +48,7 @@
 
 from __future__ import annotations
 
+import functools
 import re
 import unicodedata
 from dataclasses import dataclass, field
@@ -114,36 +115,40 @@ class Lexicon:
 
     @classmethod
     def load(cls, path: Path | None = None) -> "Lexicon":
-        """The lexicon of a lexicon.toml (the shipped one by default), read from the user's
-        cache (cache.py, keyed by the file's name and bytes) when it holds it."""
-        from . import cache
-
         path = path or GSL_DIR / "lexicon.toml"
-        data = path.read_bytes()
-        text = data.decode("utf-8")
+        text = path.read_text(encoding="utf-8")
         SOURCES.add(str(path), text)
-        return cache.cached("lexicon", [str(path), data], lambda: cls._parse(path, text))
+        return _parsed_lexicon(str(path), text)
 
-    @classmethod
-    def _parse(cls, path: Path, text: str) -> "Lexicon":
-        import tomllib  # noqa: PLC0415 - only a cache miss parses the TOML
 
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise fail(f"cannot read the lexicon {path}: {exc}") from None
-        entries: dict[str, Entry] = {}
-        index: dict[tuple[str, ...], str] = {}
-        for gloss, d in data.get("signs", {}).items():
-            keys = tuple(tuple(normalize_words(k)) for k in d.get("keys", []))
-            entries[gloss] = Entry(gloss, d["greek"], d["english"], keys, tuple(d.get("sources", [])),
-                                   d["certainty"], int(d.get("priority", 3)),
-                                   bool(d.get("function_word", False)), d.get("description", ""))
-            for key in keys:
-                index.setdefault(key, gloss)
-        words = frozenset(normalize(w) for w in data.get("function_words", {}).get("words", []))
-        grammar = {k: frozenset(normalize(w) for w in v) for k, v in data.get("grammar", {}).items()}
-        return cls(entries, index, words, max((len(k) for k in index), default=1),
+@functools.lru_cache(maxsize=4)
+def _parsed_lexicon(path: str, text: str) -> Lexicon:
+    """The Lexicon of lexicon.toml's text, parsed once per process per text (no caller changes it),
+    and read from the user's cache (cache.py, keyed by the file's name and text) when it holds it."""
+    from . import cache  # noqa: PLC0415
+
+    return cache.cached("lexicon", [path, text], lambda: _parse_lexicon(path, text))
+
+
+def _parse_lexicon(path: str, text: str) -> Lexicon:
+    import tomllib  # noqa: PLC0415 - only a cache miss parses the TOML
+
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise fail(f"cannot read the lexicon {path}: {exc}") from None
+    entries: dict[str, Entry] = {}
+    index: dict[tuple[str, ...], str] = {}
+    for gloss, d in data.get("signs", {}).items():
+        keys = tuple(tuple(normalize_words(k)) for k in d.get("keys", []))
+        entries[gloss] = Entry(gloss, d["greek"], d["english"], keys, tuple(d.get("sources", [])),
+                               d["certainty"], int(d.get("priority", 3)),
+                               bool(d.get("function_word", False)), d.get("description", ""))
+        for key in keys:
+            index.setdefault(key, gloss)
+    words = frozenset(normalize(w) for w in data.get("function_words", {}).get("words", []))
+    grammar = {k: frozenset(normalize(w) for w in v) for k, v in data.get("grammar", {}).items()}
+    return Lexicon(entries, index, words, max((len(k) for k in index), default=1),
                    grammar.get("question_words", frozenset()), grammar.get("future_particles", frozenset()),
                    grammar.get("negators", frozenset()))
 

@@ -106,10 +106,20 @@ def _all_names() -> tuple[str, ...]:
 
 DIRECTION_NAMES: tuple[str, ...] = _all_names()
 BASE_DIRECTIONS: tuple[str, ...] = DIRECTION_NAMES[:26]  # the 26 combinations, canonical spelling
-_TABLE: dict[str, np.ndarray] = {n: _compute(n) for n in DIRECTION_NAMES}
+_NAMES = frozenset(DIRECTION_NAMES)
+# name -> unit vector, each made on its first use: a script names a handful of the
+# ~200 spellings, and making them all cost every command ~4 ms at import
+_TABLE: dict[str, np.ndarray] = {}
 
 
 def direction(name: str) -> np.ndarray | None:
     """Unit (3,) vector for a direction name in the humanoid frame, or None if the name is not a direction."""
     v = _TABLE.get(name)
-    return None if v is None else v.copy()
+    if v is None:
+        if name not in _NAMES:
+            return None
+        v = _compute(name)
+        if v is None:
+            return None
+        _TABLE[name] = v  # two threads may both compute it: the same vector
+    return v.copy()
