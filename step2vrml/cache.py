@@ -2,9 +2,10 @@
 
 What is cached (by the modules that build it): the parsed scene and
 humanoids of an avatar file without Inlines (avatar/loader.py), the parsed
-standard library (step/library.py), and the STEP grammar's LALR table
-(step/parser.py). A cold command reads them in milliseconds instead of
-parsing again.
+standard library with what the engine and combine() read off each sentence
+(its Clause, templates, depth check: step/library.py), the GSL lexicon
+(sign.py), and the STEP grammar's LALR table (step/parser.py). A cold command
+reads them in milliseconds instead of parsing again.
 
 Where: $STEP2VRML_CACHE, else $XDG_CACHE_HOME/step2vrml, else
 ~/.cache/step2vrml; STEP2VRML_CACHE=off (or an empty value) turns caching off.

@@ -332,7 +332,7 @@ def test_only_the_clauses_a_run_tries_are_templated() -> None:
 
 
 def test_the_cached_stdlib_brings_the_memos_a_fresh_parse_makes(tmp_path, monkeypatch) -> None:
-    """The templates, calls and names stored with the stdlib entry equal those worked out anew."""
+    """The Clause, templates, calls and names stored with the stdlib entry equal those worked out anew."""
     from step2vrml.step.clauses import templates
 
     monkeypatch.setenv("STEP2VRML_CACHE", str(tmp_path / "cache"))
@@ -352,6 +352,7 @@ def test_the_cached_stdlib_brings_the_memos_a_fresh_parse_makes(tmp_path, monkey
                 kind = library_mod.classify(sentence, {})
                 if not isinstance(kind, Clause):  # a lone action term, ignored in a library
                     continue
+                assert memo["clause"][0] == kind and memo["clause"][0].memo is memo
                 assert memo["templates"] == templates(kind.head, kind.body)
                 assert memo["atom_calls"] == library_mod._atom_calls([kind.head, kind.body])
                 assert memo["mentioned"] == frozenset(library_mod._names_in(kind.body))

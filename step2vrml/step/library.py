@@ -253,19 +253,34 @@ _LIBRARY_CLAUSES_MAX = 50_000  # the standard library has ~400 sentences
 def _library_kind(sentence: Sentence, scripts: dict[tuple[str, int], Span], script_names: set[str]):
     """classify() for a library sentence, giving the same Clause object every time."""
     entry = _LIBRARY_CLAUSES.get(id(sentence))
+    if entry is None and "clause" in sentence.memo:  # made by _prepare, read with the cached stdlib
+        entry = _remember(sentence, *sentence.memo["clause"])
     if entry is not None:
         _, clause, fixed = entry
         if fixed or not _names_action(sentence.term, script_names):
             return clause
     kind = classify(sentence, scripts)
     if isinstance(kind, Clause):
-        kind.memo = sentence.memo  # the clause's facts live with the sentence: see _prepare
-        if len(_LIBRARY_CLAUSES) >= _LIBRARY_CLAUSES_MAX:
-            _LIBRARY_CLAUSES.clear()
-        term = sentence.term
-        fixed = isinstance(term, Struct) and (term.functor == ":-" or _script_head(term) is not None)
-        _LIBRARY_CLAUSES[id(sentence)] = (sentence, kind, fixed)
+        _remember(sentence, _library_clause(sentence, kind), _fixed(sentence))
     return kind
+
+
+def _library_clause(sentence: Sentence, clause: Clause) -> Clause:
+    clause.memo = sentence.memo  # the clause's facts live with the sentence: see _prepare
+    return clause
+
+
+def _fixed(sentence: Sentence) -> bool:
+    """Whether the sentence is a rule or a script whatever the scripts are (a plain fact is not)."""
+    term = sentence.term
+    return isinstance(term, Struct) and (term.functor == ":-" or _script_head(term) is not None)
+
+
+def _remember(sentence: Sentence, clause: Clause, fixed: bool) -> tuple[Sentence, Clause, bool]:
+    if len(_LIBRARY_CLAUSES) >= _LIBRARY_CLAUSES_MAX:
+        _LIBRARY_CLAUSES.clear()
+    entry = _LIBRARY_CLAUSES[id(sentence)] = (sentence, clause, fixed)
+    return entry
 
 
 def _names_action(term: Term, script_names: set[str]) -> bool:
@@ -335,8 +350,8 @@ def _prepare(program: Program) -> Program:
     it is stored with the parsed stdlib and a cold run reads it instead of walking every term.
 
     The memos are those a sentence's Clause would make (_library_kind shares the
-    dict): the depth check, and for a rule or fact its calls, the names its body
-    mentions and the engine's templates."""
+    dict): the depth check, and for a rule or fact its Clause, its calls, the names
+    its body mentions and the engine's templates."""
     for sentence in program.sentences:
         _too_deep(sentence)
         term = sentence.term
@@ -353,6 +368,9 @@ def _prepare(program: Program) -> Program:
                 sentence.memo["templates"] = templates(head, body)  # the engine's (clauses.py)
             except RecursionError:  # a long list: the engine makes them under its own stack limit
                 pass
+        kind = classify(sentence, {})  # a fact named like a script is an action: _library_kind sees to it
+        if isinstance(kind, Clause):
+            sentence.memo["clause"] = (_library_clause(sentence, kind), _fixed(sentence))
     return program
 
 
