@@ -389,7 +389,9 @@ def _stdlib() -> tuple[Program, ...]:
         parts = [item for p in paths for item in (str(p), p.read_bytes())]
     except OSError:  # unreadable: _parse_file says which file, in compiler style
         return tuple(_parse_file(p) for p in paths)
-    programs = cache.cached("stdlib", parts, lambda: tuple(_prepare(_parse_file(p)) for p in paths))
+    stored = cache.folder() is not None  # _prepare's work pays only when it is stored for the next run
+    programs = cache.cached("stdlib", parts,
+                            lambda: tuple(_prepare(_parse_file(p)) if stored else _parse_file(p) for p in paths))
     for program in programs:  # what parse() registers, so diagnostics can quote library lines
         SOURCES.add(program.filename, program.source)
     return programs
