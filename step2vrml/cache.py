@@ -2,9 +2,10 @@
 
 What is cached (by the modules that build it): the parsed scene and
 humanoids of an avatar file without Inlines (avatar/loader.py), the parsed
-standard library (step/library.py), and the STEP grammar's LALR table
-(step/parser.py). A cold command reads them in milliseconds instead of
-parsing again.
+standard library with what the engine and combine() read off each sentence
+(its Clause, templates, depth check: step/library.py), the GSL lexicon
+(sign.py), and the STEP grammar's LALR table (step/parser.py). A cold command
+reads them in milliseconds instead of parsing again.
 
 Where: $STEP2VRML_CACHE, else $XDG_CACHE_HOME/step2vrml, else
 ~/.cache/step2vrml; STEP2VRML_CACHE=off (or an empty value) turns caching off.
@@ -33,13 +34,20 @@ from __future__ import annotations
 
 import functools
 import gc
-import hashlib
 import os
 import pickle
 import stat
 import sys
 from pathlib import Path
 from typing import Callable, Iterable, TypeVar
+
+try:  # CPython's own SHA-256: importing hashlib loads OpenSSL, ~5 ms of a cold command
+    from _sha2 import sha256  # Python 3.12+
+except ImportError:
+    try:
+        from _sha256 import sha256  # Python 3.11
+    except ImportError:  # another Python: the same digest through hashlib
+        from hashlib import sha256
 
 FORMAT = 1  # bump when the layout of an entry changes
 STALE_SECONDS = 7 * 24 * 3600  # an entry of other code unused this long is removed when we write
@@ -62,17 +70,29 @@ def folder() -> Path | None:
 @functools.lru_cache(maxsize=1)
 def code_stamp() -> str:
     """A digest of the package's version and its source files' sizes and mtimes."""
-    digest = hashlib.sha256(f"{FORMAT} {sys.version_info[:2]} {PACKAGE_DIR}\n".encode())
-    for path in sorted(PACKAGE_DIR.rglob("*")):
-        if path.suffix in (".py", ".lark"):
-            st = path.stat()
-            digest.update(f"{path.relative_to(PACKAGE_DIR)} {st.st_size} {st.st_mtime_ns}\n".encode())
+    digest = sha256(f"{FORMAT} {sys.version_info[:2]} {PACKAGE_DIR}\n".encode())
+    for name, st in sorted(_source_files(str(PACKAGE_DIR), "")):
+        digest.update(f"{name} {st.st_size} {st.st_mtime_ns}\n".encode())
     return digest.hexdigest()
+
+
+def _source_files(folder: str, prefix: str) -> list[tuple[str, os.stat_result]]:
+    """(relative name, stat) of each .py and .lark file under folder; os.scandir rather than
+    Path.rglob, which costs a cold command ~5 ms, and no walk into __pycache__."""
+    found = []
+    with os.scandir(folder) as entries:
+        for entry in entries:
+            if entry.is_dir(follow_symlinks=False):
+                if entry.name != "__pycache__":
+                    found += _source_files(entry.path, f"{prefix}{entry.name}/")
+            elif entry.name.endswith((".py", ".lark")):
+                found.append((prefix + entry.name, entry.stat()))
+    return found
 
 
 def key(kind: str, parts: Iterable[bytes | str]) -> str:
     """The entry name for `kind` built from `parts` (file names and file bytes, in order)."""
-    digest = hashlib.sha256(f"{kind}\0{code_stamp()}\0".encode())
+    digest = sha256(f"{kind}\0{code_stamp()}\0".encode())
     for part in parts:
         data = part.encode("utf-8", "surrogatepass") if isinstance(part, str) else part
         digest.update(len(data).to_bytes(8, "little"))
@@ -117,15 +137,33 @@ def load(where: Path, name: str) -> tuple[object] | None:
     return (entry[1],)
 
 
+# Set by a one-shot command (cli.py): what it loads lives until the process ends.
+_LOADS_LAST = False
+
+
+def loads_last_the_process() -> None:
+    """Say that what is loaded from now on lives as long as the process (a one-shot command)."""
+    global _LOADS_LAST
+    _LOADS_LAST = True
+
+
 def _unpickle(data: bytes) -> object:
     """pickle.loads with the cyclic garbage collector paused: the ~16,000 small objects of
-    the stdlib would otherwise set off collections that find nothing (~40% of the load)."""
+    the stdlib would otherwise set off collections that find nothing (~40% of the load).
+
+    In a one-shot command (loads_last_the_process), then gc.freeze(): the collector
+    stops scanning what was loaded (and everything older), which would otherwise be
+    walked again by every later collection of the older generations, for nothing.
+    A long process (the gallery, the authoring server) loads avatars again and again
+    and drops them, so there the objects stay collectable."""
     paused = gc.isenabled()
     gc.disable()
     try:
         return pickle.loads(data)
     finally:
         if paused:
+            if _LOADS_LAST:
+                gc.freeze()
             gc.enable()
 
 

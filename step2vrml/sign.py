@@ -50,11 +50,10 @@ from __future__ import annotations
 
 import functools
 import re
-import tomllib
 import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 from .avatar.model import Humanoid
 from .diagnostics import SOURCES, fail
@@ -62,7 +61,9 @@ from .motion.tracks import Animation
 from .resources import STDLIB_DIR
 from .greektext import PUNCTUATION, normalize
 from .signlex import NotationSigns
-from .srt import Cue
+
+if TYPE_CHECKING:  # subtitles' module is imported by the caller that reads them (commands/sign.py)
+    from .srt import Cue
 
 GSL_DIR = STDLIB_DIR / "gsl"
 MAX_COMPRESSION = 1.6  # signing may be played at most this much faster to fit a cue
@@ -122,7 +123,16 @@ class Lexicon:
 
 @functools.lru_cache(maxsize=4)
 def _parsed_lexicon(path: str, text: str) -> Lexicon:
-    """The Lexicon of lexicon.toml's text, parsed once per process per text (no caller changes it)."""
+    """The Lexicon of lexicon.toml's text, parsed once per process per text (no caller changes it),
+    and read from the user's cache (cache.py, keyed by the file's name and text) when it holds it."""
+    from . import cache  # noqa: PLC0415
+
+    return cache.cached("lexicon", [path, text], lambda: _parse_lexicon(path, text))
+
+
+def _parse_lexicon(path: str, text: str) -> Lexicon:
+    import tomllib  # noqa: PLC0415 - only a cache miss parses the TOML
+
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

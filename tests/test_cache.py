@@ -52,7 +52,7 @@ def test_cached_and_uncached_compiles_give_the_same_bytes(tmp_path):
     uncached = _command("off", tmp_path / "off.wrl")
     filling = _command(str(where), tmp_path / "fill.wrl")
     kinds = {p.name.split("-")[0] for p in _entries(where)}
-    assert kinds == {"avatar", "stdlib", "step"}  # step-grammar
+    assert kinds == {"avatar", "lexicon", "stdlib", "step"}  # step-grammar
     hit = _command(str(where), tmp_path / "hit.wrl")
     assert uncached == filling == hit
 
@@ -198,3 +198,11 @@ def test_stale_entries_of_other_code_are_pruned_when_writing(folder):
     cache.cached("stdlib", [b"x"], lambda: "built")
     assert not other.exists() and recent.exists()
     assert cache.cached("stdlib", [b"x"], lambda: "rebuilt") == "built"
+
+
+def test_the_digest_is_sha256_whichever_module_gives_it():
+    """cache.py takes CPython's own SHA-256 (hashlib would load OpenSSL): keys must not change with it."""
+    import hashlib
+
+    assert cache.sha256(b"step2vrml").hexdigest() == hashlib.sha256(b"step2vrml").hexdigest()
+    assert cache.key("k", [b"a", "b"]) == cache.key("k", [b"a", "b"])

@@ -36,6 +36,7 @@ from .. import cache
 from ..diagnostics import SOURCES, Diagnostic, Span, StepError, fail, warning
 from ..resources import STDLIB_DIR
 from . import vocabulary
+from .clauses import templates
 from .engine import Clause
 from .syntax import Atom, Program, Sentence, Struct, Term, deepest, format_term
 
@@ -125,12 +126,20 @@ def classify(sentence: Sentence, scripts: dict[tuple[str, int], Span]) -> Clause
     """What one sentence is: a clause, a top-level action group, or an error about it."""
     kind = _classify(sentence, scripts)
     if isinstance(kind, Clause):
-        inner = deepest(sentence.term, MAX_CLAUSE_LIST, list_tails=True)
+        inner = _too_deep(sentence)
         if inner is not None:
             return Diagnostic("error", f"a list in a rule or fact longer than {MAX_CLAUSE_LIST} items (or a term "
                               f"nested that deep)", inner.span or sentence.span,
                               hint="build a long list at run time (numlist/3, findall/3), or split it")
     return kind
+
+
+def _too_deep(sentence: Sentence) -> Term | None:
+    """classify()'s depth check, kept on the sentence (its term never changes)."""
+    found = sentence.memo.get("deepest")
+    if found is None:
+        found = sentence.memo["deepest"] = (deepest(sentence.term, MAX_CLAUSE_LIST, list_tails=True),)
+    return found[0]
 
 
 def _classify(sentence: Sentence, scripts: dict[tuple[str, int], Span]) -> Clause | TopLevel | Diagnostic:
@@ -244,18 +253,34 @@ _LIBRARY_CLAUSES_MAX = 50_000  # the standard library has ~400 sentences
 def _library_kind(sentence: Sentence, scripts: dict[tuple[str, int], Span], script_names: set[str]):
     """classify() for a library sentence, giving the same Clause object every time."""
     entry = _LIBRARY_CLAUSES.get(id(sentence))
+    if entry is None and "clause" in sentence.memo:  # made by _prepare, read with the cached stdlib
+        entry = _remember(sentence, *sentence.memo["clause"])
     if entry is not None:
         _, clause, fixed = entry
         if fixed or not _names_action(sentence.term, script_names):
             return clause
     kind = classify(sentence, scripts)
     if isinstance(kind, Clause):
-        if len(_LIBRARY_CLAUSES) >= _LIBRARY_CLAUSES_MAX:
-            _LIBRARY_CLAUSES.clear()
-        term = sentence.term
-        fixed = isinstance(term, Struct) and (term.functor == ":-" or _script_head(term) is not None)
-        _LIBRARY_CLAUSES[id(sentence)] = (sentence, kind, fixed)
+        _remember(sentence, _library_clause(sentence, kind), _fixed(sentence))
     return kind
+
+
+def _library_clause(sentence: Sentence, clause: Clause) -> Clause:
+    clause.memo = sentence.memo  # the clause's facts live with the sentence: see _prepare
+    return clause
+
+
+def _fixed(sentence: Sentence) -> bool:
+    """Whether the sentence is a rule or a script whatever the scripts are (a plain fact is not)."""
+    term = sentence.term
+    return isinstance(term, Struct) and (term.functor == ":-" or _script_head(term) is not None)
+
+
+def _remember(sentence: Sentence, clause: Clause, fixed: bool) -> tuple[Sentence, Clause, bool]:
+    if len(_LIBRARY_CLAUSES) >= _LIBRARY_CLAUSES_MAX:
+        _LIBRARY_CLAUSES.clear()
+    entry = _LIBRARY_CLAUSES[id(sentence)] = (sentence, clause, fixed)
+    return entry
 
 
 def _names_action(term: Term, script_names: set[str]) -> bool:
@@ -320,6 +345,35 @@ def _atom_calls(terms: list[Term]) -> tuple[tuple[tuple[str, int], str], ...]:
     return tuple(dict.fromkeys(found))
 
 
+def _prepare(program: Program) -> Program:
+    """Work out what combine() and humanoid_atoms() read off each library sentence, so that
+    it is stored with the parsed stdlib and a cold run reads it instead of walking every term.
+
+    The memos are those a sentence's Clause would make (_library_kind shares the
+    dict): the depth check, and for a rule or fact its Clause, its calls, the names
+    its body mentions and the engine's templates."""
+    for sentence in program.sentences:
+        _too_deep(sentence)
+        term = sentence.term
+        if isinstance(term, Struct) and term.functor == ":-" and len(term.args) == 2:
+            head, body = term.args
+        elif isinstance(term, Struct) and term.functor in (":-", ","):
+            continue  # a directive or an action group: never a clause
+        else:
+            head, body = term, TRUE
+        sentence.memo["atom_calls"] = _atom_calls([head, body])
+        sentence.memo["mentioned"] = frozenset(_names_in(body))
+        if sentence.memo["deepest"][0] is None:  # else never a clause
+            try:
+                sentence.memo["templates"] = templates(head, body)  # the engine's (clauses.py)
+            except RecursionError:  # a long list: the engine makes them under its own stack limit
+                pass
+        kind = classify(sentence, {})  # a fact named like a script is an action: _library_kind sees to it
+        if isinstance(kind, Clause):
+            sentence.memo["clause"] = (_library_clause(sentence, kind), _fixed(sentence))
+    return program
+
+
 def _parse_file(path: Path) -> Program:
     from .parser import parse
 
@@ -335,7 +389,9 @@ def _stdlib() -> tuple[Program, ...]:
         parts = [item for p in paths for item in (str(p), p.read_bytes())]
     except OSError:  # unreadable: _parse_file says which file, in compiler style
         return tuple(_parse_file(p) for p in paths)
-    programs = cache.cached("stdlib", parts, lambda: tuple(_parse_file(p) for p in paths))
+    stored = cache.folder() is not None  # _prepare's work pays only when it is stored for the next run
+    programs = cache.cached("stdlib", parts,
+                            lambda: tuple(_prepare(_parse_file(p)) if stored else _parse_file(p) for p in paths))
     for program in programs:  # what parse() registers, so diagnostics can quote library lines
         SOURCES.add(program.filename, program.source)
     return programs
