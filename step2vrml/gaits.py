@@ -7,7 +7,8 @@
   planted (leg inverse kinematics from the avatar's own hip, knee and ankle
   centers), the hips drop where the legs spread, the arms counter-swing.
 - `gait_run(H, StepLength, Steps, StepDuration, ElbowAngle)`: the same as a
-  run, with a flight phase in every step; ElbowAngle is the thesis's
+  run, with a flight phase in every step, braking into the stop over its
+  last step split into two shortening strides; ElbowAngle is the thesis's
   `rotation(1, 0, 0, ElbowAngle)` on both elbows (negative: the forearm
   forward; -1.5708 holds it at 90 degrees to the upper arm).
 The gait starts from the standing pose: joints it drives that are not at rest

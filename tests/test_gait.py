@@ -239,3 +239,29 @@ def test_a_gait_longer_than_the_limit_fails_before_it_is_solved(library):
 
     with pytest.raises(StepError, match="would last more than"):
         run_script("gait_walk(h, 0.7, 9000, time(1, second)).", "default", library)
+
+
+def test_run_brakes_over_shortening_strides_into_a_standing_stop():
+    """The run's last step is split into shorter strides while its speed eases to 0: a still-running
+    body a second before the end, no jump in speed or acceleration (the walk's constant deceleration
+    stops with one), the arms' swing fading with the speed."""
+    from step2vrml.motion import gait
+
+    h = humanoid_of("default")
+    strides = np.diff([0.0, *gait.footsteps(4, 0.9, gait.RUN)])
+    assert np.allclose(strides, [0.9, 0.9, 0.9, 0.54, 0.36])
+    solved = gait.synthesize(h, "run", 0.9, 4, 0.36)
+    t, z = solved.times, solved.offsets[:, 2]
+    v = np.gradient(z, t)
+    a = np.gradient(v, t)
+    dt = float(t[1] - t[0])
+    late = t > solved.duration - 1.2
+    assert v[late][0] > 2.0 and abs(v[-1]) < 0.01  # still running 1.2 s before the end, standing at it
+    assert np.all(np.diff(v[late]) < 1e-6), "the run speeds up again while it stops"
+    stopping = t[1:] > solved.duration - 1.6  # from the steady run on (the start keeps its constant push)
+    jerk = np.abs(np.diff(a))[stopping] / dt
+    assert jerk.max() < 15.0, f"the acceleration jumps ({jerk.max():.0f} m/s^3)"  # the old stop: over 100
+    assert np.max(np.abs(a[late])) < 4.0 and abs(a[-1]) < 0.5
+    assert abs(z[-1] - 4 * 0.9) < 1e-6
+    swing = np.degrees(2 * np.arccos(np.minimum(1.0, np.abs(solved.rotations[h.joint("l_shoulder").name][:, 0]))))
+    assert swing[t > solved.duration - 0.5].max() < 0.3 * swing.max()

@@ -4,12 +4,14 @@ The feet come first. Each foot has plants (where it stands, from when to
 when) and swings between them; step k (k = 1..N) puts a foot k*L ahead of
 where the body started, the feet alternating from the right, and a last
 closing step brings the trailing foot beside the leading one, so the body
-advances exactly N*L and stops standing. A planted foot rolls over its heel
+advances exactly N*L and stops standing. The run splits its last step into
+shortening strides (0.6 L, 0.4 L) over which the body's speed and the arms'
+swing ease down to a stop, as a runner brakes. A planted foot rolls over its heel
 after it lands (heel strike) and over the ball of the foot (or its tip,
 without a toe joint) before it lifts (toe-off), the toes staying on the
 ground; in the air the foot's lowest point follows a clearance bump. The body
 (the Humanoid node) moves at the walking speed between a constant-
-acceleration start and stop; its height is the highest the legs allow
+acceleration start and a constant-deceleration (walk) or eased (run) stop; its height is the highest the legs allow
 (each hip within reach of its ankle with a little knee flexion, the two-link
 leg of the avatar's own thigh and shank), so the hips drop where the legs
 spread, and in the run a stance compression lowers it further. The legs
@@ -71,6 +73,9 @@ class Style:
     # metres a planted foot stands above the floor: the run's keys are sparse and the player's
     # interpolation between them dips the rolling sole a few mm (measured 3-4 mm); 5 mm keeps it above
     hover: float = 0.0
+    # the last step split into shortening strides (fractions of L, summing to 1) over which the body
+    # eases from its speed to a stop: a runner brakes over a couple of strides, not in one step
+    slowdown: tuple[float, ...] = ()
 
 
 WALK = Style(stance=1.2, rise=0.3, roll=0.15, heel_strike=math.radians(12), toe_off=math.radians(40),
@@ -80,7 +85,8 @@ WALK = Style(stance=1.2, rise=0.3, roll=0.15, heel_strike=math.radians(12), toe_
 RUN = Style(stance=0.7, rise=0.2, roll=0.08, heel_strike=math.radians(6), toe_off=math.radians(30),
             clearance=0.22, behind=0.3, knee=math.radians(8), compression=0.03, yaw=math.radians(7),
             list_=math.radians(2), sway=0.06, lean=math.radians(8), arm=math.radians(30),
-            elbow=math.radians(90), elbow_swing=math.radians(10), smooth=0.04, hover=0.005)
+            elbow=math.radians(90), elbow_swing=math.radians(10), smooth=0.04, hover=0.005,
+            slowdown=(0.6, 0.4))
 STYLES = {"walk": WALK, "run": RUN}
 
 
@@ -210,21 +216,37 @@ def _about(pivot: np.ndarray, point: np.ndarray, pitch: float) -> np.ndarray:
     return pivot + _turn_x(point - pivot, pitch)
 
 
+def footsteps(n: int, step: float, style: Style) -> list[float]:
+    """Where step k = 1..m lands (z, metres): k * L, the last one split into the style's shortening strides.
+
+    The strides end at n * L whatever the split, so the body still advances
+    N x L; a single step is not split (there is no speed to brake from).
+    """
+    zs = [k * step for k in range(1, n + 1)]
+    if n >= 2 and style.slowdown:
+        base = (n - 1) * step
+        zs = zs[:-1] + [base + step * f for f in itertools.accumulate(style.slowdown)]
+        zs[-1] = n * step
+    return zs
+
+
 def plants(n: int, step: float, T: float, style: Style) -> tuple[dict[str, list[Plant]], float, float]:
     """Each foot's plants, the first landing time and the last landing time."""
     swing = (2.0 - style.stance) * T
     first = style.rise * T + swing
+    zsteps = footsteps(n, step, style)
+    m = len(zsteps)
     out: dict[str, list[Plant]] = {"l": [], "r": []}
     lands = {"l": -math.inf, "r": -math.inf}
     zs = {"l": 0.0, "r": 0.0}
-    for k in range(1, n + 2):
+    for k in range(1, m + 2):
         side = "r" if k % 2 else "l"
         land = first + (k - 1) * T
         out[side].append(Plant(zs[side], lands[side], land - swing))
-        lands[side], zs[side] = land, min(k, n) * step
+        lands[side], zs[side] = land, zsteps[min(k, m) - 1]
     for side in "lr":
         out[side].append(Plant(zs[side], lands[side], math.inf))
-    return out, first, first + n * T
+    return out, first, first + m * T
 
 
 def _stance_pose(leg: Leg, p: Plant, t: float, T: float, style: Style) -> tuple[np.ndarray, float, float]:
@@ -281,10 +303,30 @@ def foot_pose(leg: Leg, ps: list[Plant], t: float, T: float, style: Style, leg_l
 
 
 def _advance(t: float, n: int, step: float, T: float, first: float, end: float, style: Style) -> float:
-    """Forward body offset: constant acceleration, the walking speed L/T, constant deceleration to N*L."""
+    """Forward body offset: constant acceleration, the walking speed L/T, then a stop at N*L.
+
+    The walk stops with a constant deceleration; a style with shortening
+    strides (the run) eases its speed down to 0 over them (slowdown_start):
+    the speed is v (1 - ease(u)), u going 0..1 to the end, so neither the
+    speed nor the acceleration jumps, and the distance it covers, v times
+    half that time, lands the body on N*L.
+    """
     total = n * step
     v = step / T
     tau0 = first - T + style.behind * T  # where the steady line crosses 0
+    if style.slowdown and n >= 2:
+        start = slowdown_start(n, step, T, first, end, style)
+        if tau0 <= 0 or start < 2.0 * tau0:
+            return total * ease(t / end)
+        if t < 2.0 * tau0:
+            return v * t * t / (4.0 * tau0)
+        if t <= start:
+            return v * (t - tau0)
+        span = end - start
+        u = min(1.0, (t - start) / span)
+        # the integral of 1 - ease(u) = 1 - 10u^3 + 15u^4 - 6u^5 from 0 to u
+        covered = u - u ** 4 * (2.5 - 3.0 * u + u * u)
+        return v * (start - tau0) + v * span * covered
     tau_e = end - tau0 - n * T
     decel = end - 2.0 * tau_e
     if tau0 <= 0 or tau_e <= 0 or decel < 2.0 * tau0:
@@ -296,8 +338,19 @@ def _advance(t: float, n: int, step: float, T: float, first: float, end: float, 
     return v * (t - tau0)
 
 
-def _envelope(t: float, first: float, last: float, end: float) -> float:
-    return ease(t / first) * ease((end - t) / (1.3 * (end - last)))
+def slowdown_start(n: int, step: float, T: float, first: float, end: float, style: Style) -> float:
+    """When the eased stop begins: the steady line v (t - tau0) plus v (end - start) / 2 reaches N*L."""
+    tau0 = first - T + style.behind * T
+    return 2.0 * (n * T + tau0) - end
+
+
+def _envelope(t: float, first: float, last: float, end: float, stop: float | None = None) -> float:
+    """How much of the gait's swing (arms, pelvis, sway, lean) is on at t: eased in over the first step,
+    out over the settling, or, from `stop` (the eased stop's start), with the body's speed."""
+    rise = ease(t / first)
+    if stop is not None and stop < end:
+        return rise * (1.0 - ease((t - stop) / (end - stop)))
+    return rise * ease((end - t) / (1.3 * (end - last)))
 
 
 class _Solver:
@@ -308,6 +361,7 @@ class _Solver:
         self.legs = legs(humanoid)
         self.plants, self.first, self.last = plants(n, step, T, style)
         self.end = self.last + 0.5 * T  # = duration(...)
+        self.stop = slowdown_start(n, step, T, self.first, self.end, style) if style.slowdown and n >= 2 else None
         self.leg_len = float(np.mean([lg.hip_c[1] - lg.heel[1] for lg in self.legs.values()]))
         self.elbow = elbow
         self.sac = humanoid.joint("sacroiliac")
@@ -330,7 +384,7 @@ class _Solver:
     def place(self, t: float) -> tuple:
         """The first pass at time t: pelvis rotation, feet, hips, body offset with its highest allowed height."""
         s, T = self.style, self.T
-        env = _envelope(t, self.first, self.last, self.end)
+        env = _envelope(t, self.first, self.last, self.end, self.stop)
         phase = math.pi * (t - self.first) / T
         pelvis = quat.identity()
         if self.sac is not None:
