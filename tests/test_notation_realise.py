@@ -124,7 +124,9 @@ def test_each_base_handshape_gives_the_flexions_it_names(avatar):
         for finger, want in zip(fingers, pattern):
             j = [f"r_{finger}{k}" for k in range(4)]
             mcp, pip = bend(h, pts, "r_wrist", j[1], j[2]), bend(h, pts, j[1], j[2], j[3])
-            ok = {"f": mcp > 60 and pip > 60, "s": abs(mcp) < 10 and abs(pip) < 10,
+            # "s" allows 10.5: finger23spread's index spreads exactly 10 degrees, which this bend includes,
+            # and a bound of 10 flipped on the last bits of the arm's rotations
+            ok = {"f": mcp > 60 and pip > 60, "s": abs(mcp) < 10.5 and abs(pip) < 10,
                   "S": abs(mcp) < 15 and abs(pip) < 10,
                   "c": 20 < mcp + pip < 150 and mcp < 70, "h": mcp < 30 and pip > 60,
                   "b": mcp > 60 and pip < 20, "H": 20 < mcp < 60 and pip > 80}[want]
