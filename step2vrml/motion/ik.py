@@ -30,11 +30,13 @@ from .kinematics import Pose, resolve_joint, site_position, world_positions, wor
 D_EPS = 1e-6  # metres: a target closer than this to the shoulder has no direction
 LEFT_ARM = ("l_shoulder", "l_elbow", "l_wrist")
 RIGHT_ARM = ("r_shoulder", "r_elbow", "r_wrist")
-# Default elbow pole for `reach`, humanoid frame before the side sign: down,
-# outward (x times the side's sign) and a little back, so elbows drop and flare
-# the way a signer's do; the back component keeps the plane defined for
-# targets straight down-and-out.
+# Elbow pole for an explicit `reach(..., pole=ARM_POLE)`-style fixed plane,
+# humanoid frame before the side sign: down, outward and a little back.
 ARM_POLE = np.array([0.5, -1.0, -0.25])
+# `reach`'s default swivel: the elbow at the lowest point of its circle about
+# the shoulder-target line, turned this far out to its own side (the
+# signing library's arm_rotations, gsl/signing.step, uses the same rule).
+SWIVEL_OUT = np.radians(20.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,13 +138,38 @@ def two_link(
     )
 
 
-def default_pole(humanoid: Humanoid, shoulder_name: str) -> np.ndarray:
-    """ARM_POLE with its x sign set by the side the shoulder is on (left +X, right -X, midline 0)."""
+def side_of(humanoid: Humanoid, shoulder_name: str) -> float:
+    """+1 for a joint on the humanoid's left (+X), -1 on its right, 0 on the midline."""
     joint = resolve_joint(humanoid, shoulder_name)
     root = humanoid.root
     mid = 0.0 if root is None else float(root.center[0])
-    side = float(np.sign(float(joint.center[0]) - mid))
+    return float(np.sign(float(joint.center[0]) - mid))
+
+
+def default_pole(humanoid: Humanoid, shoulder_name: str) -> np.ndarray:
+    """ARM_POLE with its x sign set by the side the shoulder is on (left +X, right -X, midline 0)."""
+    side = side_of(humanoid, shoulder_name)
     return np.array([ARM_POLE[0] * side, ARM_POLE[1], ARM_POLE[2]])
+
+
+def hanging_pole(aim, side: float) -> np.ndarray:
+    """The elbow's side for a shoulder-to-target direction `aim` (humanoid frame): it hangs.
+
+    The lowest point of the elbow's circle about `aim`, swung SWIVEL_OUT toward
+    the arm's own side (`side` +1 left, -1 right). "Down" leans forward by
+    aim_y^3 (nothing much within 40 degrees of level), so a hand straight
+    above the shoulder puts the elbow forward and one straight below puts it
+    back: continuous wherever a hand reaches; the out direction stands in
+    only for an aim behind the back about 60 degrees above or below level.
+    """
+    aim = _unit(aim)
+    down = np.array([0.0, -1.0, aim[1] ** 3])
+    low = down - np.dot(down, aim) * aim
+    n = float(np.linalg.norm(low))
+    low = low / n if n > 1e-6 else np.array([side, 0.0, 0.0])
+    out = np.array([side, 0.0, 0.0])
+    out = out - np.dot(out, aim) * aim - np.dot(out, low) * low
+    return _unit(low + np.tan(SWIVEL_OUT) * out)
 
 
 def _descends(humanoid: Humanoid, child: str, ancestor: str) -> bool:
@@ -172,8 +199,8 @@ def reach(
     elbow, e.g. a fingertip) as the current pose places it. Lengths come from
     the avatar's centers and the pose's current rotations of every other joint
     (a bent spine, a turned wrist) are respected. `pole` (humanoid frame)
-    picks the bending plane; the default, `default_pole`, drops the elbow
-    down and outward -- right for arms; give (0, 0, 1) for a leg's knee.
+    picks the bending plane; the default, `hanging_pole`, lets the elbow hang
+    low and a little out -- right for arms; give (0, 0, 1) for a leg's knee.
     Returned keys are the joints' file `name`s.
     """
     if target is None:
@@ -195,7 +222,12 @@ def reach(
     to_elbow_parent = quat.mul(quat.conj(s_world), e_parent_rot)
     into_parent = quat.conj(parent_rot)
     local_target = quat.rotate(into_parent, np.asarray(target, float).reshape(3) - points[s_joint.name])
-    pole_h = default_pole(humanoid, s_joint.name) if pole is None else np.asarray(pole, float).reshape(3)
+    if pole is None:  # the hanging elbow, for the target's direction from the shoulder
+        aim = np.asarray(target, float).reshape(3) - points[s_joint.name]
+        pole_h = hanging_pole(aim, side_of(humanoid, s_joint.name)) if np.linalg.norm(aim) > D_EPS \
+            else default_pole(humanoid, s_joint.name)
+    else:
+        pole_h = np.asarray(pole, float).reshape(3)
     sol = _solve(a_vec, e_vec, to_elbow_parent, local_target, quat.rotate(into_parent, pole_h))
     return {s_joint.name: sol.shoulder_rotation, e_joint.name: sol.elbow_rotation}
 
