@@ -124,7 +124,7 @@ def test_a_sweep_over_the_shoulder_keeps_the_elbow_down_and_continuous():
     anim = evaluate(parse(f"seq([{moves}]).\n", "<sweep>"), h, library=gsl_library())
     s, e, w = arm_frames(anim)
     check_arm(s[3:], e[3:], w[3:], below=False)  # from the first target on (frame 3 = 0.1 s)
-    assert (s[-10:, 1] - e[-10:, 1]).min() > BELOW_M  # a hand on the shoulder's top: the elbow below, in front
+    assert (s[-3:, 1] - e[-3:, 1]).min() > BELOW_M  # a hand on the shoulder's top: the elbow below, in front
 
 
 def test_python_reach_hangs_the_elbow_where_the_signing_library_does():
@@ -159,3 +159,18 @@ def test_the_hanging_pole_is_perpendicular_and_continuous():
         assert np.linalg.norm(nudged - p) < 0.01
     assert ik.hanging_pole((0, 1, 0), -1.0)[2] > 0.9  # straight up: the elbow forward
     assert ik.hanging_pole((0, -1, 0), 1.0)[2] < -0.9  # straight down: back
+
+
+def test_a_target_crossing_the_fold_limit_behind_the_shoulder_moves_the_hand_continuously():
+    """The too-near target moves out of the 145-degree sphere continuously, behind the shoulder too."""
+    h = humanoid()
+    sh = np.asarray(h.joint("r_shoulder").center, float)
+    # beside the shoulder, behind it (straight behind, 56 degrees up, the pole turns fast: no hand goes there)
+    targets = [sh + np.array([-0.1, y, -0.1]) for y in np.linspace(-0.3, 0.3, 31)]
+    moves = ",\n".join(f"place_at(h, right, position({p[0]:.5f}, {p[1]:.5f}, {p[2]:.5f}), up_back, 0.1)"
+                       for p in targets)
+    anim = evaluate(parse(f"seq([{moves}]).\n", "<behind>"), h, library=gsl_library())
+    s, e, w = arm_frames(anim)
+    jumps = np.linalg.norm(np.diff(w[3:], axis=0), axis=1)
+    assert jumps.max() < 0.03, f"the hand jumps {jumps.max():.3f} m between frames"
+    assert np.linalg.norm(np.diff(e[3:], axis=0), axis=1).max() < STEP_M

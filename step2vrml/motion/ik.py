@@ -159,8 +159,9 @@ def hanging_pole(aim, side: float) -> np.ndarray:
     the arm's own side (`side` +1 left, -1 right). "Down" leans forward by
     aim_y^3 (nothing much within 40 degrees of level), so a hand straight
     above the shoulder puts the elbow forward and one straight below puts it
-    back: continuous wherever a hand reaches; the out direction stands in
-    only for an aim behind the back about 60 degrees above or below level.
+    back. Continuous in `aim` except straight behind the shoulder 56 degrees
+    above or below level (a continuous pole must vanish somewhere; no hand
+    goes there), where the out direction stands in.
     """
     aim = _unit(aim)
     down = np.array([0.0, -1.0, aim[1] ** 3])
