@@ -260,7 +260,7 @@ def test_run_brakes_over_shortening_strides_into_a_standing_stop():
     assert np.all(np.diff(v[late]) < 1e-6), "the run speeds up again while it stops"
     stopping = t[1:] > solved.duration - 1.6  # from the steady run on (the start keeps its constant push)
     jerk = np.abs(np.diff(a))[stopping] / dt
-    assert jerk.max() < 15.0, f"the acceleration jumps ({jerk.max():.0f} m/s^3)"  # the old stop: over 100
+    assert jerk.max() < 15.0, f"the acceleration jumps ({jerk.max():.0f} m/s^3)"  # the old stop: 73
     assert np.max(np.abs(a[late])) < 4.0 and abs(a[-1]) < 0.5
     assert abs(z[-1] - 4 * 0.9) < 1e-6
     swing = np.degrees(2 * np.arccos(np.minimum(1.0, np.abs(solved.rotations[h.joint("l_shoulder").name][:, 0]))))
