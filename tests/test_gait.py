@@ -265,3 +265,6 @@ def test_run_brakes_over_shortening_strides_into_a_standing_stop():
     assert abs(z[-1] - 4 * 0.9) < 1e-6
     swing = np.degrees(2 * np.arccos(np.minimum(1.0, np.abs(solved.rotations[h.joint("l_shoulder").name][:, 0]))))
     assert swing[t > solved.duration - 0.5].max() < 0.3 * swing.max()
+    elbow = np.degrees(2 * np.arccos(np.minimum(1.0, np.abs(solved.rotations[h.joint("l_elbow").name][:, 0]))))
+    at = int(np.searchsorted(t, solved.duration - 0.5))
+    assert elbow[at] > 30.0 and elbow[-1] < 0.5  # still bent during the last short strides, then hanging

@@ -6,7 +6,7 @@ where the body started, the feet alternating from the right, and a last
 closing step brings the trailing foot beside the leading one, so the body
 advances exactly N*L and stops standing. The run splits its last step into
 shortening strides (0.6 L, 0.4 L) over which the body's speed and the arms'
-swing ease down to a stop, as a runner brakes. A planted foot rolls over its heel
+swing ease down to a stop, the elbows unbending later, as a runner brakes. A planted foot rolls over its heel
 after it lands (heel strike) and over the ball of the foot (or its tip,
 without a toe joint) before it lifts (toe-off), the toes staying on the
 ground; in the air the foot's lowest point follows a clearance bump. The body
@@ -385,6 +385,9 @@ class _Solver:
         """The first pass at time t: pelvis rotation, feet, hips, body offset with its highest allowed height."""
         s, T = self.style, self.T
         env = _envelope(t, self.first, self.last, self.end, self.stop)
+        # braking, the elbows stay bent longer than the arms keep swinging (a runner slowing to a
+        # stop holds them up until the last strides): the square root of the fading envelope
+        bent = None if self.stop is None or t <= self.stop else math.sqrt(env)
         phase = math.pi * (t - self.first) / T
         pelvis = quat.identity()
         if self.sac is not None:
@@ -397,17 +400,17 @@ class _Solver:
         offset = np.array([-s.sway * self.hip_width * env * math.sin(phase), 0.0,
                            _advance(t, self.n, self.step, T, self.first, self.end, s)])
         offset[1] = self._height(t, feet, hips, offset, env)
-        return env, phase, pelvis, feet, hips, offset
+        return env, phase, pelvis, feet, hips, offset, bent
 
     def solve(self, placed: tuple, height: float) -> dict[str, np.ndarray]:
         """The second pass: the joint rotations for a placement with the body at `height`."""
-        env, phase, pelvis, feet, hips, offset = placed
+        env, phase, pelvis, feet, hips, offset, bent = placed
         offset = np.array([offset[0], height, offset[2]])
         rots: dict[str, np.ndarray] = {self.sac.name: pelvis} if self.sac is not None else {}
         for side, leg in self.legs.items():
             ankle, pitch, toe, _ = feet[side]
             rots.update(self._leg(side, leg, hips[side], ankle - offset, pitch, toe, pelvis))
-        rots.update(self._arms(env, phase))
+        rots.update(self._arms(env, phase, bent))
         return rots
 
     def _height(self, t, feet, hips, offset, env) -> float:
@@ -448,7 +451,8 @@ class _Solver:
             out[leg.toe] = _rx(toe)
         return out
 
-    def _arms(self, env: float, phase: float) -> dict[str, np.ndarray]:
+    def _arms(self, env: float, phase: float, bent: float | None) -> dict[str, np.ndarray]:
+        """Shoulder swing and elbow flexion (`bent`: how much of the held elbow angle is on; None: env), trunk lean."""
         s, h = self.style, self.h
         out = {}
         swing = s.arm * env * math.cos(phase)  # the left arm forward when the right foot is
@@ -458,7 +462,8 @@ class _Solver:
             if shoulder is not None:
                 out[shoulder.name] = _rx(-forward)
             if elbow is not None:
-                bend = env * (self.elbow + s.elbow_swing * max(0.0, forward) / max(s.arm, 1e-9))
+                extra = s.elbow_swing * max(0.0, forward) / max(s.arm, 1e-9)
+                bend = env * (self.elbow + extra) if bent is None else bent * self.elbow + env * extra
                 out[elbow.name] = _rx(-bend)
         spine = h.joint("vl5")
         if spine is not None:
