@@ -27,7 +27,7 @@ import numpy as np
 
 from . import actions
 from .diagnostics import fail
-from .motion import gait, quat
+from .motion import gait, gaitkeys, quat
 from .step.syntax import Struct
 
 MIN_STEP_S = 0.1  # a step shorter than this cannot be followed by the legs (or the eye)
@@ -61,7 +61,7 @@ def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
                    b.deref(length_term).span or span)
     end = ev.check_end(t + gait.duration(kind, steps, step_s), span)  # before the work, which grows with it
     solved = gait.synthesize(ev.humanoid, kind, length, steps, step_s, elbow)
-    joints, (body_times, offsets) = gait.reduced(solved)
+    joints, (body_times, offsets) = gaitkeys.reduced(solved)
     for joint_name, (times, rots) in joints.items():
         ch = actions.joint_channel(ev, ev.humanoid.joints[joint_name])
         _schedule(ev, ch, t, times, rots, span, name)

@@ -170,7 +170,7 @@ def test_a_target_crossing_the_fold_limit_behind_the_shoulder_moves_the_hand_con
     moves = ",\n".join(f"place_at(h, right, position({p[0]:.5f}, {p[1]:.5f}, {p[2]:.5f}), up_back, 0.1)"
                        for p in targets)
     anim = evaluate(parse(f"seq([{moves}]).\n", "<behind>"), h, library=gsl_library())
-    s, e, w = arm_frames(anim)
+    _, e, w = arm_frames(anim)
     jumps = np.linalg.norm(np.diff(w[3:], axis=0), axis=1)
     assert jumps.max() < 0.03, f"the hand jumps {jumps.max():.3f} m between frames"
     assert np.linalg.norm(np.diff(e[3:], axis=0), axis=1).max() < STEP_M
