@@ -7,7 +7,8 @@
   planted (leg inverse kinematics from the avatar's own hip, knee and ankle
   centers), the hips drop where the legs spread, the arms counter-swing.
 - `gait_run(H, StepLength, Steps, StepDuration, ElbowAngle)`: the same as a
-  run, with a flight phase in every step; ElbowAngle is the thesis's
+  run, with a flight phase in every step, braking into the stop over its
+  last step split into two shortening strides; ElbowAngle is the thesis's
   `rotation(1, 0, 0, ElbowAngle)` on both elbows (negative: the forearm
   forward; -1.5708 holds it at 90 degrees to the upper arm).
 The gait starts from the standing pose: joints it drives that are not at rest
@@ -51,7 +52,7 @@ def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
             if ev.humanoid.joint(f"{side}_{part}") is None:
                 raise fail(f"{name} needs the joint '{side}_{part}', which the avatar '{ev.humanoid.name}' lacks",
                            span)
-    from .motion import gait  # noqa: PLC0415 - lazy: a script that does not walk never needs the solver
+    from .motion import gait, gaitkeys  # noqa: PLC0415 - lazy: a script that does not walk never needs the solver
 
     legs = gait.legs(ev.humanoid)
     leg_len = min(float(leg.hip_c[1] - leg.heel[1]) for leg in legs.values())
@@ -62,7 +63,7 @@ def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
                    b.deref(length_term).span or span)
     end = ev.check_end(t + gait.duration(kind, steps, step_s), span)  # before the work, which grows with it
     solved = gait.synthesize(ev.humanoid, kind, length, steps, step_s, elbow)
-    joints, (body_times, offsets) = gait.reduced(solved)
+    joints, (body_times, offsets) = gaitkeys.reduced(solved)
     for joint_name, (times, rots) in joints.items():
         ch = actions.joint_channel(ev, ev.humanoid.joints[joint_name])
         _schedule(ev, ch, t, times, rots, span, name)

@@ -6,7 +6,7 @@ where the body started, the feet alternating from the right, and a last
 closing step brings the trailing foot beside the leading one, so the body
 advances exactly N*L and stops standing. The run splits its last step into
 shortening strides (0.6 L, 0.4 L) over which the body's speed and the arms'
-swing ease down to a stop, as a runner brakes. A planted foot rolls over its heel
+swing ease down to a stop, the elbows unbending later, as a runner brakes. A planted foot rolls over its heel
 after it lands (heel strike) and over the ball of the foot (or its tip,
 without a toe joint) before it lifts (toe-off), the toes staying on the
 ground; in the air the foot's lowest point follows a clearance bump. The body
@@ -40,11 +40,8 @@ from ..avatar.extent import foot_joints, segment_points, sole_height
 from ..avatar.model import Humanoid
 from ..diagnostics import fail
 from . import quat
-from .thin import thin
 
 SAMPLE_RATE = 40.0  # samples per second before key reduction
-ROTATION_TOL_DEG = 0.4  # key reduction: a little finer than the timeline's, the feet must not slide
-POSITION_TOL_M = 0.0005
 X = np.array([1.0, 0.0, 0.0])
 MAX_STEPS = 10_000
 SWING_SLACK = 0.15  # how much a swinging leg may lack of reaching its ankle target, times the leg length
@@ -404,6 +401,9 @@ class _Solver:
         """The first pass at time t: pelvis rotation, feet, hips, body offset with its highest allowed height."""
         s, T = self.style, self.T
         env = _envelope(t, self.first, self.last, self.end, self.stop)
+        # braking, the elbows stay bent longer than the arms keep swinging (a runner slowing to a
+        # stop holds them up until the last strides): the square root of the fading envelope
+        bent = None if self.stop is None or t <= self.stop else math.sqrt(env)
         phase = math.pi * (t - self.first) / T
         pelvis = quat.identity()
         if self.sac is not None:
@@ -416,7 +416,7 @@ class _Solver:
         offset = np.array([-s.sway * self.hip_width * env * math.sin(phase), 0.0,
                            _advance(t, self.n, self.step, T, self.first, self.end, s)])
         offset[1] = self._height(t, feet, hips, offset, env)
-        return env, phase, pelvis, feet, hips, offset
+        return env, phase, pelvis, feet, hips, offset, bent
 
     def solve_all(self, placed: list[tuple], heights: np.ndarray) -> dict[str, np.ndarray]:
         """The second pass for every sample at once: joint `name` -> (n, 4) rotations, the body at `heights`."""
@@ -428,7 +428,7 @@ class _Solver:
             ankle = np.array([f[0] for f in feet]) - offsets
             pitch, toe = np.array([f[1] for f in feet]), np.array([f[2] for f in feet])
             rots.update(self._leg(side, leg, np.array([p[4][side] for p in placed]), ankle, pitch, toe, pelvis))
-        arms = [self._arms(p[0], p[1]) for p in placed]
+        arms = [self._arms(p[0], p[1], p[6]) for p in placed]
         rots.update({name: np.array([a[name] for a in arms]) for name in arms[0]})
         return rots
 
@@ -473,7 +473,8 @@ class _Solver:
             out[leg.toe] = _rx_rows(toe)
         return out
 
-    def _arms(self, env: float, phase: float) -> dict[str, np.ndarray]:
+    def _arms(self, env: float, phase: float, bent: float | None) -> dict[str, np.ndarray]:
+        """Shoulder swing and elbow flexion (`bent`: how much of the held elbow angle is on; None: env), trunk lean."""
         s, h = self.style, self.h
         out = {}
         swing = s.arm * env * math.cos(phase)  # the left arm forward when the right foot is
@@ -483,7 +484,8 @@ class _Solver:
             if shoulder is not None:
                 out[shoulder.name] = _rx(-forward)
             if elbow is not None:
-                bend = env * (self.elbow + s.elbow_swing * max(0.0, forward) / max(s.arm, 1e-9))
+                extra = s.elbow_swing * max(0.0, forward) / max(s.arm, 1e-9)
+                bend = env * (self.elbow + extra) if bent is None else bent * self.elbow + env * extra
                 out[elbow.name] = _rx(-bend)
         spine = h.joint("vl5")
         if spine is not None:
@@ -535,12 +537,3 @@ def smooth_below(y: np.ndarray, w: int) -> np.ndarray:
     for _ in range(2):
         low = np.convolve(padded(low, w), kernel, mode="valid")
     return np.minimum(low, y)
-
-
-def reduced(gait: Gait) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, np.ndarray]]:
-    """The gait's keys thinned for a player's interpolation: per joint (times, quats), and the body's offsets."""
-    names = list(gait.rotations)
-    kept = thin(gait.times, [gait.rotations[n] for n in names], math.radians(ROTATION_TOL_DEG), True)
-    joints = {name: (gait.times[keep], gait.rotations[name][keep]) for name, keep in zip(names, kept)}
-    (keep,) = thin(gait.times, [gait.offsets], POSITION_TOL_M, False)
-    return joints, (gait.times[keep], gait.offsets[keep])
