@@ -204,6 +204,11 @@ class Channel:
 
     def run_samples(self, first: int, last: int) -> tuple[np.ndarray, np.ndarray]:
         """The dense samples of segments first..last (`runs`): each segment's piece, the shared joins once."""
+        segs = self.segments[first:last + 1]
+        if segs[0].linear and self._cut(last) >= segs[-1].end - _EPS_T:
+            # a run of uncut linear segments: its pieces are the ends, so the samples are the keys themselves
+            return (np.array([segs[0].start] + [s.end for s in segs]),
+                    np.vstack([self._froms[first]] + [s.target for s in segs]))
         ts, vs = self._piece(first)
         parts_t, parts_v = [ts], [vs]
         for i in range(first + 1, last + 1):
@@ -225,7 +230,7 @@ class Channel:
         values: list[np.ndarray] = [self.initial.reshape(1, -1)]
         dense = 1
         last = 0.0
-        for first, final in self.runs():
+        for first, final in reducer.runs(self):
             rel, vs, n = reducer.piece(self, first, final)
             dense += n
             ts = self.segments[first].start + rel
@@ -265,8 +270,15 @@ class Reducer:
 
     def __init__(self, reduction: Reduction = Reduction(), reaches: dict[str, float] | None = None) -> None:
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, int]] = {}
+        self._runs: dict[int, tuple[Channel, list[tuple[int, int]]]] = {}
         self.reduction = reduction
         self.reaches = (reaches or {}) if reduction.mode == "mm" else {}  # channel target -> metres (chain_reach)
+
+    def runs(self, ch: Channel) -> list[tuple[int, int]]:
+        """ch.runs(), worked out once: a Reducer lives for one build, when no segment changes."""
+        if id(ch) not in self._runs:
+            self._runs[id(ch)] = (ch, ch.runs())  # the channel is held so its id stays its own
+        return self._runs[id(ch)][1]
 
     def _lever(self, ch: Channel):
         return ch.target if ch.kind == ROTATION and ch.target in self.reaches else None
@@ -306,7 +318,7 @@ class Reducer:
         for ch in channels:
             if ch.segments:
                 ch._resolve(len(ch.segments) - 1)
-            for first, last in ch.runs():
+            for first, last in self.runs(ch):
                 key = self._key(ch, first, last)
                 if key not in self._cache and key not in pending:
                     pending[key] = (*ch.run_samples(first, last), ch.segments[first].start)
