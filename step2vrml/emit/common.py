@@ -113,16 +113,19 @@ def _shortest_decimals(aa: np.ndarray, resolution: float) -> tuple[np.ndarray, n
     best_angle = np.full(n, top)
     settled = np.zeros(n, dtype=bool)
     for _, _, da, dn in choices:
-        axis = np.round(aa[:, :3], da)
-        angle = np.round(aa[:, 3], dn)
+        rows = np.flatnonzero(~settled)  # each row is worked out alone, so only the open ones are
+        if not len(rows):
+            break
+        axis = np.round(aa[rows, :3], da)
+        angle = np.round(aa[rows, 3], dn)
         length = np.linalg.norm(axis, axis=1)
         ok_axis = (length > 0) | (angle == 0)
         got = _quats(np.where(ok_axis[:, None], axis, (0.0, 0.0, 1.0)), np.where(angle == 0, 0.0, angle))
-        cos_half = np.minimum(np.abs(np.einsum("ij,ij->i", got, want)), 1.0)
+        cos_half = np.minimum(np.abs(np.einsum("ij,ij->i", got, want[rows])), 1.0)
         err = 2.0 * np.arccos(cos_half)
-        fits = ok_axis & (np.round(err / resolution, 6) <= 1.0) & ~settled
+        fits = rows[ok_axis & (np.round(err / resolution, 6) <= 1.0)]
         best_axis[fits], best_angle[fits] = da, dn
-        settled |= fits
+        settled[fits] = True
     return best_axis, best_angle
 
 
