@@ -155,7 +155,7 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
                 report.failed[meta["id"]] = meta["error"]
                 bar.write(meta["error"], file=sys.stderr)
             bar.update(1)
-    _thumbnails(site, queued, metas, writer, report, thumbnails_on, progress)
+    _thumbnails(site, queued, metas, writer, report, thumbnails_on, progress, (x3dom_js, x3dom_css))
     _remove_stale(site, old, metas)
     writer.write("index.html", _index_html(entries, metas, page_language(None, lang)))
     writer.write(STATE_FILE, json.dumps({"version": STATE_VERSION, "entries": metas}, indent=1,
@@ -308,7 +308,7 @@ def _from_entry(url: str) -> str:
 
 
 def _thumbnails(site: Path, queued: list[str], metas: dict, writer: _Writer, report: BuildReport,
-                enabled: bool, progress: bool) -> None:
+                enabled: bool, progress: bool, x3dom_urls: tuple[str, str]) -> None:
     if not enabled or not queued:
         return
     from tqdm import tqdm
@@ -316,7 +316,7 @@ def _thumbnails(site: Path, queued: list[str], metas: dict, writer: _Writer, rep
     with tqdm(total=len(queued), desc="stills", unit="page", file=sys.stderr, disable=not progress,
               leave=False) as bar:
         stills = thumbnails.take_stills(site, [metas[i]["href"] for i in queued], pages.THUMB_SIZE,
-                                        lambda: bar.update(1))
+                                        lambda: bar.update(1), x3dom_urls)
     for entry_id in queued:
         meta, still = metas[entry_id], stills[metas[entry_id]["href"]]
         if isinstance(still, bytes):

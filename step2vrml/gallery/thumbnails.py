@@ -1,11 +1,18 @@
-"""Built entry pages in; a PNG still of each one's canvas (taken in one headless Chromium) out, or the reason there is none.
+"""Built entry pages in; a PNG still of each one's canvas (taken in one page of one headless Chromium) out, or the reason there is none.
 
 The site folder is served on 127.0.0.1 (an ephemeral port, only while the
-stills are taken) and each page is opened as `PAGE?still=PHASE`: the
-gallery's player script (templates/static/gallery.js) then holds the pose
-at that phase, so the still shows the movement, not the rest pose. One
-browser serves every page of a build. Without Chromium or Playwright the
-build goes on and each entry gets the note NO_BROWSER instead.
+stills are taken) and one "studio" page (templates/gallery_stills.html.j2,
+answered by the browser itself at STUDIO_PATH, never written to the site)
+loads X3DOM once. For each entry page the studio fetches the page, swaps
+its <Scene> content into the one canvas, holds the pose at STILL_PHASE as
+the page's own `?still=` view does (gallery.js), waits until X3DOM has drawn
+it twice and reads the canvas through X3DOM's runtime.getScreenshot(). The
+page is not reloaded between stills, so X3DOM's script, its shaders and its
+WebGL context are set up once per build instead of once per still (2.2 s a
+still when each page was opened in turn; bench/gallery_speed.py).
+
+Without Chromium or Playwright the build goes on and each entry gets the
+note NO_BROWSER instead. A page that cannot be shot costs its still only.
 """
 
 from __future__ import annotations
@@ -22,12 +29,10 @@ CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/b
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 STILL_PHASE = 0.4  # fraction of the first cycle shown in the still
-LOAD_TIMEOUT_MS = 60_000
-# Pages loading at once in the one browser. One is fastest here: with no GPU every
-# page is drawn in software, so on 2 shared cores two or three tabs only take
-# turns on the CPU and each batch waits for its slowest page (15 pages: 33-40 s
-# with one tab, 58-61 s with two, 52 s with three).
-PARALLEL = 1
+LOAD_TIMEOUT_MS = 60_000  # for the studio page, and for each still
+# Where the studio is answered: at an entry page's depth (entries/<id>/<avatar>.html), so the
+# relative URLs of a swapped-in scene resolve as they do on its own page.
+STUDIO_PATH = "entries/_stills/studio.html"
 
 
 def chromium_path() -> str | None:
@@ -39,7 +44,20 @@ def chromium_path() -> str | None:
     return next((c for c in CHROMIUM_CANDIDATES if Path(c).exists()), None)
 
 
-def take_stills(site: Path, pages: list[str], size: tuple[int, int], progress=None) -> dict[str, bytes | str]:
+def studio_html(x3dom_urls: tuple[str, str], size: tuple[int, int]) -> str:
+    """The studio page for `size` (CSS px) stills; `x3dom_urls` (js, css) as the site's pages use them."""
+    from .pages import environment
+
+    def from_entry(url: str) -> str:
+        return url if "//" in url else f"../../{url}"
+
+    return environment().get_template("gallery_stills.html.j2").render(
+        x3dom_js=from_entry(x3dom_urls[0]), x3dom_css=from_entry(x3dom_urls[1]), root="../../",
+        width=size[0], height=size[1])
+
+
+def take_stills(site: Path, pages: list[str], size: tuple[int, int], progress=None,
+                x3dom_urls: tuple[str, str] = ("x3dom/x3dom.js", "x3dom/x3dom.css")) -> dict[str, bytes | str]:
     """Page path (relative to `site`) -> PNG bytes of its canvas, or a note saying why there is none."""
     if not pages:
         return {}
@@ -50,22 +68,21 @@ def take_stills(site: Path, pages: list[str], size: tuple[int, int], progress=No
 
     results: dict[str, bytes | str] = {}
     profile = tempfile.mkdtemp(prefix="step2vrml-thumbs-")
-    query = f"?still={STILL_PHASE}&size={size[0]}x{size[1]}"
+    studio = studio_html(x3dom_urls, size)
     try:
         with serve_folder(site) as base, sync_playwright() as p:
             context = p.chromium.launch_persistent_context(
                 profile, executable_path=chromium, headless=True, args=CHROMIUM_FLAGS,
                 viewport={"width": 800, "height": 600}, device_scale_factor=1)
             try:
-                tabs = [context.new_page() for _ in range(PARALLEL)]
-                for start in range(0, len(pages), PARALLEL):
-                    batch = list(zip(tabs, pages[start:start + PARALLEL]))
-                    for tab, rel in batch:  # the batch's tabs load at once
-                        _open(tab, f"{base}{rel}{query}")
-                    for tab, rel in batch:
-                        results[rel] = _still(tab)
-                        if progress is not None:
-                            progress()
+                tab = context.new_page()
+                tab.route(base + STUDIO_PATH, lambda route: route.fulfill(
+                    body=studio, content_type="text/html; charset=utf-8"))
+                problem = _open_studio(tab, base + STUDIO_PATH)
+                for rel in pages:
+                    results[rel] = problem or _still(tab, base + rel)
+                    if progress is not None:
+                        progress()
             finally:
                 context.close()
     finally:
@@ -73,19 +90,25 @@ def take_stills(site: Path, pages: list[str], size: tuple[int, int], progress=No
     return results
 
 
-def _open(tab, url: str) -> None:
+def _open_studio(tab, url: str) -> str | None:
+    """None once the studio's X3DOM runtime is up; else the note every still gets."""
     try:
-        tab.goto(url, wait_until="commit")
-    except Exception:  # noqa: BLE001 - reported by _still when the page never gets ready
-        pass
+        tab.goto(url, wait_until="load", timeout=LOAD_TIMEOUT_MS)
+        tab.wait_for_function("window.step2vrmlStudio && window.step2vrmlStudio.ready", timeout=LOAD_TIMEOUT_MS)
+        return None
+    except Exception as exc:  # noqa: BLE001 - no studio costs the stills, not the build
+        return _note(exc)
 
 
-def _still(tab) -> bytes | str:
-    """The canvas as PNG, read through X3DOM's own runtime.getScreenshot() (a data: URL)."""
+def _still(tab, url: str) -> bytes | str:
+    """The page's scene shown in the studio, as PNG bytes (or the note why not)."""
     try:
-        tab.wait_for_function("window.step2vrmlPlayer && window.step2vrmlPlayer.ready "
-                              "&& window.step2vrmlPlayer.frames > 3", timeout=LOAD_TIMEOUT_MS)
-        url = tab.evaluate("document.getElementById('step2vrml-player').runtime.getScreenshot()")
-        return base64.b64decode(url.split(",", 1)[1])
+        data_url = tab.evaluate("([url, phase, ms]) => window.step2vrmlStudio.show(url, phase, ms)",
+                                [url, STILL_PHASE, LOAD_TIMEOUT_MS])
+        return base64.b64decode(data_url.split(",", 1)[1])
     except Exception as exc:  # noqa: BLE001 - a page that cannot be shot costs its still, not the build
-        return f"thumbnail skipped: {type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
+        return _note(exc)
+
+
+def _note(exc: BaseException) -> str:
+    return f"thumbnail skipped: {type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
