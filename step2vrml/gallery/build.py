@@ -1,12 +1,15 @@
 """A gallery folder (manifests and scripts) and a site folder in; the static site (index, one page set per entry, downloads, plots, stills) written incrementally out.
 
 Incremental: each entry's inputs (its manifest table, script bytes, library
-and avatar file bytes) and the build's own inputs (step2vrml's version and
-source, templates, X3DOM mode) are hashed; the key and what the entry
-produced are kept in SITE/.build-state.json. An entry whose key did not
-change and whose files are all there is skipped. Every file is written only
-when its bytes differ (`_Writer`), so a second build without changes
-rewrites nothing and leaves every mtime alone.
+and avatar file bytes) and the build's own inputs (step2vrml's version, the
+code stamp: a hash of its Python source, the STEP library, templates, X3DOM
+mode) are hashed; the key and what the entry produced are kept in
+SITE/.build-state.json. An entry whose key did not change and whose files
+are all there is skipped. Every file is written only when its bytes differ
+(`_Writer`), and the index and the highlighting CSS are rendered only when
+what they are made from changed (`_Writer.derived`), so a build without
+changes rewrites nothing, leaves every mtime alone and imports neither the
+compiler nor jinja2 (bench/gallery_speed.py: well under a second).
 
 A broken entry (bad manifest values, a script that does not parse or
 evaluate) is printed in compiler style (file:line:col) and listed on the
@@ -28,7 +31,7 @@ from typing import TYPE_CHECKING
 from ..diagnostics import StepError, fail, format_diagnostic
 from ..output import write_output
 from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir
-from . import pages, parallel, thumbnails
+from . import parallel, thumbnails
 from .i18n import catalogue, page_language, search_key
 from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
 
@@ -48,6 +51,7 @@ class _OnUse:
 
 
 plots = _OnUse("step2vrml.gallery.plots")
+pages = _OnUse("step2vrml.gallery.pages")
 _compiler = _OnUse("step2vrml.gallery.compiler")
 
 
@@ -64,7 +68,7 @@ def avatar_label(avatar: str) -> str:
 
 
 STATE_FILE = ".build-state.json"
-STATE_VERSION = 1
+STATE_VERSION = 2
 STATIC_FILES = ("gallery.css", "gallery.js", "index.js", "hamnosys.css", "fonts/HamNoSysUnicode.ttf",
                 "fonts/LICENSE-HamNoSysUnicode.txt", "fonts/README.md")
 
@@ -83,8 +87,23 @@ class BuildReport:
 class _Writer:
     """Writes site files only when their bytes change; records what it wrote and what exists."""
 
-    def __init__(self, site: Path, report: BuildReport) -> None:
+    def __init__(self, site: Path, report: BuildReport, made: dict | None = None) -> None:
         self.site, self.report = site, report
+        self.made_before = made or {}  # the last build's `made`
+        self.made: dict[str, list[str]] = {}  # rel -> [key of its inputs, sha256 of its bytes]
+
+    def derived(self, rel: str, key: str, make) -> None:
+        """Write make()'s bytes at `rel` unless the last build made that file from the same `key`
+        and it is still there, unchanged (then make, and what it imports, is never called)."""
+        before, target = self.made_before.get(rel), self.site / rel
+        if before and before[0] == key and target.is_file() and \
+                hashlib.sha256(target.read_bytes()).hexdigest() == before[1]:
+            self.made[rel] = before
+            return
+        data = make()
+        data = data.encode("utf-8") if isinstance(data, str) else data
+        self.write(rel, data)
+        self.made[rel] = [key, hashlib.sha256(data).hexdigest()]
 
     def write(self, rel: str, data: str | bytes) -> None:
         data = data.encode("utf-8") if isinstance(data, str) else data
@@ -117,12 +136,16 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     site = Path(site)
     site.mkdir(parents=True, exist_ok=True)
     report = BuildReport()
-    writer = _Writer(site, report)
+    state = _load_state(site)
+    old = state.get("entries", {})
+    writer = _Writer(site, report, state.get("made", {}))
     x3dom_js, x3dom_css = _install_x3dom(x3dom, writer)
-    _install_static(writer)
-    old = _load_state(site)
     build_key = _build_key(x3dom_js, thumbnails_on, lang)
-    metas, todo, digests = {}, [], {}
+    _install_static(writer, build_key)
+    metas, todo = {}, []
+    # the last build's avatar name -> file, still right when nothing the lookup reads changed
+    digests: dict = {("known", name): Path(path) for name, path in state.get("avatars", {}).items()
+                     if state.get("build_key") == build_key}
     for entry in entries:
         if avatars and entry.scene is None:  # a cast's avatars are its scene file's
             entry.avatars = list(avatars)
@@ -138,10 +161,28 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
             metas[entry.id] = None  # keeps the index in entry order
             todo.append((entry, key, page_language(entry.category, lang)))
     queued = []
-    results = _compile_all(todo, _compiler.Workshop(site / "entries" / "_") if todo else None,
-                           (x3dom_js, x3dom_css), jobs)
+    if todo:
+        queued = _compile_changed(site, todo, (x3dom_js, x3dom_css), jobs, writer, metas, report, progress)
+    _thumbnails(site, queued, metas, writer, report, thumbnails_on, progress, (x3dom_js, x3dom_css))
+    _remove_stale(site, old, metas)
+    index_key = hashlib.sha256(json.dumps([build_key, [metas[e.id] for e in entries]], sort_keys=True)
+                               .encode()).hexdigest()
+    writer.derived("index.html", index_key, lambda: _index_html(entries, metas, page_language(None, lang)))
+    avatars = {k[1]: str(v) for k, v in digests.items()
+               if isinstance(k, tuple) and k[0] == "avatar" and v is not None}
+    writer.write(STATE_FILE, json.dumps({"version": STATE_VERSION, "build_key": build_key, "entries": metas,
+                                         "made": writer.made, "avatars": avatars},
+                                        indent=1, sort_keys=True) + "\n")
+    return report
+
+
+def _compile_changed(site: Path, todo: list, x3dom_urls, jobs: int | None, writer: _Writer, metas: dict,
+                     report: BuildReport, progress: bool) -> list[str]:
+    """Compile `todo` and write its files; the ids of the entries that built (their stills are due)."""
     from tqdm import tqdm
 
+    queued = []
+    results = _compile_all(todo, _compiler.Workshop(site / "entries" / "_"), x3dom_urls, jobs)
     with tqdm(total=len(todo), desc="gallery", unit="entry", file=sys.stderr,
               disable=not progress or not todo, leave=False) as bar:
         for meta, files in results:
@@ -155,12 +196,7 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
                 report.failed[meta["id"]] = meta["error"]
                 bar.write(meta["error"], file=sys.stderr)
             bar.update(1)
-    _thumbnails(site, queued, metas, writer, report, thumbnails_on, progress, (x3dom_js, x3dom_css))
-    _remove_stale(site, old, metas)
-    writer.write("index.html", _index_html(entries, metas, page_language(None, lang)))
-    writer.write(STATE_FILE, json.dumps({"version": STATE_VERSION, "entries": metas}, indent=1,
-                                        sort_keys=True) + "\n")
-    return report
+    return queued
 
 
 def _compile_all(todo: list, shop: Workshop | None, x3dom_urls, jobs: int | None):
@@ -315,7 +351,7 @@ def _thumbnails(site: Path, queued: list[str], metas: dict, writer: _Writer, rep
 
     with tqdm(total=len(queued), desc="stills", unit="page", file=sys.stderr, disable=not progress,
               leave=False) as bar:
-        stills = thumbnails.take_stills(site, [metas[i]["href"] for i in queued], pages.THUMB_SIZE,
+        stills = thumbnails.take_stills(site, [metas[i]["href"] for i in queued], thumbnails.THUMB_SIZE,
                                         lambda: bar.update(1), x3dom_urls)
     for entry_id in queued:
         meta, still = metas[entry_id], stills[metas[entry_id]["href"]]
@@ -346,14 +382,14 @@ def _index_html(entries: list[Entry], metas: dict, lang: str) -> str:
     search_json = json.dumps(index, ensure_ascii=False, separators=(",", ":")).replace("</", "<\\/")
     return pages.render("gallery_index.html.j2", lang, root="", categories=groups, entries=entries,
                         failed=failed, search_json=search_json,
-                        thumb_width=pages.THUMB_SIZE[0], thumb_height=pages.THUMB_SIZE[1])
+                        thumb_width=thumbnails.THUMB_SIZE[0], thumb_height=thumbnails.THUMB_SIZE[1])
 
 
-def _install_static(writer: _Writer) -> None:
+def _install_static(writer: _Writer, build_key: str) -> None:
     static = data_dir("templates") / "static"
     for name in STATIC_FILES:
         writer.write(f"static/{name}", (static / name).read_bytes())
-    writer.write("static/pygments.css", pages.pygments_css())
+    writer.derived("static/pygments.css", build_key, lambda: pages.pygments_css())
 
 
 def _install_x3dom(x3dom: str | None, writer: _Writer) -> tuple[str, str]:
@@ -389,21 +425,34 @@ def _remove_stale(site: Path, old: dict, metas: dict) -> None:
 
 
 def _load_state(site: Path) -> dict:
+    """The last build's record: build_key; entries (id -> meta); made (site file -> [inputs key, sha256]);
+    avatars (avatar argument -> its file). Empty when missing, unreadable or of another version."""
     try:
         data = json.loads((site / STATE_FILE).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return {}
-    return data.get("entries", {}) if data.get("version") == STATE_VERSION else {}
+    return data if isinstance(data, dict) and data.get("version") == STATE_VERSION else {}
 
 
 def _build_key(x3dom_js: str, thumbnails_on: bool, lang: str | None = None) -> str:
-    """Hash of what every entry depends on: step2vrml's version, its STEP library, the templates and
-    the X3DOM mode. The compiler's Python source is covered by the version only (so a build does not
-    redo everything on every edit of a checkout); `force=True` rebuilds regardless."""
+    """Hash of what every entry depends on: step2vrml's version and code stamp (its Python source:
+    an edited compiler rebuilds every entry, about 15 ms to hash), its STEP library, the templates,
+    the shipped avatars' names, pygments' version (the highlighting) and the X3DOM mode."""
+    from importlib.metadata import PackageNotFoundError, version
+
     from .. import gallery
 
-    h = hashlib.sha256(f"{gallery.version()}\0{x3dom_js}\0{thumbnails_on}\0{lang}".encode())
-    for folder, patterns in ((PACKAGE_DIR / "stdlib", ("*.step",)), (data_dir("templates"), ("*",))):
+    try:
+        pygments = version("pygments")
+    except PackageNotFoundError:
+        pygments = "?"
+    h = hashlib.sha256(f"{gallery.version()}\0{pygments}\0{x3dom_js}\0{thumbnails_on}\0{lang}".encode())
+    try:
+        h.update(repr(sorted(p.name for p in data_dir("hanim_models").iterdir())).encode())
+    except FileNotFoundError:
+        pass
+    for folder, patterns in ((PACKAGE_DIR, ("*.py",)), (PACKAGE_DIR / "stdlib", ("*.step",)),
+                             (data_dir("templates"), ("*",))):
         for path in sorted(p for pat in patterns for p in folder.rglob(pat) if p.is_file()):
             if "__pycache__" not in path.parts:
                 h.update(str(path.relative_to(folder)).encode() + b"\0" + path.read_bytes())
@@ -441,13 +490,26 @@ def _library_files(include: Path, digests: dict) -> list[Path]:
 
 
 def _avatar_file(avatar: str, digests: dict) -> Path | None:
-    from ..avatar.loader import resolve_avatar
-
+    """The file `avatar` names (loader.resolve_avatar), or None. A shipped name the last build resolved
+    under the same build key (which covers the shipped avatars' names) is taken from its state, so an
+    unchanged rebuild does not import the avatar loader (and numpy)."""
     if ("avatar", avatar) not in digests:
+        path, known = Path(avatar), digests.get(("known", avatar))
         try:
-            digests[("avatar", avatar)] = resolve_avatar(avatar)
-        except StepError:
-            digests[("avatar", avatar)] = None
+            is_file, exists = path.is_file(), path.exists()
+        except OSError:
+            is_file = exists = True  # resolve_avatar words the refusal
+        if is_file and exists:  # an avatar file: resolve_avatar's own first answer
+            digests[("avatar", avatar)] = path
+        elif known is not None and not exists and known.is_file():
+            digests[("avatar", avatar)] = known
+        else:
+            from ..avatar.loader import resolve_avatar
+
+            try:
+                digests[("avatar", avatar)] = resolve_avatar(avatar)
+            except StepError:
+                digests[("avatar", avatar)] = None
     return digests[("avatar", avatar)]
 
 

@@ -19,8 +19,8 @@ from pygments.lexers import PrologLexer
 
 from ..resources import data_dir
 from .i18n import catalogue, greek_caps
+from .thumbnails import THUMB_SIZE  # noqa: F401 - CSS px of the thumbnail canvas (the entry page's ?still= view)
 
-THUMB_SIZE = (240, 270)  # CSS px of the thumbnail canvas (the entry page's ?still= view)
 PLAYER_SIZE = (480, 540)  # CSS px of the canvas a thumbnail still is taken from (the page's ?size=)
 _FORMATTER = HtmlFormatter(linenos="table", cssclass="highlight", wrapcode=True)
 

@@ -28,6 +28,7 @@ NO_BROWSER = "thumbnail skipped: no headless browser"
 CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome")
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+THUMB_SIZE = (240, 270)  # CSS px of a still (the index shows it at that size)
 STILL_PHASE = 0.4  # fraction of the first cycle shown in the still
 LOAD_TIMEOUT_MS = 60_000  # for the studio page, and for each still
 # Where the studio is answered: at an entry page's depth (entries/<id>/<avatar>.html), so the
