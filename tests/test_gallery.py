@@ -260,6 +260,54 @@ def test_changing_one_script_rebuilds_that_entry_only(tmp_path):
     assert "% edited" in (site / "entries" / "nod" / "default.html").read_text("utf-8")
 
 
+_UNCHANGED_REBUILD = r"""
+import sys
+from pathlib import Path
+from step2vrml.gallery.build import build_site
+report = build_site(Path(sys.argv[1]), Path(sys.argv[2]), thumbnails_on=False, progress=False)
+assert report.built == [] and report.written == [], report
+heavy = ("numpy", "jinja2", "pygments", "lark", "step2vrml.emit", "step2vrml.gallery.compiler",
+         "step2vrml.avatar.loader", "tqdm")
+print(" ".join(sorted(m for m in sys.modules if m.split(".")[0] in heavy or m in heavy)))
+"""
+
+
+def test_unchanged_rebuild_imports_no_compiler_and_renders_nothing(built):
+    """What keeps a rebuild without changes well under a second: no compiler, emitter, numpy, jinja2."""
+    src, site, _ = built
+    run = subprocess.run([sys.executable, "-c", _UNCHANGED_REBUILD, str(src), str(site)],
+                         capture_output=True, text=True, cwd=ROOT)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == ""
+
+
+def test_a_deleted_or_edited_index_is_rendered_again(built):
+    _, site, _ = built
+    index = site / "index.html"
+    good = index.read_bytes()
+    for damage in (lambda: index.unlink(), lambda: index.write_bytes(b"<p>edited by hand</p>")):
+        damage()
+        report = build_site(*built[:2], thumbnails_on=False, progress=False)
+        assert report.written == ["index.html"] and report.built == []
+        assert index.read_bytes() == good
+
+
+def test_an_edited_compiler_changes_the_build_key(tmp_path, monkeypatch):
+    """The code stamp: any edit of step2vrml's Python source rebuilds every entry."""
+    import shutil
+
+    from step2vrml.gallery import build
+
+    package = tmp_path / "step2vrml"
+    shutil.copytree(build.PACKAGE_DIR, package, ignore=shutil.ignore_patterns("__pycache__", "_data"))
+    monkeypatch.setattr(build, "PACKAGE_DIR", package)
+    before = build._build_key("x3dom/x3dom.js", False)
+    assert build._build_key("x3dom/x3dom.js", False) == before
+    reduce = package / "motion" / "reduce.py"
+    reduce.write_text(reduce.read_text("utf-8") + "\n# edited\n", "utf-8")
+    assert build._build_key("x3dom/x3dom.js", False) != before
+
+
 def test_state_file_records_each_entry(built):
     _, site, _ = built
     import json

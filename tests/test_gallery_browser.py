@@ -167,3 +167,35 @@ def test_captions_show_as_text_in_their_window(browser):
                                     .map(e => e.getAttribute("render"))""")
     assert hidden and all(h == "false" for h in hidden)  # the hard-to-read 3D text is hidden
     page.close()
+
+
+_JS_PNG_COVERAGE = """async (src) => {
+  const img = new Image();
+  await new Promise((ok, no) => { img.onload = ok; img.onerror = no; img.src = src; });
+  const c = document.createElement("canvas");
+  c.width = img.width; c.height = img.height;
+  const g = c.getContext("2d");
+  g.drawImage(img, 0, 0);
+  const d = g.getImageData(0, 0, c.width, c.height).data;
+  let covered = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    if (Math.abs(d[i] - d[0]) + Math.abs(d[i + 1] - d[1]) + Math.abs(d[i + 2] - d[2]) > 40) covered++;
+  }
+  return [img.width, img.height, covered / (d.length / 4)];
+}"""
+
+
+def test_stills_from_the_one_studio_page_show_each_entry_posed(site, browser):
+    """Stills taken by swapping scenes in one page: the thumbnail's size, the avatar drawn, each its own pose."""
+    from step2vrml.gallery.thumbnails import THUMB_SIZE
+
+    page = browser.new_page()
+    page.goto(browser.base + "index.html")
+    shares = {}
+    for entry in ("nod", "walk"):
+        width, height, shares[entry] = page.evaluate(_JS_PNG_COVERAGE, f"entries/{entry}/thumb.png")
+        assert (width, height) == THUMB_SIZE
+        assert 0.03 < shares[entry] < 0.7, f"{entry}: the avatar covers {shares[entry]:.1%} of its still"
+    page.close()
+    assert (site / "entries/nod/thumb.png").read_bytes() != (site / "entries/walk/thumb.png").read_bytes()
+

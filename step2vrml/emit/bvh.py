@@ -68,8 +68,11 @@ def emit(scene: Scene | None, humanoid: Humanoid, animations: Animation | list[A
     frames = frame_values(humanoid, clips[0], order, options.fps)
     lines += ["MOTION", f"Frames: {len(frames)}", f"Frame Time: {1.0 / options.fps:.6f}"]
     decimals = [POSITION_DECIMALS] * 3 + [ANGLE_DECIMALS] * (frames.shape[1] - 3)
-    for row in frames:
-        lines.append(" ".join(str(number(v, d)) for v, d in zip(row, decimals)))
+    # each distinct (value, decimals) is formatted once: most repeat (the joints a clip leaves still)
+    text: dict[tuple[float, int], str] = {}
+    for row in frames.tolist():
+        lines.append(" ".join([text.get(key) or text.setdefault(key, str(number(*key)))
+                               for key in zip(row, decimals)]))
     return "\n".join(lines) + "\n"
 
 
