@@ -125,12 +125,13 @@ def shipped(tmp: Path, jobs: str, args) -> tuple[float, float]:
         print("shipped gallery with thumbnails:")
         line(f"forced build with stills (--jobs {jobs})", build(tmp / "thumbs", "--force", "--jobs", jobs), 90)
         line("unchanged rebuild", build(tmp / "thumbs", "--jobs", jobs), 1)
-        src = tmp / "edited"
-        shutil.copytree(GALLERY, src)
-        script = src / "body" / "walk.step"
-        line("first build of a copy of the gallery", build(tmp / "thumbs2", "--jobs", jobs, src=src))
-        script.write_text(script.read_text("utf-8") + "\n% edited\n", "utf-8")
-        line("walk.step edited: its entry and its still again", build(tmp / "thumbs2", "--jobs", jobs, src=src))
+        script = GALLERY / "body" / "walk.step"
+        text = script.read_bytes()
+        try:  # a comment added to the shipped walk, for one build; put back whatever happens
+            script.write_bytes(text + b"\n% edited\n")
+            line("walk.step edited: its entry and its still again", build(tmp / "thumbs", "--jobs", jobs))
+        finally:
+            script.write_bytes(text)
     return again
 
 
