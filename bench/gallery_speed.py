@@ -136,6 +136,9 @@ def shipped(tmp: Path, jobs: str, args) -> tuple[float, float]:
 
 
 def generated(tmp: Path, jobs: str, sizes: list[int]) -> None:
+    print(f"generated galleries, no thumbnails, --jobs {jobs} (each row against the one before):")
+    print(f"  {'entries':>8} {'wall s':>8} {'CPU s':>8} {'CPU ms/entry':>13} {'x entries':>10} {'x wall':>7} "
+          f"{'x CPU':>6} {'unchanged wall s':>17} {'site MB':>8}", flush=True)
     rows = []
     for size in sizes:
         src = generated_gallery(tmp / f"src{size}", size)
@@ -143,18 +146,13 @@ def generated(tmp: Path, jobs: str, sizes: list[int]) -> None:
         again = build(tmp / f"site{size}", "--no-thumbnails", "--jobs", jobs, src=src)
         folder = tmp / f"site{size}"
         megabytes = sum(p.stat().st_size for p in folder.rglob("*") if p.is_file()) / 1e6
-        rows.append((size, full, again, megabytes))
         shutil.rmtree(folder, ignore_errors=True)
-    print(f"generated galleries, no thumbnails, --jobs {jobs} (each row against the one before):")
-    print(f"  {'entries':>8} {'wall s':>8} {'CPU s':>8} {'CPU ms/entry':>13} {'x entries':>10} {'x wall':>7} "
-          f"{'x CPU':>6} {'unchanged wall s':>17} {'site MB':>8}")
-    previous = None
-    for size, full, again, megabytes in rows:
+        previous = rows[-1] if rows else None
         ratios = (f"{size / previous[0]:10.2f} {full[0] / previous[1][0]:7.2f} {full[1] / previous[1][1]:6.2f}"
                   if previous else f"{'':>10} {'':>7} {'':>6}")
         print(f"  {size:>8} {full[0]:8.1f} {full[1]:8.1f} {full[1] / size * 1000:13.0f} {ratios} "
-              f"{again[0]:17.2f} {megabytes:8.0f}")
-        previous = (size, full)
+              f"{again[0]:17.2f} {megabytes:8.0f}", flush=True)
+        rows.append((size, full, again, megabytes))
     if 10_000 not in sizes and len(rows) >= 2:
         wall0, wall1 = fit([(r[0], r[1][0]) for r in rows])
         cpu0, cpu1 = fit([(r[0], r[1][1]) for r in rows])

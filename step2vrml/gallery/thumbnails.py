@@ -6,10 +6,11 @@ answered by the browser itself at STUDIO_PATH, never written to the site)
 loads X3DOM once. For each entry page the studio fetches the page, swaps
 its <Scene> content into the one canvas, holds the pose at STILL_PHASE as
 the page's own `?still=` view does (gallery.js), waits until X3DOM has drawn
-it twice and reads the canvas through X3DOM's runtime.getScreenshot(). The
-page is not reloaded between stills, so X3DOM's script, its shaders and its
-WebGL context are set up once per build instead of once per still (2.2 s a
-still when each page was opened in turn; bench/gallery_speed.py).
+it once after the pose was posted and reads the canvas through X3DOM's
+runtime.getScreenshot(). The page is not reloaded between stills, so X3DOM's
+script, its shaders and its WebGL context are set up once per build instead
+of once per still: 20 stills 23 s against 55 s opening each page in turn, on
+this loaded 2-core machine; the PNG bytes are the same either way.
 
 Without Chromium or Playwright the build goes on and each entry gets the
 note NO_BROWSER instead. A page that cannot be shot costs its still only.
