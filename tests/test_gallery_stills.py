@@ -7,9 +7,9 @@ while that module's browser fixture holds one in the same thread.)
 from __future__ import annotations
 
 import pytest
-
 from browserkit import missing_requirements
 from test_gallery import GOOD, write_gallery
+
 from step2vrml.gallery.build import build_site
 
 pytestmark = pytest.mark.skipif(missing_requirements() is not None, reason=str(missing_requirements()))
