@@ -37,6 +37,12 @@ Semantics (decided for the whole team, see also evaluate.py):
 - Durations: a speed word (`fast` = 1 beat ...), a number of beats,
   `time(N, beat)`, `time(N, second)`, `time(N, millisecond)`; beats follow
   the tempo (set_tempo, and `--tempo N` on top: every beat scaled by 60/N).
+  `path_part(T, K, N)`: key K (0 to N - 1) of a path of N keys lasting T in
+  all (any duration above), the keys equally spaced along the path, one ease
+  over the whole of it: the key lasts T (ease⁻¹((K+1)/N) − ease⁻¹(K/N)) and
+  its motion plays that slice of the one ease (`motion.timing.path_part`),
+  so a sequence of the N parts moves on through every key without stopping
+  and eases only at the path's two ends (notation/realise.py writes them).
 """
 
 from __future__ import annotations
@@ -51,7 +57,7 @@ from .motion import quat
 from .motion.directions import BODY_STEP_M, DIRECTION_NAMES, MOVE_STEP_M, direction
 from .motion.kinematics import local_rotation_for_direction, rest_direction
 from .motion.limits import JointLimits, describe_direction, describe_rotation, nearest_allowed
-from .motion.timing import DURATION_WORDS, SPEED_BEATS, duration_seconds
+from .motion.timing import DURATION_WORDS, MAX_PATH_KEYS, SPEED_BEATS, duration_seconds, path_part
 from .avatar.names import is_standard_joint
 from .step.engine import eval_arith
 from .step.terms import plain_name
@@ -134,12 +140,38 @@ def seconds(ev, term: Term, b, span: Span | None) -> float:
                        hint="write time(N, second), time(N, millisecond) or time(N, beat)")
     elif isinstance(term, Number) or (isinstance(term, Struct) and term.functor in ARITH_FUNCTORS):
         out = duration_seconds("beat", number(ev, term, b, where, "the duration"), tempo)
+    elif isinstance(term, Struct) and term.functor == "path_part" and len(term.args) == 3:
+        a, z = path_part_of(ev, term, b, where)
+        return seconds(ev, term.args[0], b, where) * (z - a)
     else:
         raise fail(f"'{label(term)}' is not a duration", where,
-                   hint="a duration is a speed word (fast, slow, ...), a number of beats, or time(N, second)")
+                   hint="a duration is a speed word (fast, slow, ...), a number of beats, time(N, second) "
+                   "or path_part(T, K, N)")
     if out < 0:
         raise fail(f"a duration cannot be negative ({out:g} s)", where)
     return out
+
+
+def path_part_of(ev, term: Term, b, span: Span | None) -> tuple[float, float] | None:
+    """The (a, b) slice of one ease over a whole path that a `path_part(T, K, N)` duration plays
+    (`motion.timing.path_part`); None for any other duration. The whole T is read by `seconds`."""
+    term = b.deref(term)
+    if not (isinstance(term, Struct) and term.functor == "path_part" and len(term.args) == 3):
+        return None
+    where = term.span or span
+    whole = b.deref(term.args[0])
+    if isinstance(whole, Struct) and whole.functor == "path_part":
+        raise fail("a path part's first argument is the whole path's duration, not another part",
+                   whole.span or where)
+    n = count(ev, term.args[2], b, where, "path_part's number of keys N")
+    k = count(ev, term.args[1], b, where, "path_part's key K")
+    if not 1 <= n <= MAX_PATH_KEYS:
+        raise fail(f"path_part's number of keys N must be 1 to {MAX_PATH_KEYS}, not {n}",
+                   b.deref(term.args[2]).span or where)
+    if k >= n:
+        raise fail(f"path_part's key K counts from 0 and must be below N = {n}, not {k}",
+                   b.deref(term.args[1]).span or where)
+    return path_part(k, n)
 
 
 def direction_problem(name: str) -> tuple[str, str | None]:
@@ -276,7 +308,7 @@ def turn(ev, args, span, t, b, depth):
     if joint is not None:
         named = b.deref(dir_term)
         q = limited(ev, joint, q, vec, named.name if isinstance(named, Atom) else "", span)
-        ev.timeline.schedule(joint_channel(ev, joint), t, end, q, span, name)
+        ev.timeline.schedule(joint_channel(ev, joint), t, end, q, span, name, part=path_part_of(ev, dur_term, b, span))
     return end
 
 
@@ -312,7 +344,7 @@ def move_part(ev, args, span, t, b, depth):
     if is_root:
         ch = root_translation(ev)
         target = _move_target(ev, dir_term, b, span, ch.value_at(t), MOVE_STEP_M, quat.identity())
-        ev.timeline.schedule(ch, t, end, target, span, name)
+        ev.timeline.schedule(ch, t, end, target, span, name, part=path_part_of(ev, dur_term, b, span))
     else:
         _move_target(ev, dir_term, b, span, np.zeros(3), MOVE_STEP_M, quat.identity())  # still checked
         if joint is not None:
@@ -328,7 +360,7 @@ def move_body(ev, args, span, t, b, depth):
     facing = body_rotation(ev).value_at(t)
     target = _move_target(ev, dir_term, b, span, ch.value_at(t), BODY_STEP_M, facing)
     end = ev.check_end(t + dur, span)
-    ev.timeline.schedule(ch, t, end, target, span, name)
+    ev.timeline.schedule(ch, t, end, target, span, name, part=path_part_of(ev, dur_term, b, span))
     return end
 
 
@@ -350,7 +382,7 @@ def turn_body(ev, args, span, t, b, depth):
             what = _not_one(term)
             raise fail(f"expected {_TURN_DIRECTION_HELP}: {what}", where)
     end = ev.check_end(t + dur, span)
-    ev.timeline.schedule(body_rotation(ev), t, end, q, span, name)
+    ev.timeline.schedule(body_rotation(ev), t, end, q, span, name, part=path_part_of(ev, dur_term, b, span))
     return end
 
 
@@ -378,11 +410,12 @@ def is_finger(joint) -> bool:
 
 def _reset(ev, args, span, t, b, joints, what: str) -> float:
     dur = seconds(ev, args[1], b, span) if len(args) > 1 else seconds(ev, Atom("fast"), b, span)
+    part = path_part_of(ev, args[1], b, span) if len(args) > 1 else None
     end = ev.check_end(t + dur, span)
     for joint in joints:
         ch = ev.timeline.channels.get(ev.agent.prefix + "joint:" + joint.name)
         if ch is not None and quat.angle_between(ch.value_at(t), quat.identity()) > 1e-9:
-            ev.timeline.schedule(ch, t, end, quat.identity(), span, what)
+            ev.timeline.schedule(ch, t, end, quat.identity(), span, what, part=part)
     return end
 
 

@@ -28,7 +28,7 @@ from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, warning
 from .motion.directions import direction
-from .motion.timing import DURATION_WORDS, SPEED_BEATS, UNIT_SECONDS, BEAT_WORDS
+from .motion.timing import DURATION_WORDS, MAX_PATH_KEYS, SPEED_BEATS, UNIT_SECONDS, BEAT_WORDS
 from .step import vocabulary as voc
 from .step.engine import Engine
 from .step.library import Combined, combine, conjuncts, script_key
@@ -231,9 +231,35 @@ class _Checker:
                 self.error(f"a duration cannot be negative ({term.value:g} beats)", span)
         elif isinstance(term, Var) or (isinstance(term, Struct) and term.functor in ARITH_FUNCTORS):
             self.motion_vars(term, bound, span, f"the duration of {form.name}")
+        elif isinstance(term, Struct) and term.functor == "path_part" and len(term.args) == 3:
+            self.path_part(term, bound, span, form)
         else:
             self.error(f"'{format_term(term)}' is not a duration", span,
-                       hint="a duration is a speed word (fast, slow, ...), a number of beats, or time(N, second)")
+                       hint="a duration is a speed word (fast, slow, ...), a number of beats, time(N, second) "
+                       "or path_part(T, K, N)")
+
+    def path_part(self, term: Struct, bound, span, form) -> None:
+        """path_part(T, K, N): T a duration (not a part), K and N whole numbers with 0 <= K < N (actions.py)."""
+        whole, k, n = term.args
+        if isinstance(whole, Struct) and whole.functor == "path_part":
+            self.error("a path part's first argument is the whole path's duration, not another part",
+                       whole.span or span)
+        else:
+            self.role_duration(whole, bound, whole.span or span, form)
+        values = {}
+        for arg, what, low in ((k, "key K", 0), (n, "number of keys N", 1)):
+            if isinstance(arg, Number):
+                v = arg.value
+                if v != int(v) or not low <= v <= MAX_PATH_KEYS:
+                    self.error(f"path_part's {what} must be a whole number from {low} to {MAX_PATH_KEYS}, "
+                               f"not {v:g}", arg.span or span)
+                else:
+                    values[what] = int(v)
+            else:
+                self.motion_vars(arg, bound, arg.span or span, f"path_part's {what} in {form.name}")
+        if len(values) == 2 and values["key K"] >= values["number of keys N"]:
+            self.error(f"path_part's key K counts from 0 and must be below N = {values['number of keys N']}, "
+                       f"not {values['key K']}", k.span or span)
 
     def role_value(self, term, bound, span, form) -> None:
         self.motion_vars(term, bound, span, f"the {'count' if form.name == 'repeat' else 'value'} of {form.name}")

@@ -4,10 +4,12 @@ A *channel* is one animated quantity: a joint's rotation, the body's
 rotation or translation, HumanoidRoot's translation, or an object's
 position. Every `turn`/`move` schedules one `Segment` on its channel: from
 the channel's value at the segment's start to an absolute target, with the
-ease-in/ease-out profile (`motion.timing.ease`), slerp for rotations and a
-straight line for positions; a `linear` segment (the gait's solved keys,
-`gait.py`) has no easing: the player's own interpolation between its ends
-is the motion, and a run of them is reduced as one track of its ends.
+ease-in/ease-out profile (`motion.timing.ease`; a `path_part` duration
+plays its slice of one ease over a whole path, `timing.eased_part`), slerp
+for rotations and a straight line for positions; a `linear` segment (the
+gait's solved keys, `gait.py`) has no easing: the player's own
+interpolation between its ends is the motion, and a run of them is reduced
+as one track of its ends.
 
 Overlaps: a channel's segments are ordered by start time (ties: the one
 scheduled later). Where a segment starts before the previous one has ended,
@@ -82,7 +84,7 @@ from .motion.reduce import (
     sample_eased_position,
     sample_eased_rotation,
 )
-from .motion.timing import ease
+from .motion.timing import eased_part
 from .step.engine import Bindings
 from .step.library import humanoid_atoms
 from .step.syntax import NOT_XML, Atom, Number, Struct, Var, format_term
@@ -107,6 +109,7 @@ class Segment:
     label: str  # the action as written, for warnings
     order: int  # global scheduling order: breaks ties between equal starts
     linear: bool = False  # True: no easing (a gait's densely solved keys), played as the player interpolates
+    part: tuple[float, float] | None = None  # (a, b): plays that slice of a whole path's ease (path_part)
 
 
 def _interp(kind: str, a: np.ndarray, b: np.ndarray, u: float) -> np.ndarray:
@@ -151,7 +154,7 @@ class Channel:
         if t >= seg.end or seg.end - seg.start <= _EPS_T:
             return seg.target
         u = (t - seg.start) / (seg.end - seg.start)
-        return _interp(self.kind, self._froms[i], seg.target, u if seg.linear else ease(u))
+        return _interp(self.kind, self._froms[i], seg.target, u if seg.linear else eased_part(u, seg.part))
 
     def _resolve(self, upto: int) -> None:
         for i in range(self._valid, upto + 1):
@@ -181,7 +184,7 @@ class Channel:
             ts, vs = np.array([seg.start, seg.end]), np.vstack([self._froms[i], seg.target])
         else:
             sampler = sample_eased_rotation if self.kind == ROTATION else sample_eased_position
-            ts, vs = sampler(self._froms[i], seg.target, seg.start, seg.end, SAMPLES_PER_SECOND)
+            ts, vs = sampler(self._froms[i], seg.target, seg.start, seg.end, SAMPLES_PER_SECOND, seg.part)
         cut = self._cut(i)
         if cut < seg.end - _EPS_T:
             keep = ts < cut - _EPS_T
@@ -279,7 +282,7 @@ class Reducer:
             ts, vs = ch.run_samples(first, last)
             return (ch.kind, "run", (ts - seg.start).tobytes(), vs.tobytes(), self._lever(ch))
         return (ch.kind, ch._froms[first].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
-                round(ch._cut(first) - seg.start, 9), self._lever(ch))
+                round(ch._cut(first) - seg.start, 9), seg.part, self._lever(ch))
 
     def resolution(self, target: str) -> float | None:
         """Radians a written key of the channel may be off (mm mode, a joint with a reach): the angle
@@ -383,11 +386,11 @@ class Timeline:
         self._log.append(undo)
 
     def schedule(self, ch: Channel, start: float, end: float, target, span: Span | None, label: str,
-                 linear: bool = False) -> Segment:
+                 linear: bool = False, part: tuple[float, float] | None = None) -> Segment:
         estimate = 2 if linear else int((end - start) * SAMPLES_PER_SECOND) + 2
         if self._estimated_keys + estimate > self.max_keys:
             raise fail(f"the animation needs more than {self.max_keys} keyframes (the limit)", span)
-        seg = Segment(start, end, np.asarray(target, dtype=float), span, label, next(self._order), linear)
+        seg = Segment(start, end, np.asarray(target, dtype=float), span, label, next(self._order), linear, part)
         ch.insert(seg)
         self._estimated_keys += estimate
 

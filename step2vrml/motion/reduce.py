@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import quat
-from .timing import ease
+from .timing import eased_part
 
 
 def _spans(times: np.ndarray, i: np.ndarray, j: np.ndarray):
@@ -273,23 +273,26 @@ def sample_times(t0: float, t1: float, samples_per_second: float = 30.0) -> np.n
     return out
 
 
-def _progress(times: np.ndarray, t0: float, t1: float) -> np.ndarray:
+def _progress(times: np.ndarray, t0: float, t1: float, part: tuple[float, float] | None) -> np.ndarray:
     if t1 <= t0:
         return np.array([0.0, 1.0])  # an instant change: a jump from the start to the end value
-    return ease((times - t0) / (t1 - t0))
+    return eased_part((times - t0) / (t1 - t0), part)
 
 
-def sample_eased_rotation(q0, q1, t0: float, t1: float, samples_per_second: float = 30.0):
-    """(times (n,), quats (n, 4)) of the eased slerp from q0 at t0 to q1 at t1, in q0's hemisphere."""
+def sample_eased_rotation(q0, q1, t0: float, t1: float, samples_per_second: float = 30.0,
+                          part: tuple[float, float] | None = None):
+    """(times (n,), quats (n, 4)) of the eased slerp from q0 at t0 to q1 at t1, in q0's hemisphere;
+    `part`: the segment plays that slice of a whole path's ease (`timing.eased_part`)."""
     times = sample_times(t0, t1, samples_per_second)
     # slerp starts exactly at q0 and takes the short way, so the keys share q0's hemisphere.
-    return times, quat.slerp(q0, q1, _progress(times, t0, t1))
+    return times, quat.slerp(q0, q1, _progress(times, t0, t1, part))
 
 
-def sample_eased_position(p0, p1, t0: float, t1: float, samples_per_second: float = 30.0):
-    """(times (n,), positions (n, 3)) of the eased straight-line move from p0 at t0 to p1 at t1."""
+def sample_eased_position(p0, p1, t0: float, t1: float, samples_per_second: float = 30.0,
+                          part: tuple[float, float] | None = None):
+    """(times (n,), positions (n, 3)) of the eased straight-line move from p0 at t0 to p1 at t1 (`part`: as above)."""
     times = sample_times(t0, t1, samples_per_second)
     p0 = np.asarray(p0, dtype=float).reshape(3)
     p1 = np.asarray(p1, dtype=float).reshape(3)
-    u = _progress(times, t0, t1)[:, None]
+    u = _progress(times, t0, t1, part)[:, None]
     return times, p0 * (1.0 - u) + p1 * u

@@ -37,6 +37,12 @@ CIRCLE_RADIUS = 0.16  # W
 CIRCLE_KEYS = 8
 ARC_BULGE = 0.25     # of the movement's length
 WRIST_ANGLE = math.radians(25)
+# When a path's keys share one ease (`flows`): the hand stops at a key where its path turns more than
+# this (a corner, a reversal: a signer stops there too) or its steps change length more than this
+# factor (two movements, not one); a key moving the reference point less than STILL_M moves nothing.
+FLOW_TURN_DEG = 80.0
+FLOW_STEP_RATIO = 2.0
+STILL_M = 1e-4
 
 
 @dataclass(frozen=True)
@@ -144,8 +150,7 @@ def directed(vector: np.ndarray, size: str | None, width: float, label: str, *, 
     end = vector * length
     if curve is not None:
         bulge = _perpendicular(vector, curve) * ARC_BULGE * length * 2 * SIZE.get(curve_size, 1.0)
-        n = 4
-        pts = [end * (i / n) + bulge * math.sin(math.pi * i / n) for i in range(1, n + 1)]
+        pts = [end * s + bulge * math.sin(math.pi * s) for s in _equal_steps(end, bulge, 4)]
     elif zigzag:
         side = _perpendicular(vector, np.array([0.0, 1.0, 0.0]) if abs(vector[1]) < 0.9 else np.array([1.0, 0, 0]))
         n = 6
@@ -156,6 +161,16 @@ def directed(vector: np.ndarray, size: str | None, width: float, label: str, *, 
     keys = [Key(p, duration / len(pts)) for p in pts]
     keys[-1] = replace(keys[-1], label=label)
     return Path(tuple(keys))
+
+
+def _equal_steps(end: np.ndarray, bulge: np.ndarray, n: int) -> list[float]:
+    """The n curve parameters s (0 < s <= 1, the last exactly 1) that cut the arc s -> end s + bulge sin(pi s)
+    into n pieces of equal length, so its keys are equally spaced, as one ease over the path wants (`flows`)."""
+    s = np.linspace(0.0, 1.0, 257)
+    pts = np.outer(s, end) + np.outer(np.sin(np.pi * s), bulge)
+    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    cuts = np.interp(length[-1] * np.arange(1, n) / n, length, s)
+    return [float(c) for c in cuts] + [1.0]
 
 
 CLOCK = {"u": 0, "ur": 1, "r": 2, "dr": 3, "d": 4, "dl": 5, "l": 6, "ul": 7}
@@ -227,3 +242,29 @@ def toward(target_offset: np.ndarray, label: str, duration: float) -> Path:
 
 def hold(duration: float, label: str = "") -> Path:
     return Path((Key(np.zeros(3), duration, label=label),))
+
+
+def flows(path: Path) -> list[bool]:
+    """For each join between consecutive keys (n - 1 of them), whether the hand moves on through it:
+    both keys move the reference point (no hold, no wrist-only or finger key, no bending), the path turns
+    there by at most FLOW_TURN_DEG, the steps differ in length by at most FLOW_STEP_RATIO, and the
+    hand's extra rotation does not reverse. The keys of a run of flowing joins share one ease
+    (realise.py writes them as `path_part`s); at any other join the hand stops, as before."""
+    pts = np.vstack([np.zeros(3)] + [k.offset for k in path.keys])
+    steps = np.diff(pts, axis=0)
+    lengths = np.linalg.norm(steps, axis=1)
+    turns, turn = [], quat.identity()
+    for k in path.keys:
+        new = k.turn if k.turn is not None else turn
+        axis, angle = quat.to_axis_angle(quat.mul(new, quat.conj(turn)))
+        turns.append(np.asarray(axis) * angle)
+        turn = new
+    cos_max = math.cos(math.radians(FLOW_TURN_DEG))
+    out = []
+    for k in range(1, len(path.keys)):
+        la, lb = lengths[k - 1], lengths[k]
+        ok = la > STILL_M and lb > STILL_M and path.keys[k - 1].bend is None and path.keys[k].bend is None
+        ok = ok and float(np.dot(steps[k - 1], steps[k])) >= cos_max * la * lb
+        ok = ok and max(la, lb) <= FLOW_STEP_RATIO * min(la, lb)
+        out.append(bool(ok and float(np.dot(turns[k - 1], turns[k])) >= 0.0))
+    return out

@@ -12,7 +12,11 @@ palm face the named directions.
 
 How the parts are performed (timings in paths.DEFAULTS, beats):
 - the postures before the first movement are reached in one transition
-  from rest; each movement is a path of eased key poses (`paths.py`);
+  from rest; each movement is a path of key poses (`paths.py`), and the
+  keys the hand moves on through (`paths.flows`: a circle, an arc, a
+  circle repeated on) share one ease over the whole run, written
+  `path_part(T, K, N)`, so the hand slows only at the run's two ends;
+  at a corner, a reversal or a hold it stops;
   the last posture is held, then the hands go back to rest;
 - two-handed signs: the non-dominant (left) hand takes the dominant's
   handshape and its mirrored orientation and location unless the sign
@@ -50,6 +54,7 @@ import numpy as np
 
 from ..avatar.model import Humanoid
 from ..motion import quat
+from ..motion.timing import path_part
 from . import model as m
 from . import paths as P
 from . import space
@@ -140,14 +145,15 @@ class Realiser(Postures):
 
     # ------------------------------------------------------------ steps
 
-    def place(self, hand: Hand, duration: float) -> list[str]:
+    def place(self, hand: Hand, duration: float | str) -> list[str]:
         if hand.point is None:
             hand.point, _, _ = space.surface_point(self.body, None, hand.out)
         q = hand.rotation()
         wrist = hand.frame.wrist_for(hand.point, q, hand.reference)
         pos = ", ".join(_num(v) for v in wrist)
         rot = ", ".join(_num(v) for v in _axis_angle(q))
-        return [f"ham_place(h, {hand.name}, position({pos}), rotation({rot}), {_num(duration)})"]
+        written = duration if isinstance(duration, str) else _num(duration)  # a str: a path_part(...) term
+        return [f"ham_place(h, {hand.name}, position({pos}), rotation({rot}), {written})"]
 
     def shape(self, hand: Hand, duration: float, bend: str | None = None) -> list[str]:
         b = hand.bend if bend in (None, "none") else bend
@@ -338,7 +344,8 @@ class Realiser(Postures):
         starts = {name: self.hands[name].point.copy() for name in plans}
         turns = {name: self.hands[name].turn for name in plans}
         seg_start = {name: self.clock for name in plans}
-        for k in range(n):
+        timing = _key_timing(plans, n, total)
+        for k, (seconds, written) in enumerate(timing):
             actions, labels = [], []
             for name, p in plans.items():
                 hand = self.hands[name]
@@ -351,15 +358,15 @@ class Realiser(Postures):
                 hand.point = starts[name] + key.offset
                 if key.turn is not None:
                     hand.turn = key.turn if turns[name] is None else quat.mul(key.turn, turns[name])
-                actions += self.place(hand, total / n)
-                if key.bend is not None:
-                    actions += self.shape(hand, total / n, key.bend)
+                actions += self.place(hand, written)
+                if key.bend is not None:  # a bending key never flows (paths.flows): its duration is a number
+                    actions += self.shape(hand, seconds, key.bend)
                 if key.label and (j + 1) * n == (k + 1) * len(p.keys):
                     labels.append(key.label)
-                    end = self.clock + total / n
+                    end = self.clock + seconds
                     self.movements.append(Movement(key.label, name, seg_start[name], end))
                     seg_start[name] = end
-            self.step(total / n, actions, " ".join(dict.fromkeys(labels)))
+            self.step(seconds, actions, " ".join(dict.fromkeys(labels)))
 
     # ------------------------------------------------------------ the sign
 
@@ -448,6 +455,37 @@ class Realiser(Postures):
         else:
             program = manual
         return "\n".join(lines) + "\n", program
+
+
+def _key_timing(plans: dict[str, P.Path], n: int, total: float) -> list[tuple[float, float | str]]:
+    """(beats, the duration as written) of each of a movement's n steps. Each step takes total / n,
+    except that the keys of a run through which every hand's path flows (`paths.flows`: no stop, no
+    corner) share one ease over the run, each written path_part(RunTotal, I, M) (motion.timing), so
+    the hand moves on through them. A movement whose hands have different key counts keeps a stop at
+    every key, as does a single key (written exactly as before)."""
+    step = total / n
+    joins = [True] * (n - 1)
+    for p in plans.values():
+        if p.keys and len(p.keys) != n:
+            joins = [False] * (n - 1)
+            break
+        if p.keys:
+            joins = [a and b for a, b in zip(joins, P.flows(p))]
+    out: list[tuple[float, float | str]] = []
+    k = 0
+    while k < n:
+        m = 1
+        while k + m < n and joins[k + m - 1]:
+            m += 1
+        if m == 1:
+            out.append((step, step))
+        else:
+            run = step * m
+            for i in range(m):
+                a, b = path_part(i, m)
+                out.append((run * (b - a), f"path_part({_num(run)}, {i}, {m})"))
+        k += m
+    return out
 
 
 def realise(sign: m.Sign, humanoid: Humanoid, *, in_utterance: bool = False) -> Realisation:

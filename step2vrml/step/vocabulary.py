@@ -8,7 +8,7 @@ is read:
     joint          a joint name of the avatar (1.1 or 2.0 name, or an alias)
     direction      a direction word (`front`, `left_front2`) or rotation(X,Y,Z,Angle)
     move_direction a direction word, position(X,Y,Z) (absolute) or increment(X,Y,Z)
-    duration       a speed word (`fast`), a number of beats, or time(N, Unit)
+    duration       a speed word (`fast`), a number of beats, time(N, Unit) or path_part(T, K, N)
     action         one action term
     actions        a list of action terms
     body_dirs      a list of body_direction(Joint, Direction) terms (par_turn)
