@@ -244,11 +244,12 @@ def hold(duration: float, label: str = "") -> Path:
     return Path((Key(np.zeros(3), duration, label=label),))
 
 
-def flows(path: Path) -> list[bool]:
+def flows(path: Path) -> list[bool | None]:
     """For each join between consecutive keys (n - 1 of them), whether the hand moves on through it:
     both keys move the reference point (no hold, no wrist-only or finger key, no bending), the path turns
     there by at most FLOW_TURN_DEG, the steps differ in length by at most FLOW_STEP_RATIO, and the
-    hand's extra rotation does not reverse. The keys of a run of flowing joins share one ease
+    hand's extra rotation does not reverse; None where the hand is still on both sides (it neither
+    flows nor stops: the other hand decides). The keys of a run of flowing joins share one ease
     (realise.py writes them as `path_part`s); at any other join the hand stops, as before."""
     pts = np.vstack([np.zeros(3)] + [k.offset for k in path.keys])
     steps = np.diff(pts, axis=0)
@@ -261,7 +262,12 @@ def flows(path: Path) -> list[bool]:
         turn = new
     cos_max = math.cos(math.radians(FLOW_TURN_DEG))
     out = []
+    still = [bool(lengths[k] <= STILL_M and np.linalg.norm(turns[k]) <= 1e-9 and path.keys[k].bend is None)
+             for k in range(len(path.keys))]
     for k in range(1, len(path.keys)):
+        if still[k - 1] and still[k]:
+            out.append(None)
+            continue
         la, lb = lengths[k - 1], lengths[k]
         ok = la > STILL_M and lb > STILL_M and path.keys[k - 1].bend is None and path.keys[k].bend is None
         ok = ok and float(np.dot(steps[k - 1], steps[k])) >= cos_max * la * lb

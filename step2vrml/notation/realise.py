@@ -459,18 +459,16 @@ class Realiser(Postures):
 
 def _key_timing(plans: dict[str, P.Path], n: int, total: float) -> list[tuple[float, float | str]]:
     """(beats, the duration as written) of each of a movement's n steps. Each step takes total / n,
-    except that the keys of a run through which every hand's path flows (`paths.flows`: no stop, no
-    corner) share one ease over the run, each written path_part(RunTotal, I, M) (motion.timing), so
+    except that the keys of a run through which the hands' paths flow (`paths.flows`: no stop, no
+    corner; a hand holding still does not count) share one ease over the run, each written path_part(RunTotal, I, M) (motion.timing), so
     the hand moves on through them. A movement whose hands have different key counts keeps a stop at
     every key, as does a single key (written exactly as before)."""
     step = total / n
-    joins = [True] * (n - 1)
-    for p in plans.values():
-        if p.keys and len(p.keys) != n:
-            joins = [False] * (n - 1)
-            break
-        if p.keys:
-            joins = [a and b for a, b in zip(joins, P.flows(p))]
+    votes = [P.flows(p) for p in plans.values() if p.keys]
+    if any(len(v) != n - 1 for v in votes):
+        votes = [[False] * (n - 1)]
+    # a join flows when no hand stops there and one moves on through it (a hand still on both sides abstains)
+    joins = [False not in vs and True in vs for vs in zip(*votes)]
     out: list[tuple[float, float | str]] = []
     k = 0
     while k < n:
