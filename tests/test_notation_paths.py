@@ -122,7 +122,7 @@ CIRCLES = "hamfist hamextfingero hampalml hamshoulders hamcirclel hamrepeatconti
 
 
 def old_script(script: str) -> str:
-    """The script as the realiser wrote it before paths shared one ease: each key T / N, eased alone."""
+    """The script with each key eased alone (T / N), as the realiser timed keys before paths shared one ease."""
     return re.sub(r"path_part\(([\d.]+), (\d+), (\d+)\)", lambda m: f"{float(m[1]) / int(m[3]):.4f}", script)
 
 
@@ -144,7 +144,7 @@ def wrist_speeds(script: str, ts: np.ndarray, played: bool) -> np.ndarray:
     return np.linalg.norm(np.diff(pts, axis=0), axis=1) / np.diff(ts)
 
 
-@pytest.mark.parametrize("text, keys", [(CIRCLE, 8), (ARC, 4), (CIRCLES, 16)])
+@pytest.mark.parametrize("text, keys", [(CIRCLE, 16), (ARC, 4), (CIRCLES, 32)])
 def test_the_wrist_moves_on_through_every_key_of_a_circle_or_an_arc(text, keys):
     r = realise(read_hamnosys(text, "path"), humanoid())
     assert len(re.findall(r"path_part\(", r.script)) == keys
@@ -170,8 +170,8 @@ def test_a_single_key_a_reversal_and_a_corner_still_stop():
 
 def test_flows_are_decided_per_join():
     circle = paths.circular(np.array([0.0, 0.0, 1.0]), None, 0.4, "c")
-    assert paths.flows(circle) == [True] * 7
+    assert paths.flows(circle) == [True] * (paths.CIRCLE_KEYS - 1)
     back = circle.then(circle.reversed_back())
-    assert paths.flows(back)[7] is False  # the turn back is a reversal
+    assert paths.flows(back)[paths.CIRCLE_KEYS - 1] is False  # the turn back is a reversal
     hold = paths.Path(circle.keys + paths.hold(0.3).keys + paths.hold(0.3).keys)
     assert paths.flows(hold)[-2:] == [False, None]  # coming to rest stops; still on both sides abstains

@@ -34,7 +34,7 @@ DEFAULTS = {
 SIZE = {"small": 0.6, None: 1.0, "big": 1.6, "large": 1.6}  # factor on the normal size and duration
 MOVE_LENGTH = 0.33   # W: a normal straight movement (about 13 cm)
 CIRCLE_RADIUS = 0.16  # W
-CIRCLE_KEYS = 8
+CIRCLE_KEYS = 16  # a full circle: one ease over all of them (flows), so keys cost no stops; 16 sag 1 mm
 ARC_BULGE = 0.25     # of the movement's length
 WRIST_ANGLE = math.radians(25)
 # When a path's keys share one ease (`flows`): the hand stops at a key where its path turns more than
