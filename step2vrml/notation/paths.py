@@ -251,26 +251,24 @@ def flows(path: Path) -> list[bool | None]:
     hand's extra rotation does not reverse; None where the hand is still on both sides (it neither
     flows nor stops: the other hand decides). The keys of a run of flowing joins share one ease
     (realise.py writes them as `path_part`s); at any other join the hand stops, as before."""
-    pts = np.vstack([np.zeros(3)] + [k.offset for k in path.keys])
-    steps = np.diff(pts, axis=0)
+    keys = path.keys
+    if len(keys) < 2:
+        return []
+    steps = np.diff(np.vstack([np.zeros(3)] + [k.offset for k in keys]), axis=0)
     lengths = np.linalg.norm(steps, axis=1)
-    turns, turn = [], quat.identity()
-    for k in path.keys:
-        new = k.turn if k.turn is not None else turn
-        axis, angle = quat.to_axis_angle(quat.mul(new, quat.conj(turn)))
-        turns.append(np.asarray(axis) * angle)
-        turn = new
-    cos_max = math.cos(math.radians(FLOW_TURN_DEG))
-    out = []
-    still = [bool(lengths[k] <= STILL_M and np.linalg.norm(turns[k]) <= 1e-9 and path.keys[k].bend is None)
-             for k in range(len(path.keys))]
-    for k in range(1, len(path.keys)):
-        if still[k - 1] and still[k]:
-            out.append(None)
-            continue
-        la, lb = lengths[k - 1], lengths[k]
-        ok = la > STILL_M and lb > STILL_M and path.keys[k - 1].bend is None and path.keys[k].bend is None
-        ok = ok and float(np.dot(steps[k - 1], steps[k])) >= cos_max * la * lb
-        ok = ok and max(la, lb) <= FLOW_STEP_RATIO * min(la, lb)
-        out.append(bool(ok and float(np.dot(turns[k - 1], turns[k])) >= 0.0))
-    return out
+    turns = np.zeros((len(keys), 3))  # each key's extra rotation as a rotation vector
+    if any(k.turn is not None for k in keys):
+        turn = quat.identity()
+        for i, k in enumerate(keys):
+            new = k.turn if k.turn is not None else turn
+            axis, angle = quat.to_axis_angle(quat.mul(new, quat.conj(turn)))
+            turns[i] = np.asarray(axis) * angle
+            turn = new
+    bent = np.array([k.bend is not None for k in keys])
+    still = (lengths <= STILL_M) & (np.linalg.norm(turns, axis=1) <= 1e-9) & ~bent
+    a, b = lengths[:-1], lengths[1:]
+    ok = (a > STILL_M) & (b > STILL_M) & ~bent[:-1] & ~bent[1:]
+    ok &= np.einsum("ij,ij->i", steps[:-1], steps[1:]) >= math.cos(math.radians(FLOW_TURN_DEG)) * a * b
+    ok &= np.maximum(a, b) <= FLOW_STEP_RATIO * np.minimum(a, b)
+    ok &= np.einsum("ij,ij->i", turns[:-1], turns[1:]) >= 0.0
+    return [None if still[k] and still[k + 1] else bool(ok[k]) for k in range(len(keys) - 1)]
