@@ -175,3 +175,17 @@ def test_flows_are_decided_per_join():
     assert paths.flows(back)[paths.CIRCLE_KEYS - 1] is False  # the turn back is a reversal
     hold = paths.Path(circle.keys + paths.hold(0.3).keys + paths.hold(0.3).keys)
     assert paths.flows(hold)[-2:] == [False, None]  # coming to rest stops; still on both sides abstains
+
+
+def test_a_handshape_changing_over_a_path_runs_beside_its_keys_not_before_them():
+    # Before, the change's par([shape over the whole path, first key]) lasted the whole path, so the
+    # hand reached its first key and waited there: this arc took 0.875 s instead of 0.5 (the sign 2.175 for 1.8).
+    h = humanoid()
+    r = realise(read_hamnosys("hamfist hamextfingeru hampalmd hamchest hammover hamarcu hamflathand", "x"), h)
+    assert "par([ham_handshape(h, right, flat" in r.script and "seq([ham_place(h, right" in r.script
+    anim = evaluate(parse(r.script, "s.step"), h, library=stdlib_programs())
+    assert anim.duration == pytest.approx(r.duration, abs=1e-3)
+    t0, t1 = r.movements[0].start, r.movements[-1].end
+    first = (t1 - t0) * ease_inverse(1 / 4)
+    v = wrist_speeds(r.script, np.linspace(t0 + first, t1 - first, 121), False)
+    assert v.min() > 0.3 * np.median(v)

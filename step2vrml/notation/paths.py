@@ -244,6 +244,12 @@ def hold(duration: float, label: str = "") -> Path:
     return Path((Key(np.zeros(3), duration, label=label),))
 
 
+def holds_still(path: Path) -> bool:
+    """Whether no key of the path moves the reference point, turns the hand or bends the fingers."""
+    return all(float(np.linalg.norm(k.offset)) <= STILL_M and k.bend is None
+               and (k.turn is None or quat.angle_between(k.turn, quat.identity()) <= 1e-9) for k in path.keys)
+
+
 def flows(path: Path) -> list[bool | None]:
     """For each join between consecutive keys (n - 1 of them), whether the hand moves on through it:
     both keys move the reference point (no hold, no wrist-only or finger key, no bending), the path turns

@@ -345,12 +345,14 @@ class Realiser(Postures):
         turns = {name: self.hands[name].turn for name in plans}
         seg_start = {name: self.clock for name in plans}
         timing = _key_timing(plans, n, total)
+        lead, steps, now = [], [], self.clock  # lead: handshape changes over the whole movement
         for k, (seconds, written) in enumerate(timing):
             actions, labels = [], []
             for name, p in plans.items():
                 hand = self.hands[name]
                 if k == 0 and (hand.base, hand.thumb, hand.bend, hand.digits) != before[name]:
-                    actions += self.shape(hand, total)
+                    lead += self.shape(hand, total)
+                    actions += lead[-1:]
                 if not p.keys:
                     continue
                 j = min(len(p.keys) - 1, -(-(k + 1) * len(p.keys) // n) - 1)
@@ -363,10 +365,19 @@ class Realiser(Postures):
                     actions += self.shape(hand, seconds, key.bend)
                 if key.label and (j + 1) * n == (k + 1) * len(p.keys):
                     labels.append(key.label)
-                    end = self.clock + seconds
+                    end = now + seconds
                     self.movements.append(Movement(key.label, name, seg_start[name], end))
                     seg_start[name] = end
-            self.step(seconds, actions, " ".join(dict.fromkeys(labels)))
+            steps.append((seconds, actions, " ".join(dict.fromkeys(labels))))
+            now += seconds
+        if lead and n > 1:  # the keys in a seq beside the change, so the first key does not wait for it
+            steps[0] = (steps[0][0], [a for a in steps[0][1] if a not in lead], steps[0][2])
+            keys = [a[0] if len(a) == 1 else "par([" + ", ".join(a) + "])" for _, a, _ in steps]
+            comment = " ".join(dict.fromkeys(c for _, _, c in steps if c))
+            self.step(now - self.clock, lead + ["seq([" + ",\n              ".join(keys) + "])"], comment)
+            return
+        for seconds, actions, comment in steps:
+            self.step(seconds, actions, comment)
 
     # ------------------------------------------------------------ the sign
 
@@ -461,12 +472,15 @@ def _key_timing(plans: dict[str, P.Path], n: int, total: float) -> list[tuple[fl
     """(beats, the duration as written) of each of a movement's n steps. Each step takes total / n,
     except that the keys of a run through which the hands' paths flow (`paths.flows`: no stop, no
     corner; a hand holding still does not count) share one ease over the run, each written path_part(RunTotal, I, M) (motion.timing), so
-    the hand moves on through them. A movement whose hands have different key counts keeps a stop at
-    every key, as does a single key (written exactly as before)."""
+    the hand moves on through them. A movement whose moving hands have different key counts keeps a
+    stop at every key, as does a single key (written exactly as before)."""
     step = total / n
-    votes = [P.flows(p) for p in plans.values() if p.keys]
-    if any(len(v) != n - 1 for v in votes):
-        votes = [[False] * (n - 1)]
+    votes = []
+    for p in plans.values():
+        if len(p.keys) == n:
+            votes.append(P.flows(p))
+        elif p.keys and not P.holds_still(p):  # resampled to n keys it would wait at some: no flow
+            votes.append([False] * (n - 1))
     # a join flows when no hand stops there and one moves on through it (a hand still on both sides abstains)
     joins = [False not in vs and True in vs for vs in zip(*votes)]
     out: list[tuple[float, float | str]] = []
