@@ -144,7 +144,7 @@ def wrist_speeds(script: str, ts: np.ndarray, played: bool) -> np.ndarray:
     return np.linalg.norm(np.diff(pts, axis=0), axis=1) / np.diff(ts)
 
 
-@pytest.mark.parametrize("text, keys", [(CIRCLE, 16), (ARC, 4), (CIRCLES, 32)])
+@pytest.mark.parametrize("text, keys", [(CIRCLE, 16), (ARC, 8), (CIRCLES, 32)])
 def test_the_wrist_moves_on_through_every_key_of_a_circle_or_an_arc(text, keys):
     r = realise(read_hamnosys(text, "path"), humanoid())
     assert len(re.findall(r"path_part\(", r.script)) == keys
@@ -186,6 +186,6 @@ def test_a_handshape_changing_over_a_path_runs_beside_its_keys_not_before_them()
     anim = evaluate(parse(r.script, "s.step"), h, library=stdlib_programs())
     assert anim.duration == pytest.approx(r.duration, abs=1e-3)
     t0, t1 = r.movements[0].start, r.movements[-1].end
-    first = (t1 - t0) * ease_inverse(1 / 4)
+    first = (t1 - t0) * ease_inverse(1 / 8)
     v = wrist_speeds(r.script, np.linspace(t0 + first, t1 - first, 121), False)
     assert v.min() > 0.3 * np.median(v)

@@ -36,6 +36,7 @@ MOVE_LENGTH = 0.33   # W: a normal straight movement (about 13 cm)
 CIRCLE_RADIUS = 0.16  # W
 CIRCLE_KEYS = 16  # a full circle: one ease over all of them (flows), so keys cost no stops; 16 sag 1 mm
 ARC_BULGE = 0.25     # of the movement's length
+ARC_KEYS = 8  # an arc: one ease over all of them (flows), so more keys cost no stops; 4 drew a tent
 WRIST_ANGLE = math.radians(25)
 # When a path's keys share one ease (`flows`): the hand stops at a key where its path turns more than
 # this (a corner, a reversal: a signer stops there too) or its steps change length more than this
@@ -150,7 +151,7 @@ def directed(vector: np.ndarray, size: str | None, width: float, label: str, *, 
     end = vector * length
     if curve is not None:
         bulge = _perpendicular(vector, curve) * ARC_BULGE * length * 2 * SIZE.get(curve_size, 1.0)
-        pts = [end * s + bulge * math.sin(math.pi * s) for s in _equal_steps(end, bulge, 4)]
+        pts = [end * s + bulge * math.sin(math.pi * s) for s in _equal_steps(end, bulge, ARC_KEYS)]
     elif zigzag:
         side = _perpendicular(vector, np.array([0.0, 1.0, 0.0]) if abs(vector[1]) < 0.9 else np.array([1.0, 0, 0]))
         n = 6
