@@ -12,7 +12,11 @@ palm face the named directions.
 
 How the parts are performed (timings in paths.DEFAULTS, beats):
 - the postures before the first movement are reached in one transition
-  from rest; each movement is a path of eased key poses (`paths.py`);
+  from rest; each movement is a path of key poses (`paths.py`), and the
+  keys the hand moves on through (`paths.flows`: a circle, an arc, a
+  circle repeated on) share one ease over the whole run, written
+  `path_part(T, K, N)`, so the hand slows only at the run's two ends;
+  at a corner, a reversal or a hold it stops;
   the last posture is held, then the hands go back to rest;
 - two-handed signs: the non-dominant (left) hand takes the dominant's
   handshape and its mirrored orientation and location unless the sign
@@ -50,6 +54,7 @@ import numpy as np
 
 from ..avatar.model import Humanoid
 from ..motion import quat
+from ..motion.timing import path_part
 from . import model as m
 from . import paths as P
 from . import space
@@ -140,14 +145,15 @@ class Realiser(Postures):
 
     # ------------------------------------------------------------ steps
 
-    def place(self, hand: Hand, duration: float) -> list[str]:
+    def place(self, hand: Hand, duration: float | str) -> list[str]:
         if hand.point is None:
             hand.point, _, _ = space.surface_point(self.body, None, hand.out)
         q = hand.rotation()
         wrist = hand.frame.wrist_for(hand.point, q, hand.reference)
         pos = ", ".join(_num(v) for v in wrist)
         rot = ", ".join(_num(v) for v in _axis_angle(q))
-        return [f"ham_place(h, {hand.name}, position({pos}), rotation({rot}), {_num(duration)})"]
+        written = duration if isinstance(duration, str) else _num(duration)  # a str: a path_part(...) term
+        return [f"ham_place(h, {hand.name}, position({pos}), rotation({rot}), {written})"]
 
     def shape(self, hand: Hand, duration: float, bend: str | None = None) -> list[str]:
         b = hand.bend if bend in (None, "none") else bend
@@ -338,12 +344,15 @@ class Realiser(Postures):
         starts = {name: self.hands[name].point.copy() for name in plans}
         turns = {name: self.hands[name].turn for name in plans}
         seg_start = {name: self.clock for name in plans}
-        for k in range(n):
+        timing = _key_timing(plans, n, total)
+        lead, steps, now = [], [], self.clock  # lead: handshape changes over the whole movement
+        for k, (seconds, written) in enumerate(timing):
             actions, labels = [], []
             for name, p in plans.items():
                 hand = self.hands[name]
                 if k == 0 and (hand.base, hand.thumb, hand.bend, hand.digits) != before[name]:
-                    actions += self.shape(hand, total)
+                    lead += self.shape(hand, total)
+                    actions += lead[-1:]
                 if not p.keys:
                     continue
                 j = min(len(p.keys) - 1, -(-(k + 1) * len(p.keys) // n) - 1)
@@ -351,15 +360,24 @@ class Realiser(Postures):
                 hand.point = starts[name] + key.offset
                 if key.turn is not None:
                     hand.turn = key.turn if turns[name] is None else quat.mul(key.turn, turns[name])
-                actions += self.place(hand, total / n)
-                if key.bend is not None:
-                    actions += self.shape(hand, total / n, key.bend)
+                actions += self.place(hand, written)
+                if key.bend is not None:  # a bending key never flows (paths.flows): its duration is a number
+                    actions += self.shape(hand, seconds, key.bend)
                 if key.label and (j + 1) * n == (k + 1) * len(p.keys):
                     labels.append(key.label)
-                    end = self.clock + total / n
+                    end = now + seconds
                     self.movements.append(Movement(key.label, name, seg_start[name], end))
                     seg_start[name] = end
-            self.step(total / n, actions, " ".join(dict.fromkeys(labels)))
+            steps.append((seconds, actions, " ".join(dict.fromkeys(labels))))
+            now += seconds
+        if lead and n > 1:  # the keys in a seq beside the change, so the first key does not wait for it
+            steps[0] = (steps[0][0], [a for a in steps[0][1] if a not in lead], steps[0][2])
+            keys = [a[0] if len(a) == 1 else "par([" + ", ".join(a) + "])" for _, a, _ in steps]
+            comment = " ".join(dict.fromkeys(c for _, _, c in steps if c))
+            self.step(now - self.clock, lead + ["seq([" + ",\n              ".join(keys) + "])"], comment)
+            return
+        for seconds, actions, comment in steps:
+            self.step(seconds, actions, comment)
 
     # ------------------------------------------------------------ the sign
 
@@ -448,6 +466,38 @@ class Realiser(Postures):
         else:
             program = manual
         return "\n".join(lines) + "\n", program
+
+
+def _key_timing(plans: dict[str, P.Path], n: int, total: float) -> list[tuple[float, float | str]]:
+    """(beats, the duration as written) of each of a movement's n steps. Each step takes total / n,
+    except that the keys of a run through which the hands' paths flow (`paths.flows`: no stop, no
+    corner; a hand holding still does not count) share one ease over the run, each written path_part(RunTotal, I, M) (motion.timing), so
+    the hand moves on through them. A movement whose moving hands have different key counts keeps a
+    stop at every key, as does a single key (written exactly as before)."""
+    step = total / n
+    votes = []
+    for p in plans.values():
+        if len(p.keys) == n:
+            votes.append(P.flows(p))
+        elif p.keys and not P.holds_still(p):  # resampled to n keys it would wait at some: no flow
+            votes.append([False] * (n - 1))
+    # a join flows when no hand stops there and one moves on through it (a hand still on both sides abstains)
+    joins = [False not in vs and True in vs for vs in zip(*votes)]
+    out: list[tuple[float, float | str]] = []
+    k = 0
+    while k < n:
+        m = 1
+        while k + m < n and joins[k + m - 1]:
+            m += 1
+        if m == 1:
+            out.append((step, step))
+        else:
+            run = step * m
+            for i in range(m):
+                a, b = path_part(i, m)
+                out.append((run * (b - a), f"path_part({_num(run)}, {i}, {m})"))
+        k += m
+    return out
 
 
 def realise(sign: m.Sign, humanoid: Humanoid, *, in_utterance: bool = False) -> Realisation:
