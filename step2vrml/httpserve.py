@@ -1,4 +1,4 @@
-"""A folder in, served over HTTP on 127.0.0.1 (an ephemeral port, quiet, threaded) out: for headless-browser stills and tests."""
+"""A folder in, served over HTTP on 127.0.0.1 (an ephemeral port, quiet, threaded) out: for headless-browser stills and tests; and the bounded threaded server the author and serve commands share."""
 
 from __future__ import annotations
 
@@ -8,6 +8,37 @@ import threading
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
+
+
+class BoundedThreadingServer(http.server.ThreadingHTTPServer):
+    """One thread per connection, at most `max_threads` at once: the accept loop waits for a free slot,
+    so a flood of connections queues in the listen backlog instead of starting threads without end."""
+
+    daemon_threads = True
+    max_threads = 8
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.slots = threading.BoundedSemaphore(self.max_threads)
+
+    def process_request(self, request, client_address) -> None:
+        self.slots.acquire()
+        try:
+            super().process_request(request, client_address)
+        except BaseException:
+            self.slots.release()
+            raise
+
+    def process_request_thread(self, request, client_address) -> None:
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self.slots.release()
+
+    @property
+    def url(self) -> str:
+        host, port = self.server_address[:2]
+        return f"http://{host}:{port}/"
 
 
 class QuietHandler(http.server.SimpleHTTPRequestHandler):

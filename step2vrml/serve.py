@@ -32,6 +32,7 @@ from . import resident
 from .author.server import LOCAL_HOSTS, _host_name
 from .author.worker import Budget
 from .diagnostics import StepError, fail
+from .httpserve import BoundedThreadingServer
 
 MAX_BODY = 512 * 1024  # bytes of a POST body (a 200,000-character script, escaped)
 MAX_THREADS = 8  # requests served at once (each has its own child process)
@@ -40,42 +41,22 @@ CONTENT_TYPES = {"wrl": "model/vrml", "x3d": "model/x3d+xml", "x3dv": "model/x3d
                  "json": "application/json", "bvh": "text/plain; charset=utf-8", "gltf": "model/gltf+json"}
 
 
-class ResidentServer(http.server.ThreadingHTTPServer):
+class ResidentServer(BoundedThreadingServer):
     """The HTTP server plus each request's budget and the evaluator's step limit."""
 
-    daemon_threads = True
+    max_threads = MAX_THREADS
 
     def __init__(self, address: tuple[str, int], budget: Budget, max_steps: int | None) -> None:
         resident.warm()  # before the socket and any thread: a forked child never waits on an import lock
         super().__init__(address, Handler)
         self.budget = budget
         self.max_steps = max_steps
-        self.slots = threading.BoundedSemaphore(MAX_THREADS)
-
-    def process_request(self, request, client_address) -> None:
-        self.slots.acquire()
-        try:
-            super().process_request(request, client_address)
-        except BaseException:
-            self.slots.release()
-            raise
-
-    def process_request_thread(self, request, client_address) -> None:
-        try:
-            super().process_request_thread(request, client_address)
-        finally:
-            self.slots.release()
 
     def handle_error(self, request, client_address) -> None:
         """A client that hangs up is no error; anything else is one line on stderr, never a traceback."""
         exc = sys.exc_info()[1]
         if not isinstance(exc, (ConnectionError, TimeoutError)):
             print(f"step2vrml serve: error: {type(exc).__name__}: {exc}", file=sys.stderr)
-
-    @property
-    def url(self) -> str:
-        host, port = self.server_address[:2]
-        return f"http://{host}:{port}/"
 
 
 class Handler(http.server.BaseHTTPRequestHandler):

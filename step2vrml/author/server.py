@@ -37,6 +37,7 @@ from urllib.parse import parse_qs, urlsplit
 import jinja2
 
 from ..diagnostics import fail
+from ..httpserve import BoundedThreadingServer
 from ..resources import data_dir
 from . import api, inputs
 from .avatars import AvatarCache
@@ -50,10 +51,10 @@ MAX_THREADS = 16  # connections served at once
 IDLE_TIMEOUT_S = 30.0  # a connection that sends nothing for this long is closed
 
 
-class AuthorServer(http.server.ThreadingHTTPServer):
+class AuthorServer(BoundedThreadingServer):
     """The HTTP server plus what its requests share: the avatar cache, the page, the X3DOM folder."""
 
-    daemon_threads = True
+    max_threads = MAX_THREADS
 
     def __init__(self, address: tuple[str, int], default_avatar: str, x3dom_dir: Path | None,
                  folders: tuple[Path, ...] = (), budget=None, allow_url: bool = False) -> None:
@@ -62,7 +63,6 @@ class AuthorServer(http.server.ThreadingHTTPServer):
         self.uploads = Path(tempfile.mkdtemp(prefix="step2vrml-author-")).resolve()
         super().__init__(address, Handler)
         self.allow_url = allow_url
-        self.slots = threading.BoundedSemaphore(MAX_THREADS)
         self.avatars = AvatarCache(folders=folders, budget=budget)
         self.avatars.allow(self.uploads)
         if Path(default_avatar).is_file():  # -a FILE: its folder is the user's to read
@@ -76,25 +76,7 @@ class AuthorServer(http.server.ThreadingHTTPServer):
         super().server_close()
         shutil.rmtree(self.uploads, ignore_errors=True)
 
-    def process_request(self, request, client_address) -> None:
-        """One thread per connection, at most MAX_THREADS at once: the accept loop waits for a free slot."""
-        self.slots.acquire()
-        try:
-            super().process_request(request, client_address)
-        except BaseException:
-            self.slots.release()
-            raise
 
-    def process_request_thread(self, request, client_address) -> None:
-        try:
-            super().process_request_thread(request, client_address)
-        finally:
-            self.slots.release()
-
-    @property
-    def url(self) -> str:
-        host, port = self.server_address[:2]
-        return f"http://{host}:{port}/"
 
 
 def _render_page(default_avatar: str, have_x3dom: bool, allow_url: bool = False) -> bytes:
