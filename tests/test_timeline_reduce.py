@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pytest
 
-from step2vrml.emit.common import ROTATION_DECIMALS, rotation_items
+from step2vrml.emit.common import AXIS_UNIT_TOL, ROTATION_DECIMALS, rotation_items
 from step2vrml.motion import quat as Q
 from step2vrml.motion.reduce import LEVER_FALLBACK_M, Reduction
 from step2vrml.timeline import ROTATION, Timeline
@@ -90,6 +90,8 @@ def test_rotation_numbers_round_trip_within_the_resolution(resolution):
     full = rotation_items(quats)  # no resolution: ROTATION_DECIMALS for every number
     assert sum(len(str(v)) for v in items) < sum(len(str(v)) for v in full)
     assert rotation_items(quats, resolution) == items  # the same digits every time
+    axes = np.array(items, dtype=float).reshape(-1, 4)[:, :3]
+    assert np.max(np.abs(np.linalg.norm(axes, axis=1) - 1.0)) <= AXIS_UNIT_TOL  # the spec's unit axis
 
 
 def test_a_coarse_resolution_writes_short_numbers():

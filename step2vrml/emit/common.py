@@ -31,6 +31,9 @@ import numpy as np
 from ..avatar.scene import Scene, Values, unique_name
 
 ROTATION_DECIMALS = 4
+# How far a written rotation axis may be from unit length: players normalise it, but the spec asks for
+# a normalised axis and `step2vrml validate` (avatar/validate_anim.py) refuses one off by over 0.005.
+AXIS_UNIT_TOL = 0.004
 POSITION_DECIMALS = 4
 KEY_DECIMALS = 5
 TIME_DECIMALS = 5
@@ -103,7 +106,8 @@ def rotation_items(quaternions: np.ndarray, resolution: float | None = None) -> 
 def _shortest_decimals(aa: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
     """Per axis-angle row (n, 4), the (axis, angle) decimals, 0..ROTATION_DECIMALS, with the fewest
     digits (3 per axis decimal, 1 per angle decimal; on a tie the finer axis) whose rounded rotation,
-    axis normalised as players do, is within `resolution` radians of the row's. The comparison is
+    axis normalised as players do, is within `resolution` radians of the row's and whose rounded axis
+    is within AXIS_UNIT_TOL of unit length (the spec's normalised axis). The comparisons are
     on a grid of 1e-6 of the resolution, so a last-bit difference does not change the digits; the
     full ROTATION_DECIMALS stand when nothing coarser fits."""
     n, top = len(aa), ROTATION_DECIMALS
@@ -119,7 +123,8 @@ def _shortest_decimals(aa: np.ndarray, resolution: float) -> tuple[np.ndarray, n
         axis = np.round(aa[rows, :3], da)
         angle = np.round(aa[rows, 3], dn)
         length = np.linalg.norm(axis, axis=1)
-        ok_axis = (length > 0) | (angle == 0)
+        # on a grid of 1e-6 of the tolerance, as the error below, so a last bit does not flip it
+        ok_axis = ((length > 0) & (np.round(np.abs(length - 1.0) / AXIS_UNIT_TOL, 6) <= 1.0)) | (angle == 0)
         got = _quats(np.where(ok_axis[:, None], axis, (0.0, 0.0, 1.0)), np.where(angle == 0, 0.0, angle))
         cos_half = np.minimum(np.abs(np.einsum("ij,ij->i", got, want[rows])), 1.0)
         err = 2.0 * np.arccos(cos_half)
