@@ -295,7 +295,7 @@ def test_only_relative_and_http_urls_reach_the_page(url, safe):
 
 
 def test_author_serves_at_most_max_threads_connections(monkeypatch):
-    monkeypatch.setattr(author_server, "MAX_THREADS", 1)
+    monkeypatch.setattr(author_server.AuthorServer, "max_threads", 1)
     monkeypatch.setattr(author_server.Handler, "timeout", 1.0)
     with running() as one:
         idle = socket.create_connection(one.server_address[:2], timeout=60)  # takes the only slot
