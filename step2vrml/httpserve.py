@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import http.server
+import sys
 import threading
 from contextlib import contextmanager
 from pathlib import Path
@@ -53,16 +54,34 @@ class QuietHandler(http.server.SimpleHTTPRequestHandler):
 
 
 @contextmanager
+def in_background(server: http.server.HTTPServer, name: str) -> Iterator[http.server.HTTPServer]:
+    """`server` answering in a daemon thread for the `with` block, then shut down and closed."""
+    thread = threading.Thread(target=functools.partial(server.serve_forever, poll_interval=0.1), name=name,
+                              daemon=True)
+    thread.start()
+    try:
+        yield server
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join(timeout=10)
+
+
+def serve_until_interrupted(server: http.server.HTTPServer, command: str) -> None:
+    """Answer requests until Ctrl-C (said on stderr as `step2vrml COMMAND: stopped`), then close the socket."""
+    try:
+        server.serve_forever(poll_interval=0.25)
+    except KeyboardInterrupt:
+        print(f"step2vrml {command}: stopped", file=sys.stderr)
+    finally:
+        server.server_close()
+
+
+@contextmanager
 def serve_folder(folder: Path) -> Iterator[str]:
     """Serve `folder` on 127.0.0.1 (never another address); yields the base URL ('http://127.0.0.1:PORT/')."""
     handler = functools.partial(QuietHandler, directory=str(folder))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     server.daemon_threads = True
-    thread = threading.Thread(target=server.serve_forever, name="step2vrml-http", daemon=True)
-    thread.start()
-    try:
+    with in_background(server, "step2vrml-http"):
         yield f"http://127.0.0.1:{server.server_address[1]}/"
-    finally:
-        server.shutdown()
-        server.server_close()
-        thread.join(timeout=10)

@@ -19,11 +19,9 @@ request never stalls the others; at most MAX_THREADS are served at once.
 
 from __future__ import annotations
 
-import functools
 import http.server
 import json
 import sys
-import threading
 from contextlib import contextmanager
 from typing import Iterator
 from urllib.parse import quote
@@ -32,7 +30,7 @@ from . import resident
 from .author.server import LOCAL_HOSTS, _host_name
 from .author.worker import Budget
 from .diagnostics import StepError, fail
-from .httpserve import BoundedThreadingServer
+from .httpserve import BoundedThreadingServer, in_background
 
 MAX_BODY = 512 * 1024  # bytes of a POST body (a 200,000-character script, escaped)
 MAX_THREADS = 8  # requests served at once (each has its own child process)
@@ -164,12 +162,5 @@ def running(host: str = "127.0.0.1", port: int = 0, budget: Budget = resident.DE
             max_steps: int | None = None) -> Iterator[ResidentServer]:
     """A server answering in a background thread for the `with` block (tests, benches, embedding)."""
     server = make_server(host, port, budget, max_steps)
-    thread = threading.Thread(target=functools.partial(server.serve_forever, poll_interval=0.1),
-                              name="step2vrml-serve", daemon=True)
-    thread.start()
-    try:
+    with in_background(server, "step2vrml-serve"):
         yield server
-    finally:
-        server.shutdown()
-        server.server_close()
-        thread.join(timeout=10)

@@ -23,12 +23,10 @@ logged.
 
 from __future__ import annotations
 
-import functools
 import http.server
 import json
 import shutil
 import tempfile
-import threading
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
@@ -37,7 +35,7 @@ from urllib.parse import parse_qs, urlsplit
 import jinja2
 
 from ..diagnostics import fail
-from ..httpserve import BoundedThreadingServer
+from ..httpserve import BoundedThreadingServer, in_background
 from ..resources import data_dir
 from . import api, inputs
 from .avatars import AvatarCache
@@ -303,12 +301,5 @@ def running(host: str = "127.0.0.1", port: int = 0, avatar: str = "default", fol
             budget=None, allow_url: bool = False) -> Iterator[AuthorServer]:
     """A server answering in a background thread for the `with` block (tests, embedding)."""
     server = make_server(host, port, avatar, folders=folders, budget=budget, allow_url=allow_url)
-    thread = threading.Thread(target=functools.partial(server.serve_forever, poll_interval=0.1),
-                              name="step2vrml-author", daemon=True)
-    thread.start()
-    try:
+    with in_background(server, "step2vrml-author"):
         yield server
-    finally:
-        server.shutdown()
-        server.server_close()
-        thread.join(timeout=10)

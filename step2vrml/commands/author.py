@@ -65,12 +65,9 @@ def run(args: argparse.Namespace) -> int:
         import webbrowser
 
         webbrowser.open(server.url)
-    try:
-        server.serve_forever(poll_interval=0.25)
-    except KeyboardInterrupt:
-        print("step2vrml author: stopped", file=sys.stderr)
-    finally:
-        server.server_close()
+    from ..httpserve import serve_until_interrupted
+
+    serve_until_interrupted(server, "author")
     return 0
 
 

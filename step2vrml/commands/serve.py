@@ -46,10 +46,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"step2vrml serve: warning: listening on {args.host}: other machines can use this compiler",
               file=sys.stderr)
     print(f"step2vrml serve: serving {server.url} (POST /compile, /sign; Ctrl-C stops)", file=sys.stderr, flush=True)
-    try:
-        server.serve_forever(poll_interval=0.25)
-    except KeyboardInterrupt:
-        print("step2vrml serve: stopped", file=sys.stderr)
-    finally:
-        server.server_close()
+    from ..httpserve import serve_until_interrupted
+
+    serve_until_interrupted(server, "serve")
     return 0
