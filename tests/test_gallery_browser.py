@@ -142,6 +142,14 @@ def test_playing_page_shows_the_avatar(browser):
     page.click("button[data-viewpoint$='Front_view']")
     frames = page.evaluate("window.step2vrmlPlayer.frames")
     page.wait_for_function(f"window.step2vrmlPlayer.frames > {frames + 5}", timeout=LOAD_TIMEOUT_MS)
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    # The click starts a viewpoint transition: on a loaded machine the first frames may still show the
+    # camera on its way (the floor filling the picture), so wait for the framed view, then measure it.
+    try:
+        page.wait_for_function(f"({_JS_COVERAGE})().then(s => s > 0.03 && s < 0.7)", timeout=LOAD_TIMEOUT_MS)
+    except PlaywrightTimeout:
+        pass  # the assertion below reports what the canvas shows
     share = page.evaluate(_JS_COVERAGE)
     assert 0.03 < share < 0.7, f"the avatar covers {share:.1%} of the canvas"
     page.close()
