@@ -36,10 +36,10 @@ _JS_RUN = """async ([speed, ms]) => {
   return {phase: p.phase, elapsed: performance.now() - t0,
           sensor: timer._x3domNode._vf.fraction_changed};
 }"""
-_JS_COVERAGE = """async () => {
-  const url = document.getElementById("step2vrml-player").runtime.getScreenshot();
+# [width, height, share] of a PNG: the share of pixels that differ from its top-left one (the background).
+_JS_PNG_COVERAGE = """async (src) => {
   const img = new Image();
-  await new Promise(r => { img.onload = r; img.src = url; });
+  await new Promise((ok, no) => { img.onload = ok; img.onerror = no; img.src = src; });
   const c = document.createElement("canvas");
   c.width = img.width; c.height = img.height;
   const g = c.getContext("2d");
@@ -49,8 +49,11 @@ _JS_COVERAGE = """async () => {
   for (let i = 0; i < d.length; i += 4) {
     if (Math.abs(d[i] - d[0]) + Math.abs(d[i + 1] - d[1]) + Math.abs(d[i + 2] - d[2]) > 40) covered++;
   }
-  return covered / (d.length / 4);
+  return [img.width, img.height, covered / (d.length / 4)];
 }"""
+# The share of the player's canvas that differs from its top-left pixel (the background).
+_JS_COVERAGE = f"""async () => (await ({_JS_PNG_COVERAGE})(
+  document.getElementById("step2vrml-player").runtime.getScreenshot()))[2]"""
 
 
 @pytest.fixture(scope="module")
@@ -175,22 +178,6 @@ def test_captions_show_as_text_in_their_window(browser):
                                     .map(e => e.getAttribute("render"))""")
     assert hidden and all(h == "false" for h in hidden)  # the hard-to-read 3D text is hidden
     page.close()
-
-
-_JS_PNG_COVERAGE = """async (src) => {
-  const img = new Image();
-  await new Promise((ok, no) => { img.onload = ok; img.onerror = no; img.src = src; });
-  const c = document.createElement("canvas");
-  c.width = img.width; c.height = img.height;
-  const g = c.getContext("2d");
-  g.drawImage(img, 0, 0);
-  const d = g.getImageData(0, 0, c.width, c.height).data;
-  let covered = 0;
-  for (let i = 0; i < d.length; i += 4) {
-    if (Math.abs(d[i] - d[0]) + Math.abs(d[i + 1] - d[1]) + Math.abs(d[i + 2] - d[2]) > 40) covered++;
-  }
-  return [img.width, img.height, covered / (d.length / 4)];
-}"""
 
 
 def test_stills_from_the_one_studio_page_show_each_entry_posed(site, browser):
