@@ -197,19 +197,8 @@ def _rx(angle: float) -> np.ndarray:
     return np.array([math.cos(0.5 * angle), math.sin(0.5 * angle), 0.0, 0.0])
 
 
-def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of two (4,) quaternions (quat.mul handles batches, at a cost per call)."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.array([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
-
-
-# Row-wise forms of the above for (n, 4) quaternions and (n,) angles: the gait's IK runs on all samples at once.
-_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
-
-
 def _rx_rows(angles: np.ndarray) -> np.ndarray:
+    """_rx for (n,) angles as (n, 4): the gait's IK runs on all samples at once."""
     half = 0.5 * angles
     zero = np.zeros(len(angles))
     return np.column_stack([np.cos(half), np.sin(half), zero, zero])
@@ -393,9 +382,10 @@ class _Solver:
         i = int(np.argmax(ds))  # straight: the most a leg reaches; flex only from there on
         return ks[i:], ds[i:]
 
-    def knee_for(self, side: str, d: float) -> float:
+    def knee_for(self, side: str, d: np.ndarray) -> np.ndarray:
+        """Knee flexions (radians) that put the ankles at hip distances d (metres), from the table."""
         ks, ds = self.table[side]
-        return float(np.interp(d, ds[::-1], ks[::-1]))
+        return np.interp(d, ds[::-1], ks[::-1])
 
     def place(self, t: float) -> tuple:
         """The first pass at time t: pelvis rotation, feet, hips, body offset with its highest allowed height."""
@@ -408,7 +398,7 @@ class _Solver:
         pelvis = quat.identity()
         if self.sac is not None:
             yaw, roll = 0.5 * s.yaw * env * math.cos(phase), -0.5 * s.list_ * env * math.sin(phase)
-            pelvis = _mul(np.array([math.cos(yaw), 0.0, math.sin(yaw), 0.0]),
+            pelvis = quat.mul(np.array([math.cos(yaw), 0.0, math.sin(yaw), 0.0]),
                           np.array([math.cos(roll), 0.0, 0.0, math.sin(roll)]))
         sac_c = np.asarray(self.sac.center, float) if self.sac is not None else np.zeros(3)
         feet = {side: foot_pose(leg, self.plants[side], t, T, s, self.leg_len) for side, leg in self.legs.items()}
@@ -462,13 +452,12 @@ class _Solver:
     def _leg(self, side, leg: Leg, hip, ankle, pitch, toe, pelvis) -> dict[str, np.ndarray]:
         """One leg's rotations for all samples: hip, ankle (n, 3), pitch and toe (n,) radians, pelvis (n, 4)."""
         w = ankle - hip
-        ks, ds = self.table[side]
-        knee = np.interp(np.sqrt(np.sum(w * w, axis=1)), ds[::-1], ks[::-1])
+        knee = self.knee_for(side, np.sqrt(np.sum(w * w, axis=1)))
         thigh = quat.between_rows(leg.leg_vectors(knee), w)
         rx_knee = _rx_rows(knee)
         shank = quat.mul(thigh, rx_knee)
-        out = {leg.hip: quat.mul(pelvis * _CONJ, thigh), leg.knee: rx_knee,
-               leg.ankle: quat.mul(shank * _CONJ, _rx_rows(pitch))}
+        out = {leg.hip: quat.mul(quat.conj(pelvis), thigh), leg.knee: rx_knee,
+               leg.ankle: quat.mul(quat.conj(shank), _rx_rows(pitch))}
         if leg.toe is not None:
             out[leg.toe] = _rx_rows(toe)
         return out
