@@ -274,6 +274,7 @@ class Reducer:
     def __init__(self, reduction: Reduction = Reduction(), reaches: dict[str, float] | None = None) -> None:
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, int]] = {}
         self._runs: dict[int, tuple[Channel, list[tuple[int, int]]]] = {}
+        self._keys: dict[tuple[int, int, int], tuple[Channel, tuple]] = {}  # (id(channel), first, last)
         self.reduction = reduction
         self.reaches = (reaches or {}) if reduction.mode == "mm" else {}  # channel target -> metres (chain_reach)
 
@@ -288,7 +289,14 @@ class Reducer:
 
     def _key(self, ch: Channel, first: int, last: int) -> tuple:
         """What a piece's reduced keys depend on: an eased segment by its ends and timing (so a repeated
-        motion is reduced once), a linear run by its samples."""
+        motion is reduced once), a linear run by its samples. Worked out once per piece: `prepare` and
+        `piece` both ask, and a run's key holds all its samples."""
+        where = (id(ch), first, last)
+        if where not in self._keys:
+            self._keys[where] = (ch, self._work_key(ch, first, last))  # held, so its id stays its own
+        return self._keys[where][1]
+
+    def _work_key(self, ch: Channel, first: int, last: int) -> tuple:
         seg = ch.segments[first]
         if seg.linear:
             ts, vs = ch.run_samples(first, last)
