@@ -11,6 +11,27 @@ from pathlib import Path
 from typing import Iterator
 
 
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "[::1]", "::1")  # loopback names, as bound and as in a Host header
+
+
+def host_name(header: str) -> str:
+    """The host part of a Host header ('127.0.0.1:8000' -> '127.0.0.1', '[::1]:80' -> '[::1]')."""
+    if header.startswith("["):
+        return header.split("]")[0] + "]"
+    return header.rsplit(":", 1)[0]
+
+
+def host_allowed(bound: str, host_header: str | None) -> bool:
+    """Whether a request may be answered: a server bound to loopback answers only requests addressed to a
+    loopback name (a DNS-rebinding page names its own host); one bound with --host was opened on purpose."""
+    return bound not in LOCAL_HOSTS or host_name(host_header or "") in LOCAL_HOSTS
+
+
+def origin_allowed(origin: str | None, host_header: str | None) -> bool:
+    """No Origin (a same-origin GET, curl), or the page's own: http://<Host header>."""
+    return origin is None or origin == f"http://{host_header or ''}"
+
+
 class BoundedThreadingServer(http.server.ThreadingHTTPServer):
     """One thread per connection, at most `max_threads` at once: the accept loop waits for a free slot,
     so a flood of connections queues in the listen backlog instead of starting threads without end."""

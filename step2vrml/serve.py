@@ -27,10 +27,9 @@ from typing import Iterator
 from urllib.parse import quote
 
 from . import resident
-from .author.server import LOCAL_HOSTS, _host_name
 from .author.worker import Budget
 from .diagnostics import StepError, fail
-from .httpserve import BoundedThreadingServer, in_background
+from .httpserve import BoundedThreadingServer, host_allowed, in_background, origin_allowed
 
 MAX_BODY = 512 * 1024  # bytes of a POST body (a 200,000-character script, escaped)
 MAX_THREADS = 8  # requests served at once (each has its own child process)
@@ -82,11 +81,10 @@ class Handler(http.server.BaseHTTPRequestHandler):
         self._json({"ok": False, "diagnostics": [resident.diagnostic_json(d) for d in err.diagnostics]}, status)
 
     def _allowed(self) -> bool:
-        if self.server.server_address[0] in LOCAL_HOSTS and _host_name(self.headers.get("Host") or "") not in LOCAL_HOSTS:
+        if not host_allowed(self.server.server_address[0], self.headers.get("Host")):
             self._refuse(403, fail("this server answers only requests addressed to its own host name"))
             return False
-        origin = self.headers.get("Origin")
-        if origin is not None and origin != f"http://{self.headers.get('Host') or ''}":
+        if not origin_allowed(self.headers.get("Origin"), self.headers.get("Host")):
             self._refuse(403, fail("this server answers only its own host, not other sites"))
             return False
         return True

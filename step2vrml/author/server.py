@@ -35,7 +35,7 @@ from urllib.parse import parse_qs, urlsplit
 import jinja2
 
 from ..diagnostics import fail
-from ..httpserve import BoundedThreadingServer, in_background
+from ..httpserve import BoundedThreadingServer, host_allowed, in_background, origin_allowed
 from ..resources import data_dir
 from . import api, inputs
 from .avatars import AvatarCache
@@ -44,7 +44,6 @@ MAX_BODY = 256 * 1024  # bytes of a POST body
 MAX_UPLOAD_BODY = 3 * inputs.MAX_AVATAR_BYTES  # an upload's JSON body (the file's text, escaped)
 STATIC_TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=utf-8",
                 ".html": "text/html; charset=utf-8", ".json": "application/json"}
-LOCAL_HOSTS = ("127.0.0.1", "localhost", "[::1]", "::1")  # loopback names, as bound and as in a Host header
 MAX_THREADS = 16  # connections served at once
 IDLE_TIMEOUT_S = 30.0  # a connection that sends nothing for this long is closed
 
@@ -86,13 +85,6 @@ def _render_page(default_avatar: str, have_x3dom: bool, allow_url: bool = False)
     return text.encode("utf-8")
 
 
-def _host_name(header: str) -> str:
-    """The host part of a Host header ('127.0.0.1:8000' -> '127.0.0.1', '[::1]:80' -> '[::1]')."""
-    if header.startswith("["):
-        return header.split("]")[0] + "]"
-    return header.rsplit(":", 1)[0]
-
-
 def _query(url) -> dict[str, str]:
     return {k: v[-1] for k, v in parse_qs(url.query).items()}
 
@@ -127,14 +119,10 @@ class Handler(http.server.BaseHTTPRequestHandler):
         self._json(api.failure(fail(message)), status)
 
     def _host_ok(self) -> bool:
-        if self.server.server_address[0] not in LOCAL_HOSTS:
-            return True  # an address given with --host: the user opened the page to the network
-        return _host_name(self.headers.get("Host") or "") in LOCAL_HOSTS
+        return host_allowed(self.server.server_address[0], self.headers.get("Host"))
 
     def _origin_ok(self) -> bool:
-        """No Origin (a same-origin GET, curl), or the page's own: http://<Host header>."""
-        origin = self.headers.get("Origin")
-        return origin is None or origin == f"http://{self.headers.get('Host') or ''}"
+        return origin_allowed(self.headers.get("Origin"), self.headers.get("Host"))
 
     # ------------------------------------------------------------ methods
 
