@@ -63,7 +63,7 @@ from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
 from .motion.reduce import Reduction, chain_reach
-from .motion.tracks import Animation, Caption, PositionTrack, RotationTrack
+from .motion.tracks import Animation, Caption, Clock, PositionTrack, RotationTrack
 from .resources import STDLIB_DIR
 from .step import vocabulary
 from .step.engine import Bindings, Engine, Limits
@@ -298,14 +298,15 @@ class Evaluator:
         captions = _captions(self.timeline.captions, duration)
         if duration <= 0:
             duration = max([c.end for c in captions], default=EMPTY_CLIP_S)
-        built = self.timeline.build(duration)
+        built = self.timeline.build(duration, clocks=not self.is_cast)
         self.warnings.extend(built.warnings)
         if self.strict and self.warnings:
             raise StepError([Diagnostic("error", d.message + " (--strict)", d.span, d.hint) for d in self.warnings])
         if not self.is_cast:
+            clocks = {n: Clock(n, ts, tau, k) for n, (ts, tau, k) in built.clocks.items()}
             return Animation(duration=duration, **_humanoid_tracks(built, ""), captions=captions,
                              warnings=list(self.warnings), name=self.name, keys_before_reduction=built.keys_before,
-                             objects=self._object_tracks(built.positions))
+                             objects=self._object_tracks(built.positions), clocks=clocks)
         cast = {name: Animation(duration=duration, **_humanoid_tracks(built, agent.prefix), name=self.name)
                 for name, agent in self.agents.items()}
         return Animation(duration=duration, tracks={}, captions=captions, warnings=list(self.warnings),
@@ -427,7 +428,8 @@ def _humanoid_tracks(built, prefix: str) -> dict:
     rotations = {n[len(prefix):]: v for n, v in built.rotations.items() if n.startswith(prefix)}
     positions = {n[len(prefix):]: v for n, v in built.positions.items() if n.startswith(prefix)}
     body, trans, root = rotations.get("body"), positions.get("body"), positions.get("root")
-    return {"tracks": {n: RotationTrack(n, ts, qs, built.resolutions.get(prefix + n))
+    return {"tracks": {n: RotationTrack(n, ts, qs, built.resolutions.get(prefix + n),
+                                         built.on_clock.get(prefix + n))
                        for n, (ts, qs) in sorted(rotations.items()) if n != "body"},
             "translation": PositionTrack("body", *trans) if trans else None,
             "root_translation": PositionTrack("root", *root) if root else None,

@@ -411,14 +411,17 @@ def gsl_library() -> list:
     return stdlib_programs()  # includes stdlib/gsl
 
 
-def run_program(text: str, humanoid: Humanoid, *, speed: float = 1.0, name: str = "sign") -> Animation:
+def run_program(text: str, humanoid: Humanoid, *, speed: float = 1.0, name: str = "sign",
+                reduction=None) -> Animation:
+    """The program's Animation at `speed`; `reduction`: a motion.reduce.Reduction (None: the default)."""
     from .evaluate import evaluate
     from .step.parser import parse
 
     if not speed > 0:
         raise fail(f"--speed must be a positive number, not {speed:g}")
     SOURCES.add("<sign>", text)
-    return evaluate(parse(text, "<sign>"), humanoid, tempo=60.0 * speed, library=gsl_library(), name=name)
+    extra = {} if reduction is None else {"reduction": reduction}
+    return evaluate(parse(text, "<sign>"), humanoid, tempo=60.0 * speed, library=gsl_library(), name=name, **extra)
 
 
 def _quote(text: str) -> str:
@@ -502,8 +505,9 @@ class SignResult:
         return tuple(item.info(lexicon) for item in kept)
 
 
-def sign_text(text: str, humanoid: Humanoid, *, speed: float = 1.0, lexicon: Lexicon | None = None) -> SignResult:
-    """Sign a Greek text on the humanoid: lexicon signs, fingerspelling for unknown words."""
+def sign_text(text: str, humanoid: Humanoid, *, speed: float = 1.0, lexicon: Lexicon | None = None,
+              reduction=None) -> SignResult:
+    """Sign a Greek text on the humanoid: lexicon signs, fingerspelling for unknown words (`reduction`: as run_program)."""
     lexicon = lexicon or Lexicon.load()
     items, markers = analyse(text, lexicon)
     if not items:
@@ -511,13 +515,14 @@ def sign_text(text: str, humanoid: Humanoid, *, speed: float = 1.0, lexicon: Lex
     notes = perform(items, lexicon, humanoid)
     head = "\n".join([f"step2vrml sign: {' '.join(normalize_words(text))}", *(i.info(lexicon) for i in items)])
     program = program_text(marked_actions(items, lexicon, written=written_words(text)), head)
-    animation = run_program(program, humanoid, speed=speed)
+    animation = run_program(program, humanoid, speed=speed, reduction=reduction)
     animation.warnings[:0] = notes
     return SignResult(items, program, animation, markers=markers)
 
 
 def sign_cues(cues: Sequence[Cue], humanoid: Humanoid, *, speed: float = 1.0,
-              lexicon: Lexicon | None = None, max_compression: float = MAX_COMPRESSION) -> SignResult:
+              lexicon: Lexicon | None = None, max_compression: float = MAX_COMPRESSION,
+              reduction=None) -> SignResult:
     """Sign subtitle cues, each in its time window (compressed, then pruned, as fit_cue says)."""
     lexicon = lexicon or Lexicon.load()
     spans = _Spans()  # one numbering for every cue: a marker never runs from one cue into the next
@@ -542,6 +547,6 @@ def sign_cues(cues: Sequence[Cue], humanoid: Humanoid, *, speed: float = 1.0,
     kept = [item for report in reports for item in report.items]
     program = program_text(actions, "\n".join([f"step2vrml sign --srt: {len(cues)} cues",
                                                *(i.info(lexicon) for i in kept)]))
-    animation = run_program(program, humanoid, speed=speed)
+    animation = run_program(program, humanoid, speed=speed, reduction=reduction)
     animation.warnings[:0] = notes
     return SignResult(everything, program, animation, reports, markers_of(kept))

@@ -74,6 +74,7 @@ from typing import Callable
 import numpy as np
 
 from . import actions
+from .clocking import share
 from .diagnostics import Diagnostic, Span, did_you_mean, fail, warning
 from .motion import quat
 from .motion.reduce import (
@@ -372,6 +373,10 @@ class Built:
     keys_after: int  # kept keys over all tracks
     warnings: list[Diagnostic] = field(default_factory=list)
     resolutions: dict[str, float] = field(default_factory=dict)  # channel target -> radians a written key may be off
+    # --clocks shared: clock name -> (times (n,) s, tau (n,) warped s, tracks it drives), and channel target ->
+    # its clock's name (its rotations' times are then in that clock's warped seconds)
+    clocks: dict[str, tuple[np.ndarray, np.ndarray, int]] = field(default_factory=dict)
+    on_clock: dict[str, str] = field(default_factory=dict)
 
 
 class Timeline:
@@ -429,8 +434,9 @@ class Timeline:
         self.captions.append(CaptionEntry(start, text, span))
         self._log.append(self.captions.pop)
 
-    def build(self, duration: float) -> Built:
-        """Sample, check overlaps and reduce every channel that has segments."""
+    def build(self, duration: float, clocks: bool = False) -> Built:
+        """Sample, check overlaps and reduce every channel that has segments; `clocks`: put the joints'
+        eased moves on shared clocks when the Reduction asks for them (`clocking.py`)."""
         rotations: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         positions: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         before = after = 0
@@ -448,7 +454,17 @@ class Timeline:
             (rotations if ch.kind == ROTATION else positions)[ch.target] = (times, values)
             after += len(times)
         resolutions = {t: r for t in rotations if (r := reducer.resolution(t)) is not None}
-        return Built(rotations, positions, before, after, warnings, resolutions)
+        built = Built(rotations, positions, before, after, warnings, resolutions)
+        if clocks and self.reduction.clocks == "shared":
+            joints = [ch for ch in self.channels.values()
+                      if ch.kind == ROTATION and ch.target in rotations and ch.target != "body"]
+            shared = share(joints, reducer, duration)
+            for target, (times, values, clock) in shared.tracks.items():
+                built.keys_after += len(times) - len(rotations[target][0])
+                rotations[target] = (times, values)
+                built.on_clock[target] = clock
+            built.clocks = shared.clocks
+        return built
 
 
 def _line(span: Span | None) -> str:

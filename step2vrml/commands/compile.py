@@ -24,6 +24,7 @@ the evaluator's into errors. Errors exit 2.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -65,6 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--reduce", type=_reduction, default="mm:2", metavar="MODE:TOL",
                         help="keyframe reduction of rotations: mm:MILLIMETRES (any point of each joint's "
                              "chain; default mm:2) or angle:DEGREES (every joint alike, e.g. angle:0.5)")
+    add_clock_argument(parser)
     parser.add_argument("--entry", action="append", default=[], metavar="NAME",
                         help="compile this script (or action) instead of the top-level actions; "
                              "repeat for one clip per entry")
@@ -147,6 +149,21 @@ def _reduction(text: str):
         return Reduction.parse(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc).removeprefix("--reduce: ")) from None
+
+
+def add_clock_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--clocks", choices=("none", "shared"), default="none",
+                        help="shared: joints moving with the same eased timing share one clock (a "
+                             "ScalarInterpolator warping time), so each eased move is two keys (about half "
+                             "the bytes; wrl/x3d/x3dv/html route it, glb/gltf/bvh/json bake it back); "
+                             "default none: every interpolator on the clip's TimeSensor")
+
+
+def clock_reduction(args: argparse.Namespace):
+    """The default Reduction with `--clocks` applied (sign, notation), or None for the plain default."""
+    from ..motion.reduce import Reduction
+
+    return None if args.clocks == "none" else Reduction(clocks=args.clocks)
 
 
 def _fps(text: str) -> float:
@@ -262,7 +279,7 @@ def _evaluate(clips: list[ClipSource], humanoid, args: argparse.Namespace):
         animations.append(evaluate(programs[clip.script], humanoid, entry=clip.entry, seed=args.seed,
                                    tempo=args.tempo, objects=objects, library=library,
                                    strict=args.strict, name=clip.name, limits=limits_of(args),
-                                   reduction=args.reduce))
+                                   reduction=dataclasses.replace(args.reduce, clocks=args.clocks)))
     return animations
 
 

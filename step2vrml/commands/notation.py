@@ -19,7 +19,7 @@ from pathlib import Path
 from ..diagnostics import fail, warning
 from ..emit import FORMATS, format_for_path
 from ..emit.common import EmitOptions
-from .compile import _fps, check_player, copy_player
+from .compile import _fps, add_clock_argument, check_player, copy_player, clock_reduction
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--loop", action=argparse.BooleanOptionalAction, default=True,
                         help="loop the animation (default: --loop)")
     parser.add_argument("--title", help="html: the page title")
+    add_clock_argument(parser)
     parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
                         help="bvh: frames per second sampled from the tracks (default: 30)")
     parser.add_argument("--x3dom", metavar="URL|DIR",
@@ -72,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     from ..emit import emit
     from ..notation.report import evaluate_script
 
-    animation = evaluate_script(result.script, humanoids[0], name=_clip(sign.gloss))
+    animation = evaluate_script(result.script, humanoids[0], name=_clip(sign.gloss), reduction=clock_reduction(args))
     notes += list(animation.warnings)
     if len(humanoids) > 1:
         notes.append(warning(f"the avatar has {len(humanoids)} humanoids; signing with the first"))

@@ -19,7 +19,7 @@ import sys
 from ..diagnostics import fail, warning
 from ..emit import FORMATS, format_for_path
 from ..emit.common import EmitOptions
-from .compile import _fps, check_player, copy_player
+from .compile import _fps, add_clock_argument, check_player, copy_player, clock_reduction
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,6 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--x3dom", metavar="URL|DIR",
                         help="html: link X3DOM from URL, or copy it from DIR beside the page "
                              "(default: copy the pinned node_modules/x3dom beside the page)")
+    add_clock_argument(parser)
     parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
                         help="bvh: frames per second sampled from the tracks (default: 30)")
     from .limits import add_limit_arguments
@@ -79,9 +80,10 @@ def run(args: argparse.Namespace) -> int:
         if not limit >= 1:
             raise fail(f"--max-compression must be at least 1, not {limit:g}")
         result = sign_cues(read_srt(args.srt), humanoids[0], speed=args.speed, lexicon=lexicon,
-                           max_compression=limit)
+                           max_compression=limit, reduction=clock_reduction(args))
     else:
-        result = sign_text(args.text, humanoids[0], speed=args.speed, lexicon=lexicon)
+        result = sign_text(args.text, humanoids[0], speed=args.speed, lexicon=lexicon,
+                           reduction=clock_reduction(args))
     notes = list(scene.warnings) + relocate(scene, args.avatar, args.output) + list(result.animation.warnings)
     if len(humanoids) > 1:
         notes.append(warning(f"the avatar has {len(humanoids)} humanoids; signing with the first"))

@@ -8,7 +8,12 @@ writers spell them in VRML97, ClassicVRML or XML. Per clip:
   a later startTime makes the stop time ignored), so it starts at phase 0
   when an event sets its startTime, not at whatever phase 1970 gives it;
 - one `step2vrml_<clip>_<joint>_Rot` OrientationInterpolator per track ->
-  the joint's `set_rotation`; `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
+  the joint's `set_rotation`; a track on a shared clock (`--clocks shared`,
+  `clocking.py`) is driven by its `step2vrml_<clip>_Clock<i>`
+  ScalarInterpolator (Timer.fraction_changed -> Clock.set_fraction,
+  Clock.value_changed -> the interpolator's set_fraction), its keys and the
+  clock's values written with CLOCK_DECIMALS: the same rounding of a piece's
+  ends on both sides, so a join stays exact; `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
   node (travel and turns in the scene), `..._Root_Pos` -> HumanoidRoot
   (motion within the body's frame);
 - per caption a Transform (`..._Caption<i>`) holding a screen-aligned
@@ -45,7 +50,7 @@ from typing import Literal
 import numpy as np
 
 from ..avatar.scene import Node, NodeList, Route
-from ..motion.tracks import Animation, Caption, PositionTrack, RotationTrack
+from ..motion.tracks import Animation, Caption, Clock, PositionTrack, RotationTrack
 from .caption_fit import View, fitted_size, plate_extent
 from .common import (
     POSITION_DECIMALS, TIME_DECIMALS, EmitOptions, Names, id_part, key_items, number, numbers,
@@ -57,6 +62,7 @@ LOADER_CYCLE = 10**12  # seconds: the load-time starter never begins a second cy
 CAPTION_COLOR = (1, 1, 1)  # white text...
 CAPTION_PLATE = (0.0, 0.0, 0.0)  # ...on a dark plate, like TV subtitles: readable on any background
 CAPTION_PLATE_TRANSPARENCY = 0.25
+CLOCK_DECIMALS = 6  # warped fractions: 1e-6 of the clip (5 as the keys would move a 0.3 s piece of 30 s by 0.2 %)
 BALL_COLOR = (1, 0.45, 0)  # orange
 BALL_RADIUS = 0.11  # metres: a football
 OBJECT_COLOR = (0.6, 0.6, 0.6)  # neutral grey for any other object
@@ -124,9 +130,16 @@ def _clip(animation: Animation, targets: Targets, moving: dict[str, str], names:
     )]
     routes: list[Route] = []
 
-    def drive(interp: Node, target: str, target_field: str) -> None:
+    clocks = {}
+    for name, clock in animation.clocks.items():
+        clocks[name] = names.fresh(f"{prefix}_{id_part(name)}")
+        children.append(_clock(clocks[name], clock))
+        routes.append(Route(timer, "fraction_changed", clocks[name], "set_fraction"))
+
+    def drive(interp: Node, target: str, target_field: str, clock: str | None = None) -> None:
         children.append(interp)
-        routes.append(Route(timer, "fraction_changed", interp.def_name, "set_fraction"))
+        routes.append(Route(clocks[clock] if clock else timer, "fraction_changed" if clock is None
+                            else "value_changed", interp.def_name, "set_fraction"))
         routes.append(Route(interp.def_name, "value_changed", target, target_field))
 
     if animation.cast:
@@ -153,7 +166,7 @@ def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duratio
         target = targets.joints.get(joint)
         if target is not None:
             drive(_orientation(names.fresh(f"{prefix}_{id_part(joint)}_Rot"), track, duration),
-                  target, "set_rotation")
+                  target, "set_rotation", track.clock)
     if animation.translation is not None:
         drive(_position(names.fresh(f"{prefix}_Body_Pos"), animation.translation, duration),
               targets.humanoid, "set_translation")
@@ -165,9 +178,18 @@ def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duratio
               targets.root, "set_translation")
 
 
+def _clock(def_name: str, clock: Clock) -> Node:
+    """The clock's ScalarInterpolator: clip fraction in, warped fraction out (both in [0, 1])."""
+    return node("ScalarInterpolator", def_name,
+                key=vals(key_items(clock.times, clock.duration), True),
+                keyValue=vals(numbers(np.clip(clock.values / clock.duration, 0.0, 1.0), CLOCK_DECIMALS), True))
+
+
 def _orientation(def_name: str, track: RotationTrack, duration: float) -> Node:
+    keys = key_items(track.times, duration) if track.clock is None else \
+        numbers(np.clip(track.times / duration, 0.0, 1.0), CLOCK_DECIMALS)
     return node("OrientationInterpolator", def_name,
-                key=vals(key_items(track.times, duration), True),
+                key=vals(keys, True),
                 keyValue=vals(rotation_items(track.rotations, track.resolution), True))
 
 

@@ -37,7 +37,7 @@ from ..diagnostics import Diagnostic, warning
 from ..motion import quat
 from ..motion.sample import sample_positions, sample_rotations
 from ..motion.tracks import Animation
-from .common import EmitOptions, clip_list, number
+from .common import EmitOptions, baked_list, number
 
 SUFFIX = ".bvh"
 CM = 100.0  # BVH units per metre
@@ -47,7 +47,7 @@ POSITION_DECIMALS = 3
 
 def emit(scene: Scene | None, humanoid: Humanoid, animations: Animation | list[Animation],
          options: EmitOptions = EmitOptions(), warnings: list[Diagnostic] | None = None) -> str:
-    clips = clip_list(animations)
+    clips = baked_list(animations)
     if hasattr(humanoid, "members"):  # a cast (avatar/cast.py): BVH has one skeleton
         first = next(iter(humanoid.members))
         if warnings is not None and len(humanoid.members) > 1:

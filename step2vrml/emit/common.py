@@ -194,3 +194,9 @@ def clip_list(animations) -> list:
     if isinstance(animations, (list, tuple)):
         return list(animations)
     return [animations]
+
+
+def baked_list(animations) -> list:
+    """`clip_list` with every clip's shared clocks baked into its tracks (`Animation.baked`): for the
+    formats that cannot route a clock into an interpolator (glTF, BVH, JSON)."""
+    return [a.baked() for a in clip_list(animations)]

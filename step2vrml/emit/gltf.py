@@ -34,7 +34,7 @@ from ..avatar.model import Humanoid, Joint
 from ..avatar.scene import Node, Scene, Values
 from ..diagnostics import Diagnostic, warning
 from ..motion.tracks import Animation
-from .common import EmitOptions, clip_list
+from .common import EmitOptions, baked_list
 from .geometry import Mesh, ShapeCache, bake, segment_shapes, trs
 from .vrm_bones import human_bones
 
@@ -45,14 +45,14 @@ GENERATOR = "step2vrml"
 def emit(scene: Scene | None, humanoid: Humanoid, animations: Animation | list[Animation],
          options: EmitOptions = EmitOptions(), warnings: list[Diagnostic] | None = None) -> bytes:
     """The `.glb` bytes."""
-    gltf = build(humanoid, clip_list(animations), warnings if warnings is not None else [])
+    gltf = build(humanoid, baked_list(animations), warnings if warnings is not None else [])
     return b"".join(gltf.save_to_bytes())
 
 
 def emit_json(scene: Scene | None, humanoid: Humanoid, animations: Animation | list[Animation],
               options: EmitOptions = EmitOptions(), warnings: list[Diagnostic] | None = None) -> str:
     """The `.gltf` text, its one buffer embedded as a base64 data URI."""
-    gltf = build(humanoid, clip_list(animations), warnings if warnings is not None else [])
+    gltf = build(humanoid, baked_list(animations), warnings if warnings is not None else [])
     blob = gltf.binary_blob()
     gltf.buffers[0].uri = "data:application/octet-stream;base64," + base64.b64encode(blob).decode("ascii")
     gltf.set_binary_blob(b"")

@@ -36,7 +36,7 @@ from ..avatar.scene import Scene
 from ..diagnostics import Diagnostic
 from ..motion.tracks import Animation, PositionTrack, RotationTrack
 from .common import (
-    POSITION_DECIMALS, ROTATION_DECIMALS, TIME_DECIMALS, EmitOptions, axis_angles, clip_list,
+    POSITION_DECIMALS, ROTATION_DECIMALS, TIME_DECIMALS, EmitOptions, axis_angles, baked_list,
     id_part, number, numbers,
 )
 
@@ -45,7 +45,7 @@ SUFFIX = ".json"
 
 def emit(scene: Scene | None, humanoid: Humanoid | Cast, animations: Animation | list[Animation],
          options: EmitOptions = EmitOptions(), warnings: list[Diagnostic] | None = None) -> str:
-    clips = [animation_dict(a, humanoid) for a in clip_list(animations)]
+    clips = [animation_dict(a, humanoid) for a in baked_list(animations)]
     data = clips[0] if len(clips) == 1 else {"clips": clips}
     if options.info:
         data = {**data, "info": list(options.info)}

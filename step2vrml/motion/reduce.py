@@ -209,10 +209,11 @@ class Reduction:
     """How rotation tracks are reduced: `angle` (tol degrees, the same for every joint) or `mm`
     (tol millimetres at each joint's chain reach, interpolation and rounding together; a joint
     with no reach, and the body, is held to the angle a point LEVER_FALLBACK_M from it turns
-    through for tol mm)."""
+    through for tol mm); and whether joint tracks share clocks (`--clocks`)."""
 
     mode: str = "mm"  # "mm" or "angle"
     tol: float = 2.0  # millimetres (mm) or degrees (angle)
+    clocks: str = "none"  # "none": every track on the clip's TimeSensor; "shared": eased moves on clocks (clocking.py)
 
     @classmethod
     def parse(cls, text: str) -> "Reduction":

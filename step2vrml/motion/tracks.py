@@ -6,15 +6,24 @@ rotations are unit quaternions in (w, x, y, z) order with neighbouring keys in
 one hemisphere; positions are metres. Each track checks these invariants when
 it is built, so a broken track fails where it is made, not in a player.
 Conversion to VRML axis-angle happens only in the emitters.
+
+Shared clocks (`--clocks shared`, `clocking.py`): a `Clock` warps the clip's
+time, and a track with `clock` set has its times in that clock's warped
+seconds, so an eased move is two keys (its ends) and the easing lives once
+in the clock. Emitters that route (VRML97, X3D, X3DOM) write the clock as a
+ScalarInterpolator between the TimeSensor and the track's interpolator; the
+others play `Animation.baked()`, the same motion in real time.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..diagnostics import Diagnostic, Span
+from .sample import sample_rotations
 
 MAX_KEYS_PER_TRACK = 100_000
 
@@ -40,6 +49,7 @@ class RotationTrack:
     times: np.ndarray  # (n,) float seconds, non-decreasing
     rotations: np.ndarray  # (n, 4) float, w x y z, unit, neighbours in one hemisphere
     resolution: float | None = None  # radians: the rounding error a written key may have; None: the emitters' own
+    clock: str | None = None  # None: times are the clip's seconds; else a Clock's name: its warped seconds
 
     def __post_init__(self) -> None:
         times = np.asarray(self.times, dtype=float)
@@ -73,6 +83,63 @@ class PositionTrack:
             raise ValueError(f"{self.target}: positions must be finite (n, 3), got {pos.shape}")
 
 
+@dataclass(frozen=True, eq=False)
+class Clock:
+    """A warp of the clip's time, tau(t): piecewise linear between its keys, continuous, non-decreasing,
+    tau(0) = 0 and tau(duration) = duration (the Animation checks the end); played as a ScalarInterpolator
+    from the TimeSensor's fraction (key = times / duration, keyValue = values / duration)."""
+
+    name: str  # [A-Za-z0-9_], unique within the Animation
+    times: np.ndarray  # (n,) float seconds of the clip, n >= 2, strictly increasing, times[0] = 0
+    values: np.ndarray  # (n,) float warped seconds tau(times), non-decreasing, values[0] = 0
+    tracks: int = 0  # how many tracks it drives, for the figures
+
+    def __post_init__(self) -> None:
+        times = np.asarray(self.times, dtype=float)
+        values = np.asarray(self.values, dtype=float)
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "values", values)
+        if times.ndim != 1 or len(times) < 2 or values.shape != times.shape:
+            raise ValueError(f"clock {self.name}: times and values must be (n,) with n >= 2")
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(values))):
+            raise ValueError(f"clock {self.name}: times and values must be finite")
+        if np.any(np.diff(times) <= 0) or np.any(np.diff(values) < 0):
+            raise ValueError(f"clock {self.name}: times must increase and values must not decrease")
+        if times[0] != 0.0 or values[0] != 0.0 or abs(values[-1] - times[-1]) > 1e-9:
+            raise ValueError(f"clock {self.name}: must start at (0, 0) and end where tau = t")
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    def warp(self, t) -> np.ndarray:
+        """(m,) warped seconds at the (m,) clip times t (held after the end)."""
+        return np.interp(np.asarray(t, dtype=float), self.times, self.values)
+
+    def unwarp(self, tau) -> np.ndarray:
+        """(m,) the earliest clip time at which the clock reaches each of the (m,) warped times tau."""
+        tau = np.asarray(tau, dtype=float)
+        i = np.clip(np.searchsorted(self.values, tau, side="left"), 1, len(self.values) - 1)
+        v0, v1, t0, t1 = self.values[i - 1], self.values[i], self.times[i - 1], self.times[i]
+        rise = v1 - v0
+        return np.where(rise > 0, t0 + (tau - v0) / np.where(rise > 0, rise, 1.0) * (t1 - t0), t0)
+
+
+def bake(track: RotationTrack, clock: Clock) -> RotationTrack:
+    """The track in the clip's seconds, playing exactly what the clock-driven one plays: keys at its own
+    keys' real times and at every clock key (between those both are linear, so slerp in t is exact)."""
+    own = clock.unwarp(track.times)
+    extra = clock.times[~np.isin(clock.times, own)]
+    times = np.concatenate([own, extra])
+    rotations = np.vstack([track.rotations, sample_rotations(track.times, track.rotations, clock.warp(extra))])
+    order = np.argsort(times, kind="stable")  # a step's two keys keep their order
+    times = np.clip(times[order], 0.0, clock.duration)
+    rotations = rotations[order]
+    same = np.einsum("ij,ij->i", rotations[1:], rotations[:-1]) < 0
+    rotations[1:][np.cumsum(same) % 2 == 1] *= -1  # neighbours in one hemisphere, as the invariant wants
+    return RotationTrack(track.target, times, rotations, track.resolution)
+
+
 @dataclass(frozen=True)
 class Caption:
     """A `speak`/`say` line shown from `start` to `end` seconds."""
@@ -103,6 +170,8 @@ class Animation:
     # coordinates) and nothing else, as one Animation each; this Animation's own tracks are then empty
     # and it keeps what the clip shares: duration, name, captions, objects, warnings.
     cast: dict[str, "Animation"] = field(default_factory=dict)
+    # Shared clocks: name -> Clock; a track whose `clock` names one has its times in its warped seconds.
+    clocks: dict[str, Clock] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not (self.duration > 0 and np.isfinite(self.duration)):
@@ -113,3 +182,17 @@ class Animation:
                     raise ValueError(f"{what} {name!r} is keyed under another name ({track.target!r})")
                 if track.times[-1] > self.duration + 1e-6:
                     raise ValueError(f"{what} {name!r} runs past the clip's end")
+        for name, clock in self.clocks.items():
+            if clock.name != name or abs(clock.duration - self.duration) > 1e-9:
+                raise ValueError(f"clock {name!r} is keyed under another name or does not span the clip")
+        for name, track in self.tracks.items():
+            if track.clock is not None and track.clock not in self.clocks:
+                raise ValueError(f"track {name!r} follows the clock {track.clock!r}, which the clip lacks")
+
+    def baked(self) -> "Animation":
+        """This clip with every track in the clip's own seconds (for formats that cannot route a clock):
+        itself when it has no clocks, else a copy whose clocked tracks are `bake`d."""
+        if not self.clocks:
+            return self
+        tracks = {n: bake(t, self.clocks[t.clock]) if t.clock else t for n, t in self.tracks.items()}
+        return dataclasses.replace(self, tracks=tracks, clocks={})

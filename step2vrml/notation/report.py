@@ -69,11 +69,14 @@ def report(lexicon: Lexicon, humanoid: Humanoid) -> Report:
     return rep
 
 
-def evaluate_script(script: str, humanoid: Humanoid, name: str = "sign", source: str = "<notation>"):
-    """The Animation of a realised script (`Realisation.script`) on the humanoid it was made for (the standard library loaded)."""
+def evaluate_script(script: str, humanoid: Humanoid, name: str = "sign", source: str = "<notation>",
+                    reduction=None):
+    """The Animation of a realised script (`Realisation.script`) on the humanoid it was made for (the standard
+    library loaded); `reduction`: a motion.reduce.Reduction (None: the default)."""
     from ..evaluate import evaluate
     from ..step.library import stdlib_programs
     from ..step.parser import parse
 
     SOURCES.add(source, script)
-    return evaluate(parse(script, source), humanoid, library=stdlib_programs(), name=name)
+    extra = {} if reduction is None else {"reduction": reduction}
+    return evaluate(parse(script, source), humanoid, library=stdlib_programs(), name=name, **extra)
