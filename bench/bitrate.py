@@ -5,7 +5,9 @@ signed words (`sign_text` of the first ten single-word, non-function,
 non-numeral lexicon keys in sorted order) and one fingerspelled word. Each
 is evaluated with `--reduce angle:0.5` (the old rule), `--reduce mm:2` (the
 default: every point of each joint's chain within 2 mm) and nearly
-unreduced (`angle:1e-6`, the reference). For each mode: gzip bytes of
+unreduced (`angle:1e-6`, the reference); `mm:2/shared` is mm:2 with shared
+clocks (`--clocks shared`: the eased moves' timing in ScalarInterpolators,
+clocking.py), played through the clock's ROUTE as a player does. For each mode: gzip bytes of
 `emit.animation_part` of the VRML file per second of clip, in kbit/s; and,
 from the numbers as written in that file (read back, so the rounding
 counts), interpolated as a player does, against the reference at its keys
@@ -17,11 +19,12 @@ and at 120 Hz:
   in the body (forward kinematics: the parents' errors add up);
 - `foot mm` (the walk): the largest displacement of the ankles and toes.
 
-    python bench/bitrate.py [MODE ...]    (default: angle:0.5 mm:2; e.g. mm:4 mm:8 for the curve)
+    python bench/bitrate.py [MODE[/shared] ...]    (default: angle:0.5 mm:2 mm:2/shared; e.g. mm:4 mm:8)
 """
 
 from __future__ import annotations
 
+import dataclasses
 import gzip
 import math
 import re
@@ -41,9 +44,11 @@ from step2vrml.step.parser import parse
 
 ROOT = Path(__file__).resolve().parent.parent
 WALK = ROOT / "gallery" / "body" / "walk.step"
-MODES = ("angle:0.5", "mm:2")
+MODES = ("angle:0.5", "mm:2", "mm:2/shared")
 REFERENCE = "angle:0.000001"
 _INTERP = re.compile(r"DEF step2vrml_clip_(\w+)_Rot OrientationInterpolator \{\s*key \[([^\]]*)\]\s*keyValue \[([^\]]*)\]")
+_CLOCK = re.compile(r"DEF step2vrml_clip_(\w+) ScalarInterpolator \{\s*key \[([^\]]*)\]\s*keyValue \[([^\]]*)\]")
+_ROUTE = re.compile(r"ROUTE step2vrml_clip_(\w+)\.value_changed TO step2vrml_clip_(\w+)_Rot\.set_fraction")
 
 
 def _slerped(times: np.ndarray, rotations: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -65,15 +70,21 @@ def _slerped(times: np.ndarray, rotations: np.ndarray, at: np.ndarray) -> np.nda
     return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
-def _written(text: str, duration: float) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Joint name -> (times, quaternions) read back from the VRML animation part's numbers."""
+def _written(text: str, duration: float) -> dict[str, tuple[np.ndarray, np.ndarray, object]]:
+    """Joint name -> (times, quaternions, warp) read back from the VRML animation part's numbers; warp:
+    clip seconds -> the seconds the track's keys are in (a clock's ScalarInterpolator routed to it, or t)."""
+    clocks = {name: (np.array(key.split(), dtype=float), np.array(value.split(), dtype=float))
+              for name, key, value in _CLOCK.findall(text)}
+    driver = {joint: clock for clock, joint in _ROUTE.findall(text)}
     out = {}
     for name, key, value in _INTERP.findall(text):
         times = np.array(key.split(), dtype=float) * duration
         aa = np.array(value.split(), dtype=float).reshape(-1, 4)
         axis = aa[:, :3] / np.linalg.norm(aa[:, :3], axis=1, keepdims=True)
         half = 0.5 * aa[:, 3:]
-        out[name] = (times, np.hstack([np.cos(half), np.sin(half) * axis]))
+        warp = (lambda at: at) if name not in driver else \
+            (lambda at, c=clocks[driver[name]]: np.interp(at / duration, *c) * duration)
+        out[name] = (times, np.hstack([np.cos(half), np.sin(half) * axis]), warp)
     return out
 
 
@@ -119,12 +130,12 @@ def _errors(written, reference, humanoid, reaches) -> tuple[float, float, float,
     for name, ref in reference.tracks.items():
         at_all = np.union1d(at, ref.times)
         want = _slerped(ref.times, ref.rotations, at_all)
-        times, rots = written.get(name, (np.zeros(1), ref.rotations[:1]))  # a dropped track stays at its start
-        got = _slerped(times, rots, at_all)
+        times, rots, warp = written.get(name, (np.zeros(1), ref.rotations[:1], lambda at: at))  # a dropped track stays
+        got = _slerped(times, rots, warp(at_all))
         angles = quat.angles_between(got, want)
         deg = max(deg, math.degrees(float(np.max(angles))))
         chain = max(chain, 2000.0 * reaches.get(name, 0.0) * float(np.max(np.sin(0.5 * angles))))
-        got_pose[name], ref_pose[name] = _slerped(times, rots, at), _slerped(ref.times, ref.rotations, at)
+        got_pose[name], ref_pose[name] = _slerped(times, rots, warp(at)), _slerped(ref.times, ref.rotations, at)
     a, b = _world(humanoid, got_pose, len(at)), _world(humanoid, ref_pose, len(at))
     moved = {k: 1000.0 * float(np.max(np.linalg.norm(a[k] - b[k], axis=1))) for k in a}
     feet = [v for k, v in moved.items() if re.search(r"ankle|metatarsal|tarsal|toe", k)]
@@ -156,24 +167,28 @@ def main(modes: tuple[str, ...] = MODES) -> None:
     reaches = chain_reach(humanoid.joints)
     lexicon = Lexicon.load()
     print("ten words:", _words(lexicon))
-    print(f"{'clip':20} {'mode':10} {'s':>6} {'keys':>6} {'gzip B':>7} {'kbps':>6} "
+    print(f"{'clip':20} {'mode':12} {'s':>6} {'keys':>6} {'gzip B':>7} {'kbps':>6} "
           f"{'chain mm':>8} {'deg':>6} {'world mm':>8} {'foot mm':>7}")
     for label, run in _clips(humanoid, lexicon):
         reference = run(Reduction.parse(REFERENCE))
         rates = []
         for mode in modes:
-            anim = run(Reduction.parse(mode))
+            rule, _, clocks = mode.partition("/")
+            anim = run(dataclasses.replace(Reduction.parse(rule), clocks=clocks or "none"))
             text = _emitted(anim, scene, humanoid)
             size = len(gzip.compress(text.encode("utf-8"), 9, mtime=0))
             kbps = 8 * size / 1000.0 / anim.duration
-            keys = sum(len(t.times) for t in anim.tracks.values())
+            keys = sum(len(t.times) for t in anim.tracks.values()) + sum(len(c.times) for c in anim.clocks.values())
             chain, deg, world, foot = _errors(_written(text, anim.duration), reference, humanoid, reaches)
             rates.append(kbps)
-            print(f"{label:20} {mode:10} {anim.duration:6.2f} {keys:6d} {size:7d} {kbps:6.2f} "
+            print(f"{label:20} {mode:12} {anim.duration:6.2f} {keys:6d} {size:7d} {kbps:6.2f} "
                   f"{chain:8.2f} {deg:6.2f} {world:8.2f} {foot:7.2f}")
         if len(rates) > 1:
-            print(f"{label:20} {'ratio':10} {'':6} {'':6} {'':7} {rates[-1] / rates[0]:6.2f}  "
+            print(f"{label:20} {'ratio':12} {'':6} {'':6} {'':7} {rates[-1] / rates[0]:6.2f}  "
                   f"({modes[-1]} / {modes[0]})")
+        if len(rates) > 2:
+            print(f"{label:20} {'ratio':12} {'':6} {'':6} {'':7} {rates[-1] / rates[-2]:6.2f}  "
+                  f"({modes[-1]} / {modes[-2]})")
 
 
 if __name__ == "__main__":
