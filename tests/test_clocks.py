@@ -1,0 +1,182 @@
+"""Shared clocks (`--clocks shared`): a clip in, its shared-clock file out; the file validates, reads back, and plays (through each clock's ROUTE) the motion of the plain file within the mm rule.
+
+Four clips on the default avatar: ten signed words (the bench's), a
+fingerspelled word, a sign from a hand-written HamNoSys string and the walk.
+Each is evaluated with no clocks, with shared clocks and nearly unreduced
+(the reference, every 30 Hz sample). The shared-clock VRML file is read back
+with the repo's reader, each joint's OrientationInterpolator is played from
+whatever drives its set_fraction (the Timer, or a clock ScalarInterpolator
+the Timer drives) at 120 Hz, and every joint's chain must stay within the
+2 mm rule of the reference, and within twice that of the plain file (both
+are within it of the reference).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from step2vrml.avatar.loader import load_avatar
+from step2vrml.avatar.validate import validate_scene
+from step2vrml.avatar.vrml_reader import parse_vrml
+from step2vrml.cli import main
+from step2vrml.emit import emit
+from step2vrml.emit.common import EmitOptions
+from step2vrml.evaluate import evaluate
+from step2vrml.motion import quat
+from step2vrml.motion.reduce import Reduction, chain_reach
+from step2vrml.motion.sample import sample_rotations
+from step2vrml.motion.tracks import Animation, Clock, RotationTrack
+from step2vrml.sign import Lexicon, gsl_library, sign_text
+from step2vrml.step.library import stdlib_programs
+from step2vrml.step.parser import parse
+
+from conftest import ROOT
+
+HAMNOSYS = "hamsymmlr hamflathand hamextfingerol hampalml hamchest hammover"
+TOL_MM = 2.0
+SHARED = Reduction(clocks="shared")
+
+
+@lru_cache(maxsize=None)
+def avatar():
+    scene, humanoids = load_avatar("default")
+    return scene, humanoids[0]
+
+
+def _words() -> str:
+    lexicon = Lexicon.load()
+    return " ".join([k[0] for k, g in sorted(lexicon.index.items())
+                     if len(k) == 1 and k[0].isalpha() and not lexicon.entries[g].function_word][:10])
+
+
+def _program(clip: str):
+    """(program, evaluate keywords) of a clip."""
+    _, humanoid = avatar()
+    if clip == "walk":
+        path = ROOT / "gallery" / "body" / "walk.step"
+        return parse(path.read_text(encoding="utf-8"), str(path)), {"library": stdlib_programs()}
+    if clip == "notation":
+        from step2vrml.notation.hamnosys import read_hamnosys
+        from step2vrml.notation.realise import realise
+
+        script = realise(read_hamnosys(HAMNOSYS, "", "<hamnosys>"), humanoid).script
+        return parse(script, "<notation>"), {"library": stdlib_programs()}
+    text = _words() if clip == "ten signs" else "Ζαχαρίας"
+    return parse(sign_text(text, humanoid).program, "<sign>"), {"library": gsl_library(), "tempo": 60.0}
+
+
+@lru_cache(maxsize=None)
+def clip_animations(clip: str) -> dict[str, Animation]:
+    _, humanoid = avatar()
+    program, keywords = _program(clip)
+    return {name: evaluate(program, humanoid, reduction=reduction, **keywords) for name, reduction in
+            (("none", Reduction()), ("shared", SHARED), ("reference", Reduction("angle", 1e-6)))}
+
+
+def played(scene, clip_name: str, duration: float):
+    """Joint name -> function (m,) clip seconds -> (m, 4) quaternions, as a player plays the read-back file."""
+    defs = scene.defs()
+    source = {r.to_node: r.from_node for r in scene.routes() if r.to_field == "set_fraction"}
+    prefix = f"step2vrml_{clip_name}_"
+    out = {}
+    for name, node in defs.items():
+        if node.type != "OrientationInterpolator" or not name.endswith("_Rot") or "_Body_" in name:
+            continue
+        keys = np.array(node.get("key").floats())
+        aa = np.array(node.get("keyValue").floats()).reshape(-1, 4)
+        axis = aa[:, :3] / np.linalg.norm(aa[:, :3], axis=1, keepdims=True)
+        rots = np.hstack([np.cos(aa[:, 3:] / 2), np.sin(aa[:, 3:] / 2) * axis])
+        driver = defs[source[name]]
+        if driver.type == "ScalarInterpolator":
+            assert source[driver.def_name] == prefix + "Timer"
+            ck, cv = np.array(driver.get("key").floats()), np.array(driver.get("keyValue").floats())
+            warp = (lambda t, ck=ck, cv=cv: np.interp(t / duration, ck, cv))
+        else:
+            assert driver.def_name == prefix + "Timer"
+            warp = (lambda t: t / duration)
+        out[name[len(prefix):-len("_Rot")]] = (lambda t, k=keys, r=rots, w=warp: sample_rotations(k, r, w(t)))
+    return out
+
+
+def chain_mm(reaches, name, got, want) -> float:
+    return 2000.0 * reaches.get(name, 0.0) * float(np.max(np.sin(0.5 * quat.angles_between(got, want))))
+
+
+CLIPS = ["ten signs", "fingerspelled", "notation", "walk"]
+
+
+@pytest.mark.parametrize("clip", CLIPS)
+def test_shared_clock_file_validates_reads_back_and_plays_the_plain_motion(clip):
+    scene, humanoid = avatar()
+    anims = clip_animations(clip)
+    shared, plain, reference = anims["shared"], anims["none"], anims["reference"]
+    if clip != "walk":  # the walk's legs are linear gait runs: nothing for a clock to share
+        assert shared.clocks and sum(1 for t in shared.tracks.values() if t.clock) >= 2
+    text = emit("wrl", scene, humanoid, [shared], EmitOptions())
+    read = parse_vrml(text, f"{clip}.wrl")
+    assert [d for d in validate_scene(read) if d.severity == "error"] == []
+    tracks = played(read, "clip", shared.duration)
+    assert set(tracks) == set(shared.tracks)
+    reaches = chain_reach(humanoid.joints)
+    at = np.union1d(np.arange(0.0, shared.duration, 1 / 120.0), [shared.duration])
+    for name, ref in reference.tracks.items():
+        got = tracks[name](at) if name in tracks else np.tile(ref.rotations[0], (len(at), 1))
+        assert chain_mm(reaches, name, got, sample_rotations(ref.times, ref.rotations, at)) <= TOL_MM, name
+        if name in plain.tracks:
+            want = sample_rotations(plain.tracks[name].times, plain.tracks[name].rotations, at)
+            assert chain_mm(reaches, name, got, want) <= 2 * TOL_MM, name
+
+
+def test_shared_clocks_halve_the_keys_of_signing():
+    anims = clip_animations("ten signs")
+    count = lambda a: sum(len(t.times) for t in a.tracks.values()) + sum(len(c.times) for c in a.clocks.values())
+    assert count(anims["shared"]) < 0.7 * count(anims["none"])
+
+
+@pytest.mark.parametrize("clip", ["fingerspelled", "walk"])
+def test_baked_tracks_play_what_the_clock_plays(clip):
+    shared = clip_animations(clip)["shared"]
+    baked = shared.baked()
+    assert not baked.clocks and all(t.clock is None for t in baked.tracks.values())
+    at = np.linspace(0.0, shared.duration, 997)
+    for name, track in shared.tracks.items():
+        want = sample_rotations(track.times, track.rotations,
+                                shared.clocks[track.clock].warp(at) if track.clock else at)
+        got = sample_rotations(baked.tracks[name].times, baked.tracks[name].rotations, at)
+        assert np.degrees(np.max(quat.angles_between(got, want))) < 1e-6, name
+
+
+def test_the_default_is_no_clocks_and_glb_bvh_json_bake_them(tmp_path):
+    scene, humanoid = avatar()
+    assert not clip_animations("fingerspelled")["none"].clocks
+    shared = clip_animations("fingerspelled")["shared"]
+    for fmt in ("json", "bvh", "gltf"):
+        assert emit(fmt, scene, humanoid, [shared]) == emit(fmt, scene, humanoid, [shared.baked()])
+
+
+def test_a_clock_checks_its_invariants():
+    Clock("c", [0.0, 0.5, 1.0], [0.0, 0.2, 1.0])
+    for times, values in (([0.0, 1.0, 0.5], [0.0, 0.5, 1.0]), ([0.0, 1.0], [0.0, 0.9]),
+                          ([0.0, 0.5, 1.0], [0.0, 0.6, 0.5]), ([0.0], [0.0])):
+        with pytest.raises(ValueError):
+            Clock("c", times, values)
+    track = RotationTrack("r_elbow", [0.0, 1.0], [quat.identity(), quat.from_axis_angle((1, 0, 0), 1.0)],
+                          clock="Clock9")
+    with pytest.raises(ValueError, match="Clock9"):
+        Animation(1.0, {"r_elbow": track})
+
+
+@pytest.mark.parametrize("fmt", ["x3d", "html"])
+def test_the_sign_command_writes_shared_clocks_that_validate(tmp_path, fmt, capsys):
+    out = tmp_path / f"z.{fmt}"
+    assert main(["sign", "Ζαχαρίας", "--clocks", "shared", "-o", str(out), "--x3dom",
+                 "https://example.org/x3dom"][: None if fmt == "html" else -2]) == 0
+    text = out.read_text(encoding="utf-8")
+    assert "ScalarInterpolator" in text and "step2vrml_sign_Clock1" in text
+    if fmt == "x3d":
+        assert main(["validate", str(out)]) == 0
