@@ -29,6 +29,9 @@ turns a joint whose move on that piece is the angle theta by theta dP
 smallest, over its tracks, of the track's interpolation tolerance (metres at
 its chain reach, or radians with no lever, as `Reduction` gives) over its
 lever (reach x theta, or theta): every track stays within its tolerance.
+The written clock values may be CLOCK_RESOLUTION_S off (`Clock.decimals`),
+a progress error of that over the piece's length: it comes off the
+piece's tolerance first (at most half of it).
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ import numpy as np
 from .motion import quat
 from .motion.reduce import reduce_position_tracks, sample_times
 from .motion.timing import eased_part
+from .motion.tracks import CLOCK_RESOLUTION_S
 
 EPS_T = 1e-9  # seconds: closer than this is the same instant (timeline._EPS_T)
 CLOCK_SAMPLES_PER_SECOND = 30.0  # as the tracks (timeline.SAMPLES_PER_SECOND): the same samples, the same error rule
@@ -167,7 +171,8 @@ def _clock_curves(groups, reducer) -> list[tuple[list[np.ndarray], list[np.ndarr
             ts, p = _progress(s, c, e, part)
             tau = s + (c - s) * p
             tau[0], tau[-1] = s, c
-            scaled = np.zeros_like(p) if np.isinf(tol[key]) else p / tol[key]
+            room = max(0.5 * tol[key], tol[key] - CLOCK_RESOLUTION_S / (c - s))  # inf stays inf
+            scaled = np.zeros_like(p) if np.isinf(room) else p / room
             todo.append((gi, ts, tau, np.column_stack([scaled, np.zeros((len(p), 2))])))
     kept = reduce_position_tracks([(ts, v) for _, ts, _, v in todo], 1.0)
     out = [([], []) for _ in groups]

@@ -12,8 +12,8 @@ writers spell them in VRML97, ClassicVRML or XML. Per clip:
   `clocking.py`) is driven by its `step2vrml_<clip>_Clock<i>`
   ScalarInterpolator (Timer.fraction_changed -> Clock.set_fraction,
   Clock.value_changed -> the interpolator's set_fraction), its keys and the
-  clock's values written with CLOCK_DECIMALS: the same rounding of a piece's
-  ends on both sides, so a join stays exact; `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
+  clock's values written with the clock's decimals (`Clock.decimals`): the
+  same rounding of a piece's ends on both sides, so a join stays exact; `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
   node (travel and turns in the scene), `..._Root_Pos` -> HumanoidRoot
   (motion within the body's frame);
 - per caption a Transform (`..._Caption<i>`) holding a screen-aligned
@@ -62,7 +62,6 @@ LOADER_CYCLE = 10**12  # seconds: the load-time starter never begins a second cy
 CAPTION_COLOR = (1, 1, 1)  # white text...
 CAPTION_PLATE = (0.0, 0.0, 0.0)  # ...on a dark plate, like TV subtitles: readable on any background
 CAPTION_PLATE_TRANSPARENCY = 0.25
-CLOCK_DECIMALS = 6  # warped fractions: 1e-6 of the clip (5 as the keys would move a 0.3 s piece of 30 s by 0.2 %)
 BALL_COLOR = (1, 0.45, 0)  # orange
 BALL_RADIUS = 0.11  # metres: a football
 OBJECT_COLOR = (0.6, 0.6, 0.6)  # neutral grey for any other object
@@ -165,7 +164,8 @@ def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duratio
     for joint, track in animation.tracks.items():
         target = targets.joints.get(joint)
         if target is not None:
-            drive(_orientation(names.fresh(f"{prefix}_{id_part(joint)}_Rot"), track, duration),
+            drive(_orientation(names.fresh(f"{prefix}_{id_part(joint)}_Rot"), track, duration,
+                           animation.clocks[track.clock].decimals() if track.clock else None),
                   target, "set_rotation", track.clock)
     if animation.translation is not None:
         drive(_position(names.fresh(f"{prefix}_Body_Pos"), animation.translation, duration),
@@ -182,12 +182,13 @@ def _clock(def_name: str, clock: Clock) -> Node:
     """The clock's ScalarInterpolator: clip fraction in, warped fraction out (both in [0, 1])."""
     return node("ScalarInterpolator", def_name,
                 key=vals(key_items(clock.times, clock.duration), True),
-                keyValue=vals(numbers(np.clip(clock.values / clock.duration, 0.0, 1.0), CLOCK_DECIMALS), True))
+                keyValue=vals(numbers(np.clip(clock.values / clock.duration, 0.0, 1.0), clock.decimals()), True))
 
 
-def _orientation(def_name: str, track: RotationTrack, duration: float) -> Node:
-    keys = key_items(track.times, duration) if track.clock is None else \
-        numbers(np.clip(track.times / duration, 0.0, 1.0), CLOCK_DECIMALS)
+def _orientation(def_name: str, track: RotationTrack, duration: float, decimals: int | None = None) -> Node:
+    """The track's interpolator; `decimals`: of its keys when they are a clock's warped fractions."""
+    keys = key_items(track.times, duration) if decimals is None else \
+        numbers(np.clip(track.times / duration, 0.0, 1.0), decimals)
     return node("OrientationInterpolator", def_name,
                 key=vals(keys, True),
                 keyValue=vals(rotation_items(track.rotations, track.resolution), True))

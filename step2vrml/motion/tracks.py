@@ -18,6 +18,7 @@ others play `Animation.baked()`, the same motion in real time.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,6 +27,7 @@ from ..diagnostics import Diagnostic, Span
 from .sample import sample_rotations
 
 MAX_KEYS_PER_TRACK = 100_000
+CLOCK_RESOLUTION_S = 1e-4  # a written clock value (and a key of a track on it) is within this of its warped time
 
 
 def _check_times(times: np.ndarray, what: str) -> None:
@@ -111,6 +113,11 @@ class Clock:
     @property
     def duration(self) -> float:
         return float(self.times[-1])
+
+    def decimals(self) -> int:
+        """Decimals of the written warped fractions (the clock's values and its tracks' keys, alike, so a
+        piece's ends round the same on both sides): the fewest that keep CLOCK_RESOLUTION_S."""
+        return min(9, max(3, math.ceil(math.log10(self.duration / (2.0 * CLOCK_RESOLUTION_S)))))
 
     def warp(self, t) -> np.ndarray:
         """(m,) warped seconds at the (m,) clip times t (held after the end)."""
