@@ -47,8 +47,8 @@ WALK = ROOT / "gallery" / "body" / "walk.step"
 MODES = ("angle:0.5", "mm:2", "mm:2/shared")
 REFERENCE = "angle:0.000001"
 _INTERP = re.compile(r"DEF step2vrml_clip_(\w+)_Rot OrientationInterpolator \{\s*key \[([^\]]*)\]\s*keyValue \[([^\]]*)\]")
-_CLOCK = re.compile(r"DEF step2vrml_clip_(\w+) ScalarInterpolator \{\s*key \[([^\]]*)\]\s*keyValue \[([^\]]*)\]")
-_ROUTE = re.compile(r"ROUTE step2vrml_clip_(\w+)\.value_changed TO step2vrml_clip_(\w+)_Rot\.set_fraction")
+_SCALAR = re.compile(r"DEF step2vrml_clip_(\w+) ScalarInterpolator \{\s*key \[([^\]]*)\]\s*keyValue \[([^\]]*)\]")
+_FRACTION = re.compile(r"ROUTE step2vrml_clip_(\w+)\.\w+ TO step2vrml_clip_(\w+)\.set_fraction")
 
 
 def _slerped(times: np.ndarray, rotations: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -72,19 +72,26 @@ def _slerped(times: np.ndarray, rotations: np.ndarray, at: np.ndarray) -> np.nda
 
 def _written(text: str, duration: float) -> dict[str, tuple[np.ndarray, np.ndarray, object]]:
     """Joint name -> (times, quaternions, warp) read back from the VRML animation part's numbers; warp:
-    clip seconds -> the seconds the track's keys are in (a clock's ScalarInterpolator routed to it, or t)."""
-    clocks = {name: (np.array(key.split(), dtype=float), np.array(value.split(), dtype=float))
-              for name, key, value in _CLOCK.findall(text)}
-    driver = {joint: clock for clock, joint in _ROUTE.findall(text)}
+    clip seconds -> the time the track's keys are in, following its set_fraction's ROUTE back to the Timer
+    through any ScalarInterpolators (a shared clock and the clip's seconds), as a player plays it."""
+    scalars = {name: (np.array(key.split(), dtype=float), np.array(value.split(), dtype=float))
+               for name, key, value in _SCALAR.findall(text)}
+    source = {to: src for src, to in _FRACTION.findall(text)}
+
+    def played(name: str, at: np.ndarray) -> np.ndarray:  # the set_fraction node `name` gets at clip seconds
+        src = source[name]
+        if src == "Timer":
+            return at / duration
+        return np.interp(played(src, at), *scalars[src])
+
     out = {}
     for name, key, value in _INTERP.findall(text):
-        times = np.array(key.split(), dtype=float) * duration
+        keys = np.array(key.split(), dtype=float)
         aa = np.array(value.split(), dtype=float).reshape(-1, 4)
         axis = aa[:, :3] / np.linalg.norm(aa[:, :3], axis=1, keepdims=True)
         half = 0.5 * aa[:, 3:]
-        warp = (lambda at: at) if name not in driver else \
-            (lambda at, c=clocks[driver[name]]: np.interp(at / duration, *c) * duration)
-        out[name] = (times, np.hstack([np.cos(half), np.sin(half) * axis]), warp)
+        out[name] = (keys, np.hstack([np.cos(half), np.sin(half) * axis]),
+                     lambda at, n=name + "_Rot": played(n, at))
     return out
 
 

@@ -79,10 +79,20 @@ def clip_animations(clip: str) -> dict[str, Animation]:
 
 
 def played(scene, clip_name: str, duration: float):
-    """Joint name -> function (m,) clip seconds -> (m, 4) quaternions, as a player plays the read-back file."""
+    """Joint name -> function (m,) clip seconds -> (m, 4) quaternions, as a player plays the read-back file:
+    each set_fraction's ROUTE followed back through ScalarInterpolators (a clock, the clip's seconds) to the Timer."""
     defs = scene.defs()
     source = {r.to_node: r.from_node for r in scene.routes() if r.to_field == "set_fraction"}
     prefix = f"step2vrml_{clip_name}_"
+
+    def fraction(name: str, t: np.ndarray) -> np.ndarray:
+        driver = defs[source[name]]
+        if driver.type == "TimeSensor":
+            assert driver.def_name == prefix + "Timer"
+            return t / duration
+        assert driver.type == "ScalarInterpolator"
+        return np.interp(fraction(driver.def_name, t), driver.get("key").floats(), driver.get("keyValue").floats())
+
     out = {}
     for name, node in defs.items():
         if node.type != "OrientationInterpolator" or not name.endswith("_Rot") or "_Body_" in name:
@@ -91,15 +101,7 @@ def played(scene, clip_name: str, duration: float):
         aa = np.array(node.get("keyValue").floats()).reshape(-1, 4)
         axis = aa[:, :3] / np.linalg.norm(aa[:, :3], axis=1, keepdims=True)
         rots = np.hstack([np.cos(aa[:, 3:] / 2), np.sin(aa[:, 3:] / 2) * axis])
-        driver = defs[source[name]]
-        if driver.type == "ScalarInterpolator":
-            assert source[driver.def_name] == prefix + "Timer"
-            ck, cv = np.array(driver.get("key").floats()), np.array(driver.get("keyValue").floats())
-            warp = (lambda t, ck=ck, cv=cv: np.interp(t / duration, ck, cv))
-        else:
-            assert driver.def_name == prefix + "Timer"
-            warp = (lambda t: t / duration)
-        out[name[len(prefix):-len("_Rot")]] = (lambda t, k=keys, r=rots, w=warp: sample_rotations(k, r, w(t)))
+        out[name[len(prefix):-len("_Rot")]] = (lambda t, k=keys, r=rots, n=name: sample_rotations(k, r, fraction(n, t)))
     return out
 
 

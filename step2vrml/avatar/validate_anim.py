@@ -7,7 +7,10 @@ of the same field type. Field tables come from the node's PROTO interface when
 the file declares one, else from `fieldtypes` (X3D 4.0 nodes and the H-Anim 1.1
 PROTO fields); ROUTEs touching nodes of unknown types, or names brought in by
 IMPORT, are not checked. ROUTEs inside PROTO bodies are not checked either:
-they live in the body's own name scope.
+they live in the body's own name scope. Interpolator keys must not decrease
+and, for an interpolator a TimeSensor drives, lie in [0, 1]; one driven by
+another node (a ScalarInterpolator warping time: `--clocks shared`) has that
+node's values as keys, in any interval.
 """
 
 from __future__ import annotations
@@ -30,11 +33,16 @@ def check_animation(scene: Scene, fields: Fields, out: Findings) -> None:
     """ROUTEs, interpolators and TimeSensors of the whole scene graph."""
     defs = scene.defs()
     imported = _imported_names(scene)
-    for route in _routes(scene):
+    routes = _routes(scene)
+    for route in routes:
         _check_route(route, defs, imported, fields, out)
+    # keys of an interpolator whose set_fraction comes from another node than a TimeSensor (a clock
+    # ScalarInterpolator warping time, emit/animation_nodes.py) are that node's values, in any interval
+    warped = {r.to_node for r in routes if r.to_field == "set_fraction" and r.from_node in defs
+              and defs[r.from_node].type != "TimeSensor"}
     for node in scene.nodes():
         if node.type.endswith(("Interpolator", "Sequencer")) and node.type not in fields.protos:
-            _check_keys(node, fields, out)
+            _check_keys(node, fields, out, node.def_name in warped)
         elif node.type == "TimeSensor":
             interval = fields.numbers(node, "cycleInterval")
             if interval and interval[0] <= 0:
@@ -110,7 +118,7 @@ def _event(table: dict[str, tuple[str, str]], event: str,
 
 # ---------------------------------------------------------------- interpolators
 
-def _check_keys(node: Node, fields: Fields, out: Findings) -> None:
+def _check_keys(node: Node, fields: Fields, out: Findings, warped: bool = False) -> None:
     table = node_fields(node.type)
     if "key" not in table or "keyValue" not in table:
         return
@@ -130,7 +138,7 @@ def _check_keys(node: Node, fields: Fields, out: Findings) -> None:
     elif count != len(keys):
         out.error(f"{label}: {len(keys)} key{'s' if len(keys) != 1 else ''} but {count} "
                   f"keyValue{'s' if count != 1 else ''} (one value per key)", node.span)
-    _check_key_order(label, node, keys, out)
+    _check_key_order(label, node, keys, out, warped)
     if value_type == "SFRotation":
         _check_axes(label, node, values, out)
 
@@ -139,8 +147,8 @@ def _scalars(value) -> list:
     return list(value.items) if isinstance(value, Values) else []
 
 
-def _check_key_order(label: str, node: Node, keys: list[float], out: Findings) -> None:
-    outside = next((k for k in keys if not 0.0 <= k <= 1.0), None)
+def _check_key_order(label: str, node: Node, keys: list[float], out: Findings, warped: bool = False) -> None:
+    outside = None if warped else next((k for k in keys if not 0.0 <= k <= 1.0), None)
     if outside is not None:
         out.error(f"{label}: key {outside:g} is outside [0, 1] (keys are TimeSensor fractions)", node.span)
     for i in range(1, len(keys)):

@@ -10,10 +10,12 @@ writers spell them in VRML97, ClassicVRML or XML. Per clip:
 - one `step2vrml_<clip>_<joint>_Rot` OrientationInterpolator per track ->
   the joint's `set_rotation`; a track on a shared clock (`--clocks shared`,
   `clocking.py`) is driven by its `step2vrml_<clip>_Clock<i>`
-  ScalarInterpolator (Timer.fraction_changed -> Clock.set_fraction,
-  Clock.value_changed -> the interpolator's set_fraction), its keys and the
-  clock's values written with the clock's decimals (`Clock.decimals`): the
-  same rounding of a piece's ends on both sides, so a join stays exact; `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
+  ScalarInterpolator, itself driven by `step2vrml_<clip>_Seconds` (the
+  Timer's fraction times the clip's length): a clock's keys are the clip's
+  seconds and its values warped seconds, as are the keys of the tracks it
+  drives, all to CLOCK_DECIMALS (the same rounding of a piece's ends on both
+  sides, so a join stays exact; and 30 Hz keys such as 1.3333 1.3667 1.4
+  compress better than fractions of an arbitrary clip length); `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
   node (travel and turns in the scene), `..._Root_Pos` -> HumanoidRoot
   (motion within the body's frame);
 - per caption a Transform (`..._Caption<i>`) holding a screen-aligned
@@ -50,7 +52,7 @@ from typing import Literal
 import numpy as np
 
 from ..avatar.scene import Node, NodeList, Route
-from ..motion.tracks import Animation, Caption, Clock, PositionTrack, RotationTrack
+from ..motion.tracks import CLOCK_DECIMALS, Animation, Caption, Clock, PositionTrack, RotationTrack
 from .caption_fit import View, fitted_size, plate_extent
 from .common import (
     POSITION_DECIMALS, TIME_DECIMALS, EmitOptions, Names, id_part, key_items, number, numbers,
@@ -130,10 +132,15 @@ def _clip(animation: Animation, targets: Targets, moving: dict[str, str], names:
     routes: list[Route] = []
 
     clocks = {}
+    if animation.clocks:
+        seconds = names.fresh(f"{prefix}_Seconds")
+        children.append(node("ScalarInterpolator", seconds, key=vals([0, 1], True),
+                             keyValue=vals([0, number(duration, TIME_DECIMALS)], True)))
+        routes.append(Route(timer, "fraction_changed", seconds, "set_fraction"))
     for name, clock in animation.clocks.items():
         clocks[name] = names.fresh(f"{prefix}_{id_part(name)}")
         children.append(_clock(clocks[name], clock))
-        routes.append(Route(timer, "fraction_changed", clocks[name], "set_fraction"))
+        routes.append(Route(seconds, "value_changed", clocks[name], "set_fraction"))
 
     def drive(interp: Node, target: str, target_field: str, clock: str | None = None) -> None:
         children.append(interp)
@@ -164,8 +171,7 @@ def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duratio
     for joint, track in animation.tracks.items():
         target = targets.joints.get(joint)
         if target is not None:
-            drive(_orientation(names.fresh(f"{prefix}_{id_part(joint)}_Rot"), track, duration,
-                           animation.clocks[track.clock].decimals() if track.clock else None),
+            drive(_orientation(names.fresh(f"{prefix}_{id_part(joint)}_Rot"), track, duration),
                   target, "set_rotation", track.clock)
     if animation.translation is not None:
         drive(_position(names.fresh(f"{prefix}_Body_Pos"), animation.translation, duration),
@@ -179,16 +185,14 @@ def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duratio
 
 
 def _clock(def_name: str, clock: Clock) -> Node:
-    """The clock's ScalarInterpolator: clip fraction in, warped fraction out (both in [0, 1])."""
-    return node("ScalarInterpolator", def_name,
-                key=vals(key_items(clock.times, clock.duration), True),
-                keyValue=vals(numbers(np.clip(clock.values / clock.duration, 0.0, 1.0), clock.decimals()), True))
+    """The clock's ScalarInterpolator: the clip's seconds in, warped seconds out."""
+    return node("ScalarInterpolator", def_name, key=vals(numbers(clock.times, CLOCK_DECIMALS), True),
+                keyValue=vals(numbers(clock.values, CLOCK_DECIMALS), True))
 
 
-def _orientation(def_name: str, track: RotationTrack, duration: float, decimals: int | None = None) -> Node:
-    """The track's interpolator; `decimals`: of its keys when they are a clock's warped fractions."""
-    keys = key_items(track.times, duration) if decimals is None else \
-        numbers(np.clip(track.times / duration, 0.0, 1.0), decimals)
+def _orientation(def_name: str, track: RotationTrack, duration: float) -> Node:
+    """The track's interpolator: keys are clip fractions, or a clock's warped seconds."""
+    keys = key_items(track.times, duration) if track.clock is None else numbers(track.times, CLOCK_DECIMALS)
     return node("OrientationInterpolator", def_name,
                 key=vals(keys, True),
                 keyValue=vals(rotation_items(track.rotations, track.resolution), True))

@@ -18,7 +18,6 @@ others play `Animation.baked()`, the same motion in real time.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,7 +26,8 @@ from ..diagnostics import Diagnostic, Span
 from .sample import sample_rotations
 
 MAX_KEYS_PER_TRACK = 100_000
-CLOCK_RESOLUTION_S = 1e-4  # a written clock value (and a key of a track on it) is within this of its warped time
+CLOCK_DECIMALS = 4  # a clock's keys and values, and its tracks' keys, are written in seconds to 4 decimals...
+CLOCK_RESOLUTION_S = 0.5 * 10.0 ** -CLOCK_DECIMALS  # ...so each is within this of its time
 
 
 def _check_times(times: np.ndarray, what: str) -> None:
@@ -89,7 +89,7 @@ class PositionTrack:
 class Clock:
     """A warp of the clip's time, tau(t): piecewise linear between its keys, continuous, non-decreasing,
     tau(0) = 0 and tau(duration) = duration (the Animation checks the end); played as a ScalarInterpolator
-    from the TimeSensor's fraction (key = times / duration, keyValue = values / duration)."""
+    from the clip's seconds (key = times, keyValue = values, CLOCK_DECIMALS each)."""
 
     name: str  # [A-Za-z0-9_], unique within the Animation
     times: np.ndarray  # (n,) float seconds of the clip, n >= 2, strictly increasing, times[0] = 0
@@ -113,11 +113,6 @@ class Clock:
     @property
     def duration(self) -> float:
         return float(self.times[-1])
-
-    def decimals(self) -> int:
-        """Decimals of the written warped fractions (the clock's values and its tracks' keys, alike, so a
-        piece's ends round the same on both sides): the fewest that keep CLOCK_RESOLUTION_S."""
-        return min(9, max(3, math.ceil(math.log10(self.duration / (2.0 * CLOCK_RESOLUTION_S)))))
 
     def warp(self, t) -> np.ndarray:
         """(m,) warped seconds at the (m,) clip times t (held after the end)."""
