@@ -182,3 +182,17 @@ def test_the_sign_command_writes_shared_clocks_that_validate(tmp_path, fmt, caps
     assert "ScalarInterpolator" in text and "step2vrml_sign_Clock1" in text
     if fmt == "x3d":
         assert main(["validate", str(out)]) == 0
+
+
+def test_compile_and_notation_take_clocks_too(tmp_path, capsys):
+    script = tmp_path / "hand.step"
+    script.write_text("par([turn(h, r_shoulder, front_up2, 0.6), turn(h, r_elbow, front, 0.6)]),\n"
+                      "turn(h, r_shoulder, right_up, 0.6).\n", encoding="utf-8")
+    for argv, out in (([str(script), "default", "--clocks", "shared"], tmp_path / "hand.x3dv"),
+                      (["notation", HAMNOSYS, "-a", "default", "--clocks", "shared"], tmp_path / "sign.wrl")):
+        assert main(argv + ["-o", str(out)]) == 0
+        assert "ScalarInterpolator" in out.read_text(encoding="utf-8")
+        assert main(["validate", str(out)]) == 0
+    plain = tmp_path / "plain.wrl"
+    assert main([str(script), "default", "-o", str(plain)]) == 0
+    assert "ScalarInterpolator" not in plain.read_text(encoding="utf-8")
