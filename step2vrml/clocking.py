@@ -47,7 +47,6 @@ from .motion.tracks import CLOCK_RESOLUTION_S
 
 EPS_T = 1e-9  # seconds: closer than this is the same instant (timeline._EPS_T)
 CLOCK_SAMPLES_PER_SECOND = 30.0  # as the tracks (timeline.SAMPLES_PER_SECOND): the same samples, the same error rule
-CLOCKS = ("none", "shared")  # --clocks: none (every track on the TimeSensor, as before) or shared
 
 
 @dataclass

@@ -19,7 +19,7 @@ import sys
 from ..diagnostics import fail, warning
 from ..emit import FORMATS, format_for_path
 from ..emit.common import EmitOptions
-from .compile import _fps, add_clock_argument, check_player, copy_player, clock_reduction
+from .compile import _fps, add_clock_argument, check_player, clock_reduction, copy_player
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
