@@ -8,7 +8,14 @@ writers spell them in VRML97, ClassicVRML or XML. Per clip:
   a later startTime makes the stop time ignored), so it starts at phase 0
   when an event sets its startTime, not at whatever phase 1970 gives it;
 - one `step2vrml_<clip>_<joint>_Rot` OrientationInterpolator per track ->
-  the joint's `set_rotation`; `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
+  the joint's `set_rotation`; a track on a shared clock (`--clocks shared`,
+  `clocking.py`) is driven by its `step2vrml_<clip>_Clock<i>`
+  ScalarInterpolator, itself driven by `step2vrml_<clip>_Seconds` (the
+  Timer's fraction times the clip's length): a clock's keys are the clip's
+  seconds and its values warped seconds, as are the keys of the tracks it
+  drives, all to CLOCK_DECIMALS (the same rounding of a piece's ends on both
+  sides, so a join stays exact; and 30 Hz keys such as 1.3333 1.3667 1.4
+  compress better than fractions of an arbitrary clip length); `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
   node (travel and turns in the scene), `..._Root_Pos` -> HumanoidRoot
   (motion within the body's frame);
 - per caption a Transform (`..._Caption<i>`) holding a screen-aligned
@@ -45,7 +52,7 @@ from typing import Literal
 import numpy as np
 
 from ..avatar.scene import Node, NodeList, Route
-from ..motion.tracks import Animation, Caption, PositionTrack, RotationTrack
+from ..motion.tracks import CLOCK_DECIMALS, Animation, Caption, Clock, PositionTrack, RotationTrack
 from .caption_fit import View, fitted_size, plate_extent
 from .common import (
     POSITION_DECIMALS, TIME_DECIMALS, EmitOptions, Names, id_part, key_items, number, numbers,
@@ -124,9 +131,21 @@ def _clip(animation: Animation, targets: Targets, moving: dict[str, str], names:
     )]
     routes: list[Route] = []
 
-    def drive(interp: Node, target: str, target_field: str) -> None:
+    clocks = {}
+    if animation.clocks:
+        seconds = names.fresh(f"{prefix}_Seconds")
+        children.append(node("ScalarInterpolator", seconds, key=vals([0, 1], True),
+                             keyValue=vals([0, number(duration, TIME_DECIMALS)], True)))
+        routes.append(Route(timer, "fraction_changed", seconds, "set_fraction"))
+    for name, clock in animation.clocks.items():
+        clocks[name] = names.fresh(f"{prefix}_{id_part(name)}")
+        children.append(_clock(clocks[name], clock))
+        routes.append(Route(seconds, "value_changed", clocks[name], "set_fraction"))
+
+    def drive(interp: Node, target: str, target_field: str, clock: str | None = None) -> None:
         children.append(interp)
-        routes.append(Route(timer, "fraction_changed", interp.def_name, "set_fraction"))
+        routes.append(Route(clocks[clock] if clock else timer, "fraction_changed" if clock is None
+                            else "value_changed", interp.def_name, "set_fraction"))
         routes.append(Route(interp.def_name, "value_changed", target, target_field))
 
     if animation.cast:
@@ -153,7 +172,7 @@ def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duratio
         target = targets.joints.get(joint)
         if target is not None:
             drive(_orientation(names.fresh(f"{prefix}_{id_part(joint)}_Rot"), track, duration),
-                  target, "set_rotation")
+                  target, "set_rotation", track.clock)
     if animation.translation is not None:
         drive(_position(names.fresh(f"{prefix}_Body_Pos"), animation.translation, duration),
               targets.humanoid, "set_translation")
@@ -165,9 +184,17 @@ def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duratio
               targets.root, "set_translation")
 
 
+def _clock(def_name: str, clock: Clock) -> Node:
+    """The clock's ScalarInterpolator: the clip's seconds in, warped seconds out."""
+    return node("ScalarInterpolator", def_name, key=vals(numbers(clock.times, CLOCK_DECIMALS), True),
+                keyValue=vals(numbers(clock.values, CLOCK_DECIMALS), True))
+
+
 def _orientation(def_name: str, track: RotationTrack, duration: float) -> Node:
+    """The track's interpolator: keys are clip fractions, or a clock's warped seconds."""
+    keys = key_items(track.times, duration) if track.clock is None else numbers(track.times, CLOCK_DECIMALS)
     return node("OrientationInterpolator", def_name,
-                key=vals(key_items(track.times, duration), True),
+                key=vals(keys, True),
                 keyValue=vals(rotation_items(track.rotations, track.resolution), True))
 
 
