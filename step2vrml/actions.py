@@ -93,6 +93,19 @@ def label(term: Term, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+class Label:
+    """label(term), written only when shown: a segment's name is read only by an overlap warning,
+    and every turn made one (the term's text is fixed, so later is the same as now)."""
+
+    __slots__ = ("term",)
+
+    def __init__(self, term: Term) -> None:
+        self.term = term
+
+    def __str__(self) -> str:
+        return label(self.term)
+
+
 # ---------------------------------------------------------------- argument readers
 
 
@@ -300,7 +313,7 @@ def _turn_target(ev, joint, term: Term, b, span, t: float) -> tuple[np.ndarray, 
 
 def turn(ev, args, span, t, b, depth):
     h, part, dir_term, dur_term = args
-    name = label(Struct("turn", args))
+    name = Label(Struct("turn", args))
     dur = seconds(ev, dur_term, b, span)
     joint = joint_arg(ev, part, b, span, "turn")
     q, vec = _turn_target(ev, joint, dir_term, b, span, t)
@@ -333,7 +346,7 @@ def _move_target(ev, term: Term, b, span, current: np.ndarray, step: float, fram
 
 def move_part(ev, args, span, t, b, depth):
     h, part, dir_term, dur_term = args
-    name = label(Struct("move", args))
+    name = Label(Struct("move", args))
     dur = seconds(ev, dur_term, b, span)
     part_term = b.deref(part)
     is_root = isinstance(part_term, Atom) and part_term.name in ROOT_ALIASES
@@ -354,7 +367,7 @@ def move_part(ev, args, span, t, b, depth):
 
 def move_body(ev, args, span, t, b, depth):
     h, dir_term, dur_term = args
-    name = label(Struct("move_body", args))
+    name = Label(Struct("move_body", args))
     dur = seconds(ev, dur_term, b, span)
     ch = body_translation(ev)
     facing = body_rotation(ev).value_at(t)
@@ -366,7 +379,7 @@ def move_body(ev, args, span, t, b, depth):
 
 def turn_body(ev, args, span, t, b, depth):
     h, dir_term, dur_term = args
-    name = label(Struct("turn_body", args))
+    name = Label(Struct("turn_body", args))
     dur = seconds(ev, dur_term, b, span)
     term = b.deref(dir_term)
     where = term.span or span

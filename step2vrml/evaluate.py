@@ -54,7 +54,7 @@ from dataclasses import replace
 import random
 import re
 import sys
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -188,7 +188,7 @@ class Evaluator:
         if key in self.combined.scripts:
             return self.run_script(term, t, b, depth, span)
         if self.engine.has_predicate(*key):
-            return self.run_goal(term, t, b, span, f"{actions.label(b.resolve(term))} failed")
+            return self.run_goal(term, t, b, span, lambda: f"{actions.label(b.resolve(term))} failed")
         raise self.unknown_action(key, span)
 
     def unknown_action(self, key: tuple[str, int], span: Span | None) -> StepError:
@@ -238,14 +238,15 @@ class Evaluator:
         finally:
             self.user_call = outer
 
-    def run_goal(self, goal: Term, t: float, b: Bindings, span, message: str) -> float | None:
-        """Solve a goal at time t; world changes of a failed goal are taken back."""
+    def run_goal(self, goal: Term, t: float, b: Bindings, span, message: str | Callable[[], str]) -> float | None:
+        """Solve a goal at time t; world changes of a failed goal are taken back. `message` (or what it
+        returns: made only on failure, when the bindings are back to what they were before the goal)."""
         mark = self.timeline.mark()
         self.world.now = t
         if self.engine.first(goal, b):
             return t
         self.timeline.rollback(mark)
-        return self.failed(message, span)
+        return self.failed(message if isinstance(message, str) else message(), span)
 
     def fresh_copy(self, term: Term, b: Bindings, span) -> Term:
         """The term with its bound variables substituted and its unbound ones renamed apart."""
@@ -392,11 +393,11 @@ def _until(ev: Evaluator, args, span, t, b, depth):
 
 
 def _test(ev: Evaluator, args, span, t, b, depth):
-    return ev.run_goal(args[0], t, b, span, f"{actions.label(b.resolve(Struct('test', args)))} did not hold")
+    return ev.run_goal(args[0], t, b, span, lambda: f"{actions.label(b.resolve(Struct('test', args)))} did not hold")
 
 
 def _do(ev: Evaluator, args, span, t, b, depth):
-    return ev.run_goal(args[0], t, b, span, f"{actions.label(b.resolve(Struct('do', args)))} failed")
+    return ev.run_goal(args[0], t, b, span, lambda: f"{actions.label(b.resolve(Struct('do', args)))} failed")
 
 
 def _if_then_else(ev: Evaluator, args, span, t, b, depth):

@@ -87,7 +87,7 @@ from .motion.reduce import (
 from .motion.timing import eased_part
 from .step.engine import Bindings
 from .step.library import humanoid_atoms
-from .step.syntax import NOT_XML, Atom, Number, Struct, Var, format_term
+from .step.syntax import NOT_XML, Atom, Number, Struct, Term, Var, format_term
 
 SAMPLES_PER_SECOND = 30.0
 POSITION_TOL_M = 0.001
@@ -512,6 +512,7 @@ class World:
             name: ev.timeline.channel(OBJECT_PREFIX + name, POSITION, pos, OBJECT_PREFIX + name)
             for name, pos in declared.items()}
         self.rotations: dict[str, np.ndarray] = {name: quat.identity() for name in declared}  # (4,) w x y z
+        self._arm_answers: dict[tuple, tuple] = {}  # arm_query's terms by (query, side, id(humanoid))
         h = ev.humanoid
         self.humanoid_names = {"humanoid", "h", h.name} | ({h.def_name} if h.def_name else set())
         if ev.is_cast:  # a cast member is addressed by its name only (agents.py)
@@ -621,17 +622,24 @@ class World:
         def builtin(engine, args, b, span):
             self.ev.select_for(args[0], b, span)
             side = self._side(args[1], b, span, name) if len(args) == 3 else "l"
+            key = (name, side, id(self.ev.humanoid))  # the rest pose never changes: each answer is worked out once
+            made = self._arm_answers.get(key)
+            if made is None:
+                made = self._arm_answers[key] = (answer(side, span), self.ev.humanoid)  # held: its id stays its own
+            return b.unify(args[-1], made[0])
+
+        def answer(side: str, span) -> Term:
             a, c = (np.asarray(self._joint(f"{side}_{p}", span, name).center, dtype=float) for p in (first, second))
             if kind == "center":
-                return b.unify(args[-1], self._point("position", a))
+                return self._point("position", a)
             v = c - a
             length = float(np.linalg.norm(v))
             if kind == "length":
-                return b.unify(args[-1], Number(length))
+                return Number(length)
             if kind == "unit" and length == 0.0:  # a degenerate avatar: no direction, and no nan out
                 raise fail(f"{name}: the avatar's {side}_{first} and {side}_{second} are at the same place, "
                            "so the arm has no direction", span)
-            return b.unify(args[-1], self._point("vector", v / length if kind == "unit" else v))
+            return self._point("vector", v / length if kind == "unit" else v)
 
         return builtin
 

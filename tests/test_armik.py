@@ -129,13 +129,13 @@ BAD = [
     ("arm_solve(x, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
      "rotation(0, 1, 0, 0), A, B, C)", "'x' is not a number"),
     ("arm_solve(2, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0, 0), A, B, C)", "argument 1 should be the side, 1 or -1, not 2"),
+     "rotation(0, 1, 0, 0), A, B, C)", "should be the side, 1 or -1, not 2"),
     ("arm_solve(-1, position(0, foo, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
      "rotation(0, 1, 0, 0), A, B, C)", "'foo' is not a number"),
     ("arm_solve(-1, point(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0, 0), A, B, C)", "argument 2 should be position(X, Y, Z), not 'point(0, 0, 0)'"),
+     "rotation(0, 1, 0, 0), A, B, C)", "should be position(X, Y, Z), not 'point(0, 0, 0)'"),
     ("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0), A, B, C)", "argument 6 should be rotation(X, Y, Z, Angle)"),
+     "rotation(0, 1, 0), A, B, C)", "argument 6 of 'arm_solve(-1, position(0, 0, 0)"),
     ("arm_solve(-1, position(0, 0, 0), vector(0, 0, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
      "rotation(0, 1, 0, 0), A, B, C)", "the upper arm and the forearm need non-zero lengths"),
     ("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(Z, 0, 0.2), "

@@ -19,6 +19,7 @@ Semantics (documented choices where Prologs differ):
 from __future__ import annotations
 
 import math
+import operator
 from typing import Callable
 
 from ..diagnostics import StepError, did_you_mean, fail
@@ -67,6 +68,13 @@ class _Eval:
         raise self.error(f"{format_term(term)} is not a number", term)
 
     def call(self, name: str, args: tuple[Term, ...], term: Term) -> Num:
+        if name in _FLOAT_OPS and len(args) == 2:  # the bulk of the signing scripts: + - * on two floats
+            a, b = self.value(args[0]), self.value(args[1])
+            if type(a) is float and type(b) is float:
+                result = _FLOAT_OPS[name](a, b)
+                if result - result == 0.0:  # finite (inf - inf and nan - nan are nan)
+                    return result
+            return self.apply(FUNCTIONS[(name, 2)], (a, b), name, term)
         fn = FUNCTIONS.get((name, len(args)))
         if fn is None:
             arities = {n: a for n, a in sorted(FUNCTIONS, key=lambda k: (k[0], -k[1]))}
@@ -74,23 +82,21 @@ class _Eval:
             close = hint.split("'")[1] if hint else None
             hint = f"; did you mean '{close}/{arities[close]}'?" if close else ""
             raise self.error(f"unknown arithmetic function '{name}/{len(args)}'{hint}", term)
-        value = self.value
+        # the arguments in order (an error in the first is the one reported)
+        return self.apply(fn, [self.value(a) for a in args], name, term)
+
+    def apply(self, fn: Callable[..., Num], values, name: str, term: Term) -> Num:
+        """fn on the evaluated arguments, its errors and a non-finite float result reported at the goal."""
         try:
-            # the arguments in order (an error in the first is the one reported), no list for 1 or 2
-            if len(args) == 2:
-                result = fn(value(args[0]), value(args[1]))
-            elif len(args) == 1:
-                result = fn(value(args[0]))
-            else:
-                result = fn(*[value(a) for a in args])
+            result = fn(*values)
         except ZeroDivisionError:
             raise self.error("division by zero", term) from None
         except _ArithError as exc:
             raise self.error(f"{exc.args[0]}: {describe(term)}", term) from None
         except (OverflowError, ValueError):
-            raise self.error(f"arithmetic overflow or undefined result: {name}/{len(args)}", term) from None
+            raise self.error(f"arithmetic overflow or undefined result: {name}/{len(values)}", term) from None
         if type(result) is float and not math.isfinite(result):
-            raise self.error(f"arithmetic overflow or undefined result: {name}/{len(args)}", term)
+            raise self.error(f"arithmetic overflow or undefined result: {name}/{len(values)}", term)
         return result
 
 
@@ -222,6 +228,8 @@ def _log2(base: Num, x: Num) -> float:
 
 
 CONSTANTS: dict[str, Num] = {"pi": math.pi, "e": math.e}
+# Two floats under these give what FUNCTIONS' entries give, without their integer checks.
+_FLOAT_OPS: dict[str, Callable[[float, float], float]] = {"+": operator.add, "-": operator.sub, "*": operator.mul}
 
 FUNCTIONS: dict[tuple[str, int], Callable[..., Num]] = {
     ("+", 2): lambda a, b: a + b,

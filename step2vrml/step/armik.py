@@ -49,21 +49,24 @@ class _Call:
     def error(self, message: str):
         return fail(f"{message} in '{describe(self.goal)}'", self.goal.span)
 
+    def arg_error(self, n: int, message: str):
+        return fail(f"argument {n} of '{describe(self.goal)}' {message}", self.goal.span)
+
     def number(self, term: Term, n: int) -> float | int:
         t = self.b.deref(term)
         if type(t) is Var:
-            raise self.error(f"argument {n} is not bound")
+            raise self.arg_error(n, "is not bound")
         value = eval_arith(t, self.b, self.goal)
         if type(value) is int and abs(value) > 2**53:
-            raise self.error(f"argument {n} holds a number too large for the arm ({value})")
+            raise self.arg_error(n, f"holds a number too large for the arm ({value})")
         return value
 
     def parts(self, n: int, functors: tuple[str, ...], arity: int) -> list[float | int]:
         t = self.b.deref(self.goal.args[n - 1])
         if type(t) is Var:
-            raise self.error(f"argument {n} is not bound")
+            raise self.arg_error(n, "is not bound")
         if type(t) is not Struct or t.functor not in functors or len(t.args) != arity:
-            raise self.error(f"argument {n} should be {_ARGS[n - 1]}, not '{describe(t)}'")
+            raise self.arg_error(n, f"should be {_ARGS[n - 1]}, not '{describe(t)}'")
         return [self.number(a, n) for a in t.args]
 
 
@@ -182,7 +185,7 @@ def _arm_solve(engine, args, b, span):
     call = _Call(args, b, span)
     out = call.number(args[0], 1)
     if out not in (1, -1):
-        raise call.error(f"argument 1 should be the side, 1 or -1, not {out!r}")
+        raise call.arg_error(1, f"should be the side, 1 or -1, not {out!r}")
     shoulder = call.parts(2, ("position",), 3)
     upper = call.parts(3, ("vector",), 3)
     fore = call.parts(4, ("vector",), 3)
