@@ -112,6 +112,8 @@ class Label:
 def number(ev, term: Term, b, span: Span | None, what: str) -> float:
     """An arithmetic argument, evaluated (unbound variable -> error naming `what`)."""
     term = b.deref(term)
+    if type(term) is Number and type(term.value) is float and term.value - term.value == 0.0:
+        return term.value  # most arguments: a finite float already
     if isinstance(term, Var):
         raise fail(unbound(what, term), term.span or span)
     try:

@@ -664,9 +664,10 @@ class World:
         self.ev.select_for(args[0], b, span)
         joint = self._named_joint(args[1], b, span, "get_joint_position")
         ev, t = self.ev, self.now
-        key_prefix, chain = ev.agent.prefix + "joint:", set(chain_from_root(ev.humanoid, joint.name))
-        pose = {name: ch.value_at(t) for key, ch in ev.timeline.channels.items()
-                if key.startswith(key_prefix) and (name := ch.target[len(ev.agent.prefix):]) in chain}
+        key_prefix, channels = ev.agent.prefix + "joint:", ev.timeline.channels
+        # the chain's joints only (a joint's channel is keyed by its name: actions.joint_channel)
+        pose = {name: ch.value_at(t) for name in chain_from_root(ev.humanoid, joint.name)
+                if (ch := channels.get(key_prefix + name)) is not None}
         point = joint_world_position(ev.humanoid, pose, joint.name, actions.body_translation(ev).value_at(t),
                                      actions.body_rotation(ev).value_at(t), actions.root_translation(ev).value_at(t))
         return b.unify(args[2], self._point("position", point))

@@ -1,4 +1,4 @@
-"""arm_solve/9 (step/armik.py), the numeric solve behind gsl/signing.step's arm_rotations: the same bits as the former STEP rules on a grid of targets, and located errors on bad arguments."""
+"""The numeric builtins behind the GSL library: arm_solve/9 (step/armik.py, gsl/signing.step arm_rotations) and finger_rotation/4, thumb_rotation/4 (step/fingers.py, gsl/handshapes.step): the same bits as the former STEP rules on a grid, and located errors on bad arguments."""
 
 from __future__ import annotations
 
@@ -163,3 +163,45 @@ def test_a_degenerate_target_in_the_engine_is_a_step_error(engine):
     with pytest.raises(StepError, match="non-zero lengths"):
         _run(engine, "arm_solve(1, position(0, 0, 0), vector(0, 0, 0), vector(0, 0, 0), position(0, 0, 0), "
                      "rotation(0, 1, 0, 0), RS, RE, RW)")
+
+
+# handshapes.step's finger and thumb rules as they were before step/fingers.py
+FORMER_FINGERS = """
+former_finger(S, A, F, rotation(RA, 0.0, RF, Angle)) :-
+    RA0 is A * pi / 180, RF0 is S * F * pi / 180,
+    Angle is sqrt(RA0 * RA0 + RF0 * RF0),
+    Angle > 1.0e-9, !,
+    RA is RA0 / Angle, RF is RF0 / Angle.
+former_finger(_, _, _, rotation(0.0, 0.0, 1.0, 0.0)).
+former_thumb(S, F, AB, rotation(X, Y, Z, Angle)) :-
+    FX is -AB * pi / 180, FR is S * F * pi / 180,
+    X0 is FX, Y0 is 0.54 * FR, Z0 is 0.84 * FR,
+    Angle is sqrt(X0 * X0 + Y0 * Y0 + Z0 * Z0),
+    Angle > 1.0e-9, !,
+    X is X0 / Angle, Y is Y0 / Angle, Z is Z0 / Angle.
+former_thumb(_, _, _, rotation(0.0, 0.0, 1.0, 0.0)).
+"""
+
+
+def _one(engine: Engine, text: str) -> list:
+    goal = parse_term(text)
+    b = Bindings()
+    assert engine.first(goal, b), text
+    return _bits(b.lookup("R"))
+
+
+@pytest.mark.parametrize("new,old", [("finger_rotation", "former_finger"), ("thumb_rotation", "former_thumb")])
+def test_finger_and_thumb_rotations_are_bit_for_bit_the_former_rules(new, old):
+    """Every side, integer and float degrees (the library's states and spreads, and more), and the rest."""
+    engine = Engine(combine(parse(FORMER_FINGERS, "<former>"), []).clauses)
+    degrees = [0, 5, 10, 15, 40, 50, 55, 60, 85, 90, 100, 105, -10, 0.0, -0.0, 12.5, 1.0e-9, 179.99]
+    for s in (1, -1):
+        for x in degrees:
+            for y in degrees:
+                assert _one(engine, f"{new}({s}, {x!r}, {y!r}, R)") == _one(engine, f"{old}({s}, {x!r}, {y!r}, R)")
+    # a bound R: the rest rotation always answers (the rule's second clause), another only when it is the one
+    made = "rotation(0.4472135954999579, 0.0, 0.8944271909999159, 0.3902674850578181)"
+    for r in ("rotation(0.0, 0.0, 1.0, 0.0)", made, "rotation(0.5, 0.0, 0.5, 1.0)", "rotation(1, 2, 3)"):
+        for args in ("1, 0, 0", "1, 10, 20"):
+            assert engine.first(parse_term(f"{new}({args}, {r})"), Bindings()) == \
+                engine.first(parse_term(f"{old}({args}, {r})"), Bindings()), (args, r)

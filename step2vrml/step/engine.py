@@ -28,7 +28,7 @@ import sys
 from dataclasses import dataclass
 from typing import Callable, Iterable, Iterator, Mapping
 
-from . import armik, lists, vectors  # noqa: F401  (they register their builtins)
+from . import armik, fingers, lists, vectors  # noqa: F401  (they register their builtins)
 from ..diagnostics import Span, StepError, did_you_mean, fail
 from .arith import eval_arith
 from .builtins import BUILTINS, PROTECTED
