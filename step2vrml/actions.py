@@ -217,8 +217,12 @@ def rotation_arg(ev, term: Term, b, span) -> np.ndarray | None:
     if isinstance(term, Struct) and term.functor == "rotation" and len(term.args) == 4:
         axis = _triple(ev, Struct("rotation", term.args[:3], term.span), b, term.span or span)
         angle = number(ev, term.args[3], b, term.span or span, "the rotation angle")
-        biggest = float(np.max(np.abs(axis)))
-        return quat.from_axis_angle(axis / biggest if biggest > 0 else axis, angle)  # scaled: no overflow
+        key = (axis.tobytes(), angle.hex())  # by bits: -0.0 is not 0.0 here
+        q = ev.rotation_cache.get(key)  # scripts repeat their rotations (every finger of a handshape)
+        if q is None:
+            biggest = float(np.max(np.abs(axis)))
+            q = ev.rotation_cache[key] = quat.from_axis_angle(axis / biggest if biggest > 0 else axis, angle)
+        return q  # scaled: no overflow
     return None
 
 

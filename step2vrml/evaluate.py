@@ -99,6 +99,7 @@ class Evaluator:
         # how far each joint's chain reaches from its centre (the mm reduction's lever), by channel name
         reaches = {a.prefix + name: r for a in self.agents.values() for name, r in chain_reach(a.humanoid.joints).items()}
         self.timeline = Timeline(limits.max_keys, reduction, reaches)
+        self.rotation_cache: dict[tuple, np.ndarray] = {}  # rotation(X, Y, Z, A) by its numbers' bits -> quaternion
         self.warnings: list[Diagnostic] = [d for d in combined.problems if d.severity != "error"]
         self._warned: set[tuple] = set()
         self.failure: tuple[str, Span | None] | None = None
