@@ -120,7 +120,7 @@ def test_arm_rotations_calls_the_builtin(engine):
     """The library's arm_rotations/7 reads the arm and calls arm_solve/9 (a builtin, not a clause)."""
     assert engine.has_predicate("arm_solve", 9) and not engine.clauses_for("arm_solve", 9)
     (clause,) = engine.clauses_for("arm_rotations", 7)
-    assert "arm_solve(Out, Shoulder, VA, VF, Target, Q, RS, RE, RW)" in str(clause.body).replace("'", "")
+    assert "arm_solve(Out, Shoulder, VA, VF, position(TX, TY, TZ), Q, RS, RE, RW)" in str(clause.body)
 
 
 BAD = [
