@@ -189,10 +189,15 @@ def closest_action(key: tuple[str, int], scripts: dict[tuple[str, int], Span]) -
 
 
 def _clause_key(clause: Clause) -> tuple:
-    inner = _script_head(clause.head)
-    if inner is not None:
-        return ("script", *(script_key(inner) or ("?", 0)))
-    return ("pred", *(script_key(clause.head) or ("?", 0)))
+    key = clause.memo.get("combine_key")  # from the head alone: made once (combine asks every sign)
+    if key is None:
+        inner = _script_head(clause.head)
+        if inner is not None:
+            key = ("script", *(script_key(inner) or ("?", 0)))
+        else:
+            key = ("pred", *(script_key(clause.head) or ("?", 0)))
+        clause.memo["combine_key"] = key
+    return key
 
 
 def combine(program: Program, library: Sequence[Program] = ()) -> Combined:
