@@ -174,7 +174,8 @@ def warm() -> None:
     the default one, which fills every lazy import and per-process cache
     (generated clause code, the writer's formatted avatar lists); then the
     avatars are held (loader.hold_avatar: each forked child is handed the
-    parsed objects, which the warm-up never touched), and gc.freeze() moves
+    parsed objects, which the warm-up never touched), every library clause
+    the warm-up tried runs as generated code (clauses.generate_tried), and gc.freeze() moves
     everything into the permanent generation: the children's collections
     then never touch (and copy) the zygote's pages.
     """
@@ -196,6 +197,10 @@ def warm() -> None:
             raise StepError([Diagnostic("error", d["message"]) for d in reply.diagnostics])
     for name in names:
         hold_avatar(name)
+    from .step.clauses import generate_tried
+    from .step.library import stdlib_programs
+
+    generate_tried(s.memo for program in stdlib_programs() for s in program.sentences)
     gc.collect()
     gc.freeze()
     _WARM = True

@@ -377,3 +377,24 @@ def test_only_the_whole_process_command_tunes_the_process(tmp_path) -> None:
                           capture_output=True, text=True)
     assert done.stdout.split() == ["True", "True", "True", "1"]
     assert out_a.read_bytes() == out_b.read_bytes()
+
+
+def test_generate_tried_writes_the_code_of_clauses_tried_only():
+    """The resident zygote's step (clauses.generate_tried): a clause tried once runs as generated code,
+    with the same answers; one never tried is left alone."""
+    program = parse("len([], 0).\nlen([_ | T], N) :- len(T, M), N is M + 1.\nnever(x).\n", "<gen>")
+    engine = Engine(combine(program).clauses)
+
+    def answer() -> int:
+        b = Bindings()
+        goal = parse_term("len([a, b, c], N)")
+        assert engine.first(goal, b)
+        return b.resolve(goal.args[1]).value
+
+    assert answer() == 3
+    memos = [c.memo for c in engine.clauses_for("len", 2) + engine.clauses_for("never", 1)]
+    assert clauses_mod.generate_tried(memos) == 2  # both len/2 clauses; never/1 was not tried
+    made = [m["compiled"] for m in memos[:2]]
+    assert all(c.run.__qualname__ == "clause" for c in made)  # the _CodeGen function, no more warming up
+    assert "compiled" not in memos[2] or memos[2]["compiled"].names is None
+    assert answer() == 3 and clauses_mod.generate_tried(memos) == 0

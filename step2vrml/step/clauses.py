@@ -25,6 +25,7 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from typing import Iterable
 
 from ..diagnostics import Span
 from .syntax import Atom, Number, Struct, Term, Var
@@ -85,9 +86,28 @@ class Compiled:
     def _warm_up(self, args, b, sfx):
         self.calls += 1
         if self.calls >= _GENERATE_AFTER:  # >=: engines in two threads may both step past the count
-            deep = max((_depth(t) for t in (*self.args, *self.body)), default=0) > _MAX_GENERATED_DEPTH
-            self.run = _interpreted(self) if deep else _CodeGen(self).function()
+            self.generate()
         return interpret(self, args, b, sfx)
+
+    def generate(self) -> None:
+        """Run as Python code written for the clause from now on (or templates, for a too-deep one)."""
+        self.prepare()
+        deep = max((_depth(t) for t in (*self.args, *self.body)), default=0) > _MAX_GENERATED_DEPTH
+        self.run = _interpreted(self) if deep else _CodeGen(self).function()
+        self.calls = _GENERATE_AFTER  # so _warm_up, if still running in another thread, does nothing new
+
+
+def generate_tried(memos: Iterable[dict]) -> int:
+    """Generate the code of every clause already tried (its memo holds a prepared Compiled still warming
+    up); the number generated. The resident zygote does this after its warm-up, so a forked child neither
+    interprets a library clause nor writes its code only to exit (the child's count is lost with it)."""
+    done = 0
+    for memo in memos:
+        c = memo.get("compiled")
+        if c is not None and c.names is not None and c.calls < _GENERATE_AFTER:
+            c.generate()
+            done += 1
+    return done
 
 
 def templates(head: Term, body: Term) -> tuple:
