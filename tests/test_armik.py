@@ -102,7 +102,7 @@ def test_arm_solve_is_bit_for_bit_the_former_step_rules(engine, side, out):
     targets += [s, s + np.array([0.0, 0.06, 0.0]), s + np.array([0.0, 0.0, 1e-7])]
     for k, t in enumerate(targets):
         # the library's palms, and now and then one written out (integers too: `is` keeps them exact)
-        palm = "rotation(0, 1, 0, 2)" if k % 7 == 0 else f"Q"
+        palm = "rotation(0, 1, 0, 2)" if k % 7 == 0 else "Q"
         pre = "" if k % 7 == 0 else f"palm({PALMS[k % len(PALMS)]}, {side}, Q), "
         args = f"{out}, {_term('position', s)}, {_term('vector', va)}, {_term('vector', vf)}, {_term('position', t)}"
         assert _run(engine, f"{pre}arm_solve({args}, {palm}, RS, RE, RW)") == \
@@ -124,26 +124,26 @@ def test_arm_rotations_calls_the_builtin(engine):
 
 
 BAD = [
-    ("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0, 0))", "unknown predicate 'arm_solve/6'"),
-    ("arm_solve(x, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0, 0), A, B, C)", "'x' is not a number"),
-    ("arm_solve(2, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0, 0), A, B, C)", "should be the side, 1 or -1, not 2"),
-    ("arm_solve(-1, position(0, foo, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0, 0), A, B, C)", "'foo' is not a number"),
-    ("arm_solve(-1, point(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0, 0), A, B, C)", "should be position(X, Y, Z), not 'point(0, 0, 0)'"),
-    ("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0), A, B, C)", "argument 6 of 'arm_solve(-1, position(0, 0, 0)"),
-    ("arm_solve(-1, position(0, 0, 0), vector(0, 0, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
-     "rotation(0, 1, 0, 0), A, B, C)", "the upper arm and the forearm need non-zero lengths"),
-    ("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(Z, 0, 0.2), "
-     "rotation(0, 1, 0, 0), A, B, C)", "not bound"),
-    ("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(1.0e300, 0, 0), "
-     "rotation(0, 1, 0, 0), A, B, C)", "too far from the shoulder"),
-    ("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(10 ** 30, 0, 0), "
-     "rotation(0, 1, 0, 0), A, B, C)", "a number too large"),
+    (("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
+      "rotation(0, 1, 0, 0))"), "unknown predicate 'arm_solve/6'"),
+    (("arm_solve(x, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
+      "rotation(0, 1, 0, 0), A, B, C)"), "'x' is not a number"),
+    (("arm_solve(2, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
+      "rotation(0, 1, 0, 0), A, B, C)"), "should be the side, 1 or -1, not 2"),
+    (("arm_solve(-1, position(0, foo, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
+      "rotation(0, 1, 0, 0), A, B, C)"), "'foo' is not a number"),
+    (("arm_solve(-1, point(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
+      "rotation(0, 1, 0, 0), A, B, C)"), "should be position(X, Y, Z), not 'point(0, 0, 0)'"),
+    (("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
+      "rotation(0, 1, 0), A, B, C)"), "argument 6 of 'arm_solve(-1, position(0, 0, 0)"),
+    (("arm_solve(-1, position(0, 0, 0), vector(0, 0, 0), vector(0, -0.3, 0), position(0.1, 0, 0.2), "
+      "rotation(0, 1, 0, 0), A, B, C)"), "the upper arm and the forearm need non-zero lengths"),
+    (("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(Z, 0, 0.2), "
+      "rotation(0, 1, 0, 0), A, B, C)"), "not bound"),
+    (("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(1.0e300, 0, 0), "
+      "rotation(0, 1, 0, 0), A, B, C)"), "too far from the shoulder"),
+    (("arm_solve(-1, position(0, 0, 0), vector(0, -0.3, 0), vector(0, -0.3, 0), position(10 ** 30, 0, 0), "
+      "rotation(0, 1, 0, 0), A, B, C)"), "a number too large"),
 ]
 
 

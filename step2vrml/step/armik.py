@@ -152,7 +152,7 @@ def solve(out, shoulder, upper, fore, target, palm) -> tuple[tuple, tuple, tuple
     if not d0 < math.inf:
         raise ValueError("the target is too far from the shoulder to solve (the distance overflows)")
     reach = REACH * (l1 + l2)
-    d = reach if reach < d0 else d0
+    d = min(d0, reach)  # the STEP min: d0 unless reach is smaller
     ux, uy, uz = _normalize((dx, dy, dz))
     px, py, pz = elbow_pole(out, ux, uy, uz)
     a = (l1 * l1 - l2 * l2 + d * d) / (2 * d)
