@@ -93,12 +93,27 @@ def label(term: Term, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+class Label:
+    """label(term), written only when shown: a segment's name is read only by an overlap warning,
+    and every turn made one (the term's text is fixed, so later is the same as now)."""
+
+    __slots__ = ("term",)
+
+    def __init__(self, term: Term) -> None:
+        self.term = term
+
+    def __str__(self) -> str:
+        return label(self.term)
+
+
 # ---------------------------------------------------------------- argument readers
 
 
 def number(ev, term: Term, b, span: Span | None, what: str) -> float:
     """An arithmetic argument, evaluated (unbound variable -> error naming `what`)."""
     term = b.deref(term)
+    if type(term) is Number and type(term.value) is float and term.value - term.value == 0.0:
+        return term.value  # most arguments: a finite float already
     if isinstance(term, Var):
         raise fail(unbound(what, term), term.span or span)
     try:
@@ -202,8 +217,12 @@ def rotation_arg(ev, term: Term, b, span) -> np.ndarray | None:
     if isinstance(term, Struct) and term.functor == "rotation" and len(term.args) == 4:
         axis = _triple(ev, Struct("rotation", term.args[:3], term.span), b, term.span or span)
         angle = number(ev, term.args[3], b, term.span or span, "the rotation angle")
-        biggest = float(np.max(np.abs(axis)))
-        return quat.from_axis_angle(axis / biggest if biggest > 0 else axis, angle)  # scaled: no overflow
+        key = (axis.tobytes(), angle.hex())  # by bits: -0.0 is not 0.0 here
+        q = ev.rotation_cache.get(key)  # scripts repeat their rotations (every finger of a handshape)
+        if q is None:
+            biggest = float(np.max(np.abs(axis)))
+            q = ev.rotation_cache[key] = quat.from_axis_angle(axis / biggest if biggest > 0 else axis, angle)
+        return q  # scaled: no overflow
     return None
 
 
@@ -300,7 +319,7 @@ def _turn_target(ev, joint, term: Term, b, span, t: float) -> tuple[np.ndarray, 
 
 def turn(ev, args, span, t, b, depth):
     h, part, dir_term, dur_term = args
-    name = label(Struct("turn", args))
+    name = Label(Struct("turn", args))
     dur = seconds(ev, dur_term, b, span)
     joint = joint_arg(ev, part, b, span, "turn")
     q, vec = _turn_target(ev, joint, dir_term, b, span, t)
@@ -333,7 +352,7 @@ def _move_target(ev, term: Term, b, span, current: np.ndarray, step: float, fram
 
 def move_part(ev, args, span, t, b, depth):
     h, part, dir_term, dur_term = args
-    name = label(Struct("move", args))
+    name = Label(Struct("move", args))
     dur = seconds(ev, dur_term, b, span)
     part_term = b.deref(part)
     is_root = isinstance(part_term, Atom) and part_term.name in ROOT_ALIASES
@@ -354,7 +373,7 @@ def move_part(ev, args, span, t, b, depth):
 
 def move_body(ev, args, span, t, b, depth):
     h, dir_term, dur_term = args
-    name = label(Struct("move_body", args))
+    name = Label(Struct("move_body", args))
     dur = seconds(ev, dur_term, b, span)
     ch = body_translation(ev)
     facing = body_rotation(ev).value_at(t)
@@ -366,7 +385,7 @@ def move_body(ev, args, span, t, b, depth):
 
 def turn_body(ev, args, span, t, b, depth):
     h, dir_term, dur_term = args
-    name = label(Struct("turn_body", args))
+    name = Label(Struct("turn_body", args))
     dur = seconds(ev, dur_term, b, span)
     term = b.deref(dir_term)
     where = term.span or span
