@@ -40,11 +40,11 @@ from ..avatar.extent import foot_joints, segment_points, sole_height
 from ..avatar.model import Humanoid
 from ..diagnostics import fail
 from . import quat
+from .gaitplace import Placed, libm, place, pymax, rx
 
 SAMPLE_RATE = 40.0  # samples per second before key reduction
 X = np.array([1.0, 0.0, 0.0])
 MAX_STEPS = 10_000
-SWING_SLACK = 0.15  # how much a swinging leg may lack of reaching its ankle target, times the leg length
 
 
 @dataclass(frozen=True)
@@ -192,32 +192,17 @@ def foot_joints_below(humanoid: Humanoid, name: str) -> list[str]:
 # ---------------------------------------------------------------- the feet
 
 
-def _rx(angle: float) -> np.ndarray:
-    """The quaternion of a turn about +X (cheaper than quat.from_axis_angle, called per sample)."""
-    return np.array([math.cos(0.5 * angle), math.sin(0.5 * angle), 0.0, 0.0])
-
-
 def _rx_rows(angles: np.ndarray) -> np.ndarray:
-    """_rx for (n,) angles as (n, 4): the gait's IK runs on all samples at once."""
+    """(n, 4) turns about +X by (n,) angles (numpy's cos and sin): the gait's IK runs on all samples at once."""
     half = 0.5 * angles
     zero = np.zeros(len(angles))
     return np.column_stack([np.cos(half), np.sin(half), zero, zero])
-
-
-def ease(u: float) -> float:
-    """timing.ease for one number (smootherstep, clipped to [0, 1])."""
-    u = min(1.0, max(0.0, u))
-    return u * u * u * (u * (6.0 * u - 15.0) + 10.0)
 
 
 def _turn_x(v: np.ndarray, angle: float) -> np.ndarray:
     """v turned about +X by angle (y toward z)."""
     c, s = math.cos(angle), math.sin(angle)
     return np.array([v[0], c * v[1] - s * v[2], s * v[1] + c * v[2]])
-
-
-def _about(pivot: np.ndarray, point: np.ndarray, pitch: float) -> np.ndarray:
-    return pivot + _turn_x(point - pivot, pitch)
 
 
 def footsteps(n: int, step: float, style: Style) -> list[float]:
@@ -253,108 +238,13 @@ def plants(n: int, step: float, T: float, style: Style) -> tuple[dict[str, list[
     return out, first, first + m * T
 
 
-def _stance_pose(leg: Leg, p: Plant, t: float, T: float, style: Style) -> tuple[np.ndarray, float, float]:
-    """(ankle position, foot pitch, toe angle) of a planted foot."""
-    shift = np.array([0.0, style.hover, p.z])
-    roll, rise = style.roll * T, style.rise * T
-    if t < p.land + roll:
-        pitch = -style.heel_strike * (1.0 - ease((t - p.land) / roll))
-        return _about(leg.heel + shift, leg.ankle_c + shift, pitch), pitch, 0.0
-    if t > p.lift - rise:
-        pitch = style.toe_off * ease((t - (p.lift - rise)) / rise)
-        ankle = _about(leg.ball + shift, leg.ankle_c + shift, pitch)
-        if len(leg.sole):  # the sole curves under the ball: lift the foot so none of it dips below the floor
-            c, s = math.cos(pitch), math.sin(pitch)
-            rel = leg.sole - leg.ankle_c
-            lowest = float(np.min(c * rel[:, 1] - s * rel[:, 2])) + ankle[1]
-            ankle = ankle + np.array([0.0, max(0.0, float(leg.ball[1]) - lowest), 0.0])
-        return ankle, pitch, (-pitch if leg.toe else 0.0)
-    return leg.ankle_c + shift, 0.0, 0.0
-
-
-def _lowest(leg: Leg, pitch: float, toe: float) -> float:
-    """Height of the foot's lowest point above the ankle (negative) for a pitch and toe angle."""
-    ys = [_turn_x(p - leg.ankle_c, pitch)[1] for p in (leg.heel, leg.ball)]
-    if leg.toe is not None:
-        tip = _turn_x(leg.toe_c - leg.ankle_c, pitch) + _turn_x(leg.tip - leg.toe_c, pitch + toe)
-        ys.append(tip[1])
-    else:
-        ys.append(_turn_x(leg.tip - leg.ankle_c, pitch)[1])
-    return float(min(ys))
-
-
-def foot_pose(leg: Leg, ps: list[Plant], t: float, T: float, style: Style, leg_len: float):
-    """(ankle position, foot pitch, toe angle, planted) of one foot at time t (walking frame)."""
-    for i, p in enumerate(ps):
-        if t <= p.lift:
-            if t >= p.land:
-                return (*_stance_pose(leg, p, t, T, style), True)
-            a, b = ps[i - 1], p
-            break
-    u = (t - a.lift) / (b.land - a.lift)
-    start, _, _ = _stance_pose(leg, a, a.lift, T, style)
-    end, _, _ = _stance_pose(leg, b, b.land, T, style)
-    pitch = style.toe_off + (-style.heel_strike - style.toe_off) * ease(min(1.0, u / 0.85))
-    toe = -style.toe_off * (1.0 - ease(min(1.0, u / 0.3))) if leg.toe else 0.0
-    lift = style.clearance * leg_len * math.sin(math.pi * u ** 0.75)
-    floor = float(leg.heel[1]) + style.hover
-    ankle = start + (end - start) * ease(u)
-    ankle[1] = floor - _lowest(leg, pitch, toe) + lift
-    return ankle, pitch, toe, False
-
-
 # ---------------------------------------------------------------- the body
-
-
-def _advance(t: float, n: int, step: float, T: float, first: float, end: float, style: Style) -> float:
-    """Forward body offset: constant acceleration, the walking speed L/T, then a stop at N*L.
-
-    The walk stops with a constant deceleration; a style with shortening
-    strides (the run) eases its speed down to 0 over them (slowdown_start):
-    the speed is v (1 - ease(u)), u going 0..1 to the end, so neither the
-    speed nor the acceleration jumps, and the distance it covers, v times
-    half that time, lands the body on N*L.
-    """
-    total = n * step
-    v = step / T
-    tau0 = first - T + style.behind * T  # where the steady line crosses 0
-    if style.slowdown and n >= 2:
-        start = slowdown_start(n, step, T, first, end, style)
-        if tau0 <= 0 or start < 2.0 * tau0:
-            return total * ease(t / end)
-        if t < 2.0 * tau0:
-            return v * t * t / (4.0 * tau0)
-        if t <= start:
-            return v * (t - tau0)
-        span = end - start
-        u = min(1.0, (t - start) / span)
-        # the integral of 1 - ease(u) = 1 - 10u^3 + 15u^4 - 6u^5 from 0 to u
-        covered = u - u ** 4 * (2.5 - 3.0 * u + u * u)
-        return v * (start - tau0) + v * span * covered
-    tau_e = end - tau0 - n * T
-    decel = end - 2.0 * tau_e
-    if tau0 <= 0 or tau_e <= 0 or decel < 2.0 * tau0:
-        return total * ease(t / end)
-    if t < 2.0 * tau0:
-        return v * t * t / (4.0 * tau0)
-    if t > decel:
-        return total - v * (end - t) ** 2 / (4.0 * tau_e)
-    return v * (t - tau0)
 
 
 def slowdown_start(n: int, step: float, T: float, first: float, end: float, style: Style) -> float:
     """When the eased stop begins: the steady line v (t - tau0) plus v (end - start) / 2 reaches N*L."""
     tau0 = first - T + style.behind * T
     return 2.0 * (n * T + tau0) - end
-
-
-def _envelope(t: float, first: float, last: float, end: float, stop: float | None = None) -> float:
-    """How much of the gait's swing (arms, pelvis, sway, lean) is on at t: eased in over the first step,
-    out over the settling, or, from `stop` (the eased stop's start), with the body's speed."""
-    rise = ease(t / first)
-    if stop is not None and stop < end:
-        return rise * (1.0 - ease((t - stop) / (end - stop)))
-    return rise * ease((end - t) / (1.3 * (end - last)))
 
 
 class _Solver:
@@ -387,67 +277,16 @@ class _Solver:
         ks, ds = self.table[side]
         return np.interp(d, ds[::-1], ks[::-1])
 
-    def place(self, t: float) -> tuple:
-        """The first pass at time t: pelvis rotation, feet, hips, body offset with its highest allowed height."""
-        s, T = self.style, self.T
-        env = _envelope(t, self.first, self.last, self.end, self.stop)
-        # braking, the elbows stay bent longer than the arms keep swinging (a runner slowing to a
-        # stop holds them up until the last strides): the square root of the fading envelope
-        bent = None if self.stop is None or t <= self.stop else math.sqrt(env)
-        phase = math.pi * (t - self.first) / T
-        pelvis = quat.identity()
-        if self.sac is not None:
-            yaw, roll = 0.5 * s.yaw * env * math.cos(phase), -0.5 * s.list_ * env * math.sin(phase)
-            pelvis = quat.mul(np.array([math.cos(yaw), 0.0, math.sin(yaw), 0.0]),
-                          np.array([math.cos(roll), 0.0, 0.0, math.sin(roll)]))
-        sac_c = np.asarray(self.sac.center, float) if self.sac is not None else np.zeros(3)
-        feet = {side: foot_pose(leg, self.plants[side], t, T, s, self.leg_len) for side, leg in self.legs.items()}
-        hips = {side: sac_c + quat.rotate(pelvis, leg.hip_c - sac_c) for side, leg in self.legs.items()}
-        offset = np.array([-s.sway * self.hip_width * env * math.sin(phase), 0.0,
-                           _advance(t, self.n, self.step, T, self.first, self.end, s)])
-        offset[1] = self._height(t, feet, hips, offset, env)
-        return env, phase, pelvis, feet, hips, offset, bent
-
-    def solve_all(self, placed: list[tuple], heights: np.ndarray) -> dict[str, np.ndarray]:
+    def solve_all(self, placed: Placed, heights: np.ndarray) -> dict[str, np.ndarray]:
         """The second pass for every sample at once: joint `name` -> (n, 4) rotations, the body at `heights`."""
-        pelvis = np.array([p[2] for p in placed])
-        offsets = np.array([[p[5][0], y, p[5][2]] for p, y in zip(placed, heights)])
+        pelvis = placed.pelvis
+        offsets = np.column_stack([placed.offset[:, 0], heights, placed.offset[:, 2]])
         rots: dict[str, np.ndarray] = {self.sac.name: pelvis} if self.sac is not None else {}
         for side, leg in self.legs.items():
-            feet = [p[3][side] for p in placed]
-            ankle = np.array([f[0] for f in feet]) - offsets
-            pitch, toe = np.array([f[1] for f in feet]), np.array([f[2] for f in feet])
-            rots.update(self._leg(side, leg, np.array([p[4][side] for p in placed]), ankle, pitch, toe, pelvis))
-        arms = [self._arms(p[0], p[1], p[6]) for p in placed]
-        rots.update({name: np.array([a[name] for a in arms]) for name in arms[0]})
+            foot = placed.feet[side]
+            rots.update(self._leg(side, leg, placed.hips[side], foot.ankle - offsets, foot.pitch, foot.toe, pelvis))
+        rots.update(self._arms(placed))
         return rots
-
-    def _height(self, t, feet, hips, offset, env) -> float:
-        s = self.style
-        cap = 0.0
-        if s.compression:
-            for side in "lr":
-                for p in self.plants[side]:
-                    if p.land < t < p.lift and math.isfinite(p.land) and math.isfinite(p.lift):
-                        cap -= s.compression * self.leg_len * math.sin(math.pi * (t - p.land) / (p.lift - p.land))
-            cap -= 0.3 * s.compression * self.leg_len * env
-        best = cap
-        for side in self.legs:
-            ankle, _, _, planted = feet[side]
-            reach = self.reach[side]
-            if not planted:  # a swinging leg constrains the height only near its lift and landing
-                reach += SWING_SLACK * self.leg_len * math.sqrt(math.sin(math.pi * self._swing_u(side, t)))
-            dx, dz = ankle[0] - offset[0] - hips[side][0], ankle[2] - offset[2] - hips[side][2]
-            flat = max(reach * reach - dx * dx - dz * dz, (0.5 * reach) ** 2)
-            best = min(best, ankle[1] - hips[side][1] + math.sqrt(flat))
-        return best
-
-    def _swing_u(self, side: str, t: float) -> float:
-        ps = self.plants[side]
-        for a, b in itertools.pairwise(ps):
-            if a.lift < t < b.land:
-                return (t - a.lift) / (b.land - a.lift)
-        return 0.0
 
     def _leg(self, side, leg: Leg, hip, ankle, pitch, toe, pelvis) -> dict[str, np.ndarray]:
         """One leg's rotations for all samples: hip, ankle (n, 3), pitch and toe (n,) radians, pelvis (n, 4)."""
@@ -462,23 +301,26 @@ class _Solver:
             out[leg.toe] = _rx_rows(toe)
         return out
 
-    def _arms(self, env: float, phase: float, bent: float | None) -> dict[str, np.ndarray]:
-        """Shoulder swing and elbow flexion (`bent`: how much of the held elbow angle is on; None: env), trunk lean."""
-        s, h = self.style, self.h
+    def _arms(self, placed: Placed) -> dict[str, np.ndarray]:
+        """Shoulder swing and elbow flexion (while braking, `placed.bent` of the held elbow angle), trunk lean."""
+        s, h, env = self.style, self.h, placed.env
         out = {}
-        swing = s.arm * env * math.cos(phase)  # the left arm forward when the right foot is
+        swing = s.arm * env * libm(math.cos, placed.phase)  # the left arm forward when the right foot is
+        braking = None if placed.bent is None else ~np.isnan(placed.bent)
         for side, sign in (("l", 1.0), ("r", -1.0)):
             shoulder, elbow = h.joint(f"{side}_shoulder"), h.joint(f"{side}_elbow")
             forward = sign * swing
             if shoulder is not None:
-                out[shoulder.name] = _rx(-forward)
+                out[shoulder.name] = rx(-forward)
             if elbow is not None:
-                extra = s.elbow_swing * max(0.0, forward) / max(s.arm, 1e-9)
-                bend = env * (self.elbow + extra) if bent is None else bent * self.elbow + env * extra
-                out[elbow.name] = _rx(-bend)
+                extra = s.elbow_swing * pymax(0.0, forward) / max(s.arm, 1e-9)
+                bend = env * (self.elbow + extra)
+                if braking is not None:
+                    bend = np.where(braking, placed.bent * self.elbow + env * extra, bend)
+                out[elbow.name] = rx(-bend)
         spine = h.joint("vl5")
         if spine is not None:
-            out[spine.name] = _rx(s.lean * env)
+            out[spine.name] = rx(s.lean * env)
         return out
 
 
@@ -501,10 +343,10 @@ def synthesize(humanoid: Humanoid, kind: str, step: float, n: int, step_time: fl
     solver = _Solver(humanoid, style, n, step, step_time, style.elbow if elbow is None else elbow)
     count = max(2, int(math.ceil(solver.end * SAMPLE_RATE)) + 1)
     times = np.linspace(0.0, solver.end, count)
-    placed = [solver.place(float(t)) for t in times]
-    heights = smooth_below(np.array([p[5][1] for p in placed]), max(1, round(style.smooth * step_time * SAMPLE_RATE)))
+    placed = place(solver, times)
+    heights = smooth_below(placed.offset[:, 1], max(1, round(style.smooth * step_time * SAMPLE_RATE)))
     rotations = {name: quat.same_hemisphere(qs) for name, qs in solver.solve_all(placed, heights).items()}
-    offsets = np.array([[p[5][0], y, p[5][2]] for p, y in zip(placed, heights)])
+    offsets = np.column_stack([placed.offset[:, 0], heights, placed.offset[:, 2]])
     return Gait(times, rotations, offsets, solver.end)
 
 
