@@ -75,8 +75,8 @@ def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
 
 
 def _schedule(ev, ch, t: float, times: np.ndarray, values: np.ndarray, span, name: str) -> None:
-    for i in range(1, len(times)):
-        ev.timeline.schedule(ch, t + float(times[i - 1]), t + float(times[i]), values[i], span, name, linear=True)
+    """One linear segment per key interval, from t + times[i - 1] to t + times[i], to values[i]."""
+    ev.timeline.schedule_run(ch, t + times, values, span, name)
 
 
 def gait_walk(ev, args, span, t, b, depth):

@@ -137,10 +137,35 @@ class Channel:
         self._froms.insert(i, self.initial)
         self._valid = min(self._valid, i)
 
+    def insert_many(self, segs: list[Segment]) -> None:
+        """`insert` each of segs, ordered by (start, order) among themselves and each ordered after every
+        segment already here (a later `order`), in one merge instead of a bisect and a list insert each."""
+        keys = [(seg.start, seg.order) for seg in segs]
+        if not self._keys or self._keys[-1][0] <= keys[0][0]:  # they all come after the last one here
+            at = len(self._keys)
+            self._keys.extend(keys)
+            self.segments.extend(segs)
+            self._froms.extend([self.initial] * len(segs))
+            self._valid = min(self._valid, at)
+            return
+        for seg in segs:
+            self.insert(seg)
+
     def remove(self, seg: Segment) -> None:
         i = next(k for k in range(len(self.segments) - 1, -1, -1) if self.segments[k] is seg)
         del self.segments[i], self._keys[i], self._froms[i]
         self._valid = min(self._valid, i)
+
+    def remove_many(self, segs: list[Segment]) -> None:
+        """`remove` each of segs (the last first, as an undo log would)."""
+        n = len(segs)
+        if n <= len(self.segments) and all(a is b for a, b in zip(self.segments[-n:], segs)):
+            at = len(self.segments) - n
+            del self.segments[at:], self._keys[at:], self._froms[at:]
+            self._valid = min(self._valid, at)
+            return
+        for seg in reversed(segs):
+            self.remove(seg)
 
     def _cut(self, i: int) -> float:
         """Where segment i stops playing: its end, or the next segment's start if that is earlier."""
@@ -420,6 +445,29 @@ class Timeline:
 
         self._log.append(undo)
         return seg
+
+    def schedule_run(self, ch: Channel, times: np.ndarray, targets: np.ndarray, span: Span | None,
+                     label: str) -> None:
+        """The linear segments times[i-1]..times[i] to targets[i], i = 1..n-1 ((n,) seconds, (n, k) values),
+        each as `schedule(..., linear=True)` would put it, in one go (one undo takes them all back)."""
+        count = len(times) - 1
+        room = (self.max_keys - self._estimated_keys) // 2  # each linear segment is estimated at 2 keys
+        fit = max(0, min(count, room))
+        starts, ends = times[:-1].tolist(), times[1:].tolist()
+        segs = [Segment(starts[i], ends[i], targets[i + 1], span, label, next(self._order), True)
+                for i in range(fit)]
+        if segs:
+            ch.insert_many(segs)
+            estimate = 2 * fit
+            self._estimated_keys += estimate
+
+            def undo() -> None:
+                ch.remove_many(segs)
+                self._estimated_keys -= estimate
+
+            self._log.append(undo)
+        if fit < count:
+            raise fail(f"the animation needs more than {self.max_keys} keyframes (the limit)", span)
 
     def caption(self, start: float, text: str, span: Span | None) -> None:
         bad = NOT_XML.search(text)
