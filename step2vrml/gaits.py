@@ -62,7 +62,7 @@ def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
                    f"more than 0 and at most {longest:.2f} m ({MAX_STEP_LEGS[kind]:g} times the leg length)",
                    b.deref(length_term).span or span)
     end = ev.check_end(t + gait.duration(kind, steps, step_s), span)  # before the work, which grows with it
-    solved = gait.synthesize(ev.humanoid, kind, length, steps, step_s, elbow)
+    solved = gait.synthesize(ev.humanoid, kind, length, steps, step_s, elbow, legs)
     joints, (body_times, offsets) = gaitkeys.reduced(solved)
     for joint_name, (times, rots) in joints.items():
         ch = actions.joint_channel(ev, ev.humanoid.joints[joint_name])

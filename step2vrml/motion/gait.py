@@ -250,9 +250,10 @@ def slowdown_start(n: int, step: float, T: float, first: float, end: float, styl
 class _Solver:
     """The per-sample work: pelvis, height, leg IK, arms."""
 
-    def __init__(self, humanoid: Humanoid, style: Style, n: int, step: float, T: float, elbow: float) -> None:
+    def __init__(self, humanoid: Humanoid, style: Style, n: int, step: float, T: float, elbow: float,
+                 the_legs: dict[str, Leg] | None = None) -> None:
         self.h, self.style, self.n, self.step, self.T = humanoid, style, n, step, T
-        self.legs = legs(humanoid)
+        self.legs = legs(humanoid) if the_legs is None else the_legs
         self.plants, self.first, self.last = plants(n, step, T, style)
         self.end = self.last + 0.5 * T  # = duration(...)
         self.stop = slowdown_start(n, step, T, self.first, self.end, style) if style.slowdown and n >= 2 else None
@@ -332,15 +333,16 @@ def duration(kind: str, n: int, step_time: float) -> float:
 
 
 def synthesize(humanoid: Humanoid, kind: str, step: float, n: int, step_time: float,
-               elbow: float | None = None) -> Gait:
+               elbow: float | None = None, the_legs: dict[str, Leg] | None = None) -> Gait:
     """The gait `kind` ('walk' or 'run') of n steps of `step` metres, `step_time` seconds each.
 
-    `elbow` is the elbows' forward flexion in radians (None: the style's).
+    `elbow` is the elbows' forward flexion in radians (None: the style's);
+    `the_legs` is `legs(humanoid)` when the caller has it already.
     """
     style = STYLES[kind]
     if not (0 < n <= MAX_STEPS):
         raise ValueError(f"the step count must be 1..{MAX_STEPS}")
-    solver = _Solver(humanoid, style, n, step, step_time, style.elbow if elbow is None else elbow)
+    solver = _Solver(humanoid, style, n, step, step_time, style.elbow if elbow is None else elbow, the_legs)
     count = max(2, int(math.ceil(solver.end * SAMPLE_RATE)) + 1)
     times = np.linspace(0.0, solver.end, count)
     placed = place(solver, times)
