@@ -221,13 +221,16 @@ class Channel:
         """(first, last) segment indices of each piece reduced as one: an eased segment alone, or a
         run of linear segments (a gait's keys) each starting where the previous one stops."""
         out: list[tuple[int, int]] = []
+        prev = None
         for i, seg in enumerate(self.segments):
-            prev = self.segments[i - 1] if i else None
+            # joined end to start, the earlier one not cut (min(...) is _cut(i - 1), written out: a gait has
+            # hundreds of these)
             if prev is not None and prev.linear and seg.linear and abs(seg.start - prev.end) <= _EPS_T \
-                    and self._cut(i - 1) >= prev.end - _EPS_T:  # joined end to start, the earlier one not cut
+                    and min(prev.end, seg.start) >= prev.end - _EPS_T:
                 out[-1] = (out[-1][0], i)
             else:
                 out.append((i, i))
+            prev = seg
         return out
 
     def run_samples(self, first: int, last: int) -> tuple[np.ndarray, np.ndarray]:
@@ -236,7 +239,7 @@ class Channel:
         if segs[0].linear and self._cut(last) >= segs[-1].end - _EPS_T:
             # a run of uncut linear segments: its pieces are the ends, so the samples are the keys themselves
             return (np.array([segs[0].start] + [s.end for s in segs]),
-                    np.vstack([self._froms[first]] + [s.target for s in segs]))
+                    np.array([self._froms[first]] + [s.target for s in segs]))  # rows: vstack's values, faster
         ts, vs = self._piece(first)
         parts_t, parts_v = [ts], [vs]
         for i in range(first + 1, last + 1):
@@ -300,6 +303,7 @@ class Reducer:
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, int]] = {}
         self._runs: dict[int, tuple[Channel, list[tuple[int, int]]]] = {}
         self._keys: dict[tuple[int, int, int], tuple[Channel, tuple]] = {}  # (id(channel), first, last)
+        self._dense: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray]] = {}  # the same -> run_samples
         self.reduction = reduction
         self.reaches = (reaches or {}) if reduction.mode == "mm" else {}  # channel target -> metres (chain_reach)
 
@@ -324,10 +328,17 @@ class Reducer:
     def _work_key(self, ch: Channel, first: int, last: int) -> tuple:
         seg = ch.segments[first]
         if seg.linear:
-            ts, vs = ch.run_samples(first, last)
+            ts, vs = self._samples(ch, first, last)
             return (ch.kind, "run", (ts - seg.start).tobytes(), vs.tobytes(), self._lever(ch))
         return (ch.kind, ch._froms[first].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
                 round(ch._cut(first) - seg.start, 9), seg.part, self._lever(ch))
+
+    def _samples(self, ch: Channel, first: int, last: int) -> tuple[np.ndarray, np.ndarray]:
+        """ch.run_samples(first, last), worked out once per build (a linear run's key and its reduction both need them)."""
+        where = (id(ch), first, last)
+        if where not in self._dense:
+            self._dense[where] = ch.run_samples(first, last)  # the channel is held by self._keys' entry
+        return self._dense[where]
 
     def resolution(self, target: str) -> float | None:
         """Radians a written key of the channel may be off (mm mode, a joint with a reach): the angle
@@ -357,7 +368,7 @@ class Reducer:
             for first, last in self.runs(ch):
                 key = self._key(ch, first, last)
                 if key not in self._cache and key not in pending:
-                    pending[key] = (*ch.run_samples(first, last), ch.segments[first].start)
+                    pending[key] = (*self._samples(ch, first, last), ch.segments[first].start)
         angle = [k for k in pending if k[0] == ROTATION and k[-1] is None]
         lever = [k for k in pending if k[0] == ROTATION and k[-1] is not None]
         moves = [k for k in pending if k[0] == POSITION]
