@@ -48,9 +48,18 @@ def _spans(times: np.ndarray, i: np.ndarray, j: np.ndarray):
     return inner, span, u
 
 
+def norms(v: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """np.linalg.norm(v, axis=-1) of real rows, the very sum of squares and sqrt it does, without its
+    argument handling (the reductions call it a dozen times a pass)."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=keepdims))
+
+
 def _unit_rows(q: np.ndarray) -> np.ndarray:
     """Rows scaled to unit length, as `quat.normalize` does, without its validation (the inputs are checked once)."""
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return q / norms(q, True)
+
+
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
 
 
 def _rotation_errors(times, once, twice, i, j):
@@ -72,8 +81,13 @@ def _rotation_errors(times, once, twice, i, j):
     wa = np.where(nr, 1 - u, np.sin((1 - u) * th) / sn)
     wb = np.where(nr, u, np.sin(u * th) / sn)
     interp = _unit_rows(_unit_rows(wa[:, None] * a[span] + wb[:, None] * b[span]))
-    r = quat.mul(quat.conj(interp), twice[inner])
-    return 2.0 * np.arctan2(np.linalg.norm(r[:, 1:], axis=-1), np.abs(r[:, 0])), span
+    # quat.mul(quat.conj(interp), twice[inner]) written out: the same products and sums, column by column
+    aw, ax, ay, az = (interp * _CONJ).T
+    bw, bx, by, bz = twice[inner].T
+    vector = np.column_stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                              aw * bz + ax * by - ay * bx + az * bw])
+    w = aw * bw - ax * bx - ay * by - az * bz
+    return 2.0 * np.arctan2(norms(vector), np.abs(w)), span
 
 
 def _reach_errors(times, once, twice, reaches, i, j):
@@ -89,7 +103,7 @@ def _position_errors(times, positions, i, j):
     inner, span, u = _spans(times, i, j)
     u = u[:, None]
     interp = positions[i][span] * (1.0 - u) + positions[j][span] * u
-    return np.linalg.norm(interp - positions[inner], axis=1), span
+    return norms(interp - positions[inner]), span
 
 
 # Errors are compared on a grid of 1e-9 of the tolerance. A symmetric ease gives two samples
@@ -110,7 +124,8 @@ def _worst(err: np.ndarray, span: np.ndarray, count: int) -> tuple[np.ndarray, n
     starts = np.cumsum(lengths) - lengths
     top = np.maximum.reduceat(err, starts)
     hits = np.flatnonzero(err == top[span])
-    first = hits[np.r_[True, span[hits][1:] != span[hits][:-1]]]  # on a tie, the lowest index: a fixed rule
+    at = span[hits]
+    first = hits[np.concatenate(([True], at[1:] != at[:-1]))]  # on a tie, the lowest index: a fixed rule
     return top, first - starts
 
 

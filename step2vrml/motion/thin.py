@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .reduce import norms
+
 
 def thin(times: np.ndarray, tracks: list[np.ndarray], tol: float, rotation: bool) -> list[np.ndarray]:
     """For each (n, d) track sampled at times (n,), seconds: the sorted indices to keep.
@@ -48,18 +50,19 @@ def thin(times: np.ndarray, tracks: list[np.ndarray], tol: float, rotation: bool
         u = ((flat_times[rows] - t0) / np.maximum(t1 - t0, 1e-12))[:, None]
         interp = values[lo][span] * (1.0 - u) + values[hi][span] * u
         if rotation:
-            interp /= np.linalg.norm(interp, axis=1)[:, None]
+            interp /= norms(interp, True)
             dots = np.abs(np.einsum("ij,ij->i", interp, values[rows]))
             err = 2.0 * np.arccos(np.minimum(1.0, dots))
         else:
-            err = np.linalg.norm(interp - values[rows], axis=1)
+            err = norms(interp - values[rows])
         err = np.where(np.isnan(err), -np.inf, err)  # a degenerate sample never splits a span
         worst = np.maximum.reduceat(err, first)
-        # the first sample of each span at its span's worst error
+        # the first sample of each span at its span's worst error (every span has one: its max)
         at_worst = np.flatnonzero(err == worst[span])
-        _, pick = np.unique(span[at_worst], return_index=True)
+        at = span[at_worst]
+        pick = at_worst[np.concatenate(([True], at[1:] != at[:-1]))]
         split = worst > tol
-        k = rows[at_worst[pick]][split]
+        k = rows[pick][split]
         keep[k] = True
         lo, hi = np.concatenate([lo[split], k]), np.concatenate([k, hi[split]])
     return [np.flatnonzero(keep[s:s + n]) for s in starts]
