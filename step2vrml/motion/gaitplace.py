@@ -152,16 +152,22 @@ def foot(leg: Leg, ps: list[Plant], t: np.ndarray, T: float, style: Style, leg_l
     zs = np.array([p.z for p in ps])
     i = np.searchsorted(lifts, t, side="left")  # the first plant not yet lifted at t
     planted = t >= lands[i]
-    n = len(t)
+    n, m = len(t), len(ps) - 1
     ankle, pitch, toe, swing = np.zeros((n, 3)), np.zeros(n), np.zeros(n), np.zeros(n)
+    # one pass (each row is its own): the planted samples, then every plant as it lifts (a swing's start)
+    # and as it lands (a swing's end; the first plant stands from the start, the last to the end)
     k = i[planted]
-    ankle[planted], pitch[planted], toe[planted] = stance(leg, zs[k], lands[k], lifts[k], t[planted], T, style)
+    rows = (np.concatenate([zs[k], zs[:-1], zs[1:]]), np.concatenate([lands[k], lands[:-1], lands[1:]]),
+            np.concatenate([lifts[k], lifts[:-1], lifts[1:]]), np.concatenate([t[planted], lifts[:-1], lands[1:]]))
+    a3, p3, q3 = stance(leg, *rows, T, style)
+    held = len(k)
+    ankle[planted], pitch[planted], toe[planted] = a3[:held], p3[:held], q3[:held]
+    lifting, landing = a3[held:held + m], a3[held + m:]
     flying = ~planted
     if flying.any():
         a, b = i[flying] - 1, i[flying]
         u = (t[flying] - lifts[a]) / (lands[b] - lifts[a])
-        start = stance(leg, zs[a], lands[a], lifts[a], lifts[a], T, style)[0]
-        end = stance(leg, zs[b], lands[b], lifts[b], lands[b], T, style)[0]
+        start, end = lifting[a], landing[b - 1]
         p = style.toe_off + (-style.heel_strike - style.toe_off) * ease(pymin(1.0, u / 0.85))
         q = -style.toe_off * (1.0 - ease(pymin(1.0, u / 0.3))) if leg.toe else np.zeros(len(u))
         lift = style.clearance * leg_len * libm(math.sin, math.pi * _pow(u, 0.75))
@@ -230,14 +236,19 @@ def _pelvis(solver: _Solver, env: np.ndarray, phase: np.ndarray) -> np.ndarray:
                     np.column_stack([libm(math.cos, roll), zero, zero, libm(math.sin, roll)]))
 
 
-def _rotated(qs: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(n, 3): v (3,) rotated by each of (n, 4) qs, as quat.rotate does for one (its matrix, then v @ M.T)."""
+def _matrices(qs: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotation matrices of (n, 4) qs, each quat.to_matrix(q), C-ordered as that one is."""
     w, x, y, z = quat.normalize(qs).T
-    m = np.stack([
-        np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)]),
-        np.column_stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]),
-        np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]),
-    ], axis=1)
+    m = np.empty((len(qs), 3, 3))
+    m[:, 0, 0], m[:, 0, 1], m[:, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    m[:, 1, 0], m[:, 1, 1], m[:, 1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+    return m
+
+
+def _rotated(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(n, 3): v (3,) rotated by each of `_matrices`' (n, 3, 3), as quat.rotate does for one: v @ M.T, the
+    transposed view (not a transposed copy: BLAS is called on the same layout, so it rounds alike)."""
     return np.matmul(v, m.transpose(0, 2, 1))
 
 
@@ -277,7 +288,8 @@ def place(solver: _Solver, t: np.ndarray) -> Placed:
     pelvis = _pelvis(solver, env, phase)
     sac_c = np.asarray(solver.sac.center, float) if solver.sac is not None else np.zeros(3)
     feet = {side: foot(leg, solver.plants[side], t, T, s, solver.leg_len) for side, leg in solver.legs.items()}
-    hips = {side: sac_c + _rotated(pelvis, leg.hip_c - sac_c) for side, leg in solver.legs.items()}
+    turns = _matrices(pelvis)
+    hips = {side: sac_c + _rotated(turns, leg.hip_c - sac_c) for side, leg in solver.legs.items()}
     offset = np.column_stack([-s.sway * solver.hip_width * env * libm(math.sin, phase), np.zeros(len(t)),
                               advance(solver, t)])
     offset[:, 1] = _height(solver, t, feet, hips, offset, env)
