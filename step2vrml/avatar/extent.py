@@ -62,10 +62,19 @@ def points_under(node: Node | Use | None, seen: set[int] | None = None, skip_joi
     return _transform(node, out) if node.type == "Transform" and len(out) else out
 
 
-def segment_points(humanoid: Humanoid, joint_names: list[str]) -> np.ndarray:
-    """(n, 3) rest points of the segments the named joints carry, humanoid coordinates."""
+def segment_points(humanoid: Humanoid, joint_names: list[str], cache: dict | None = None) -> np.ndarray:
+    """(n, 3) rest points of the segments the named joints carry, humanoid coordinates.
+
+    `cache` (a dict the caller keeps for one humanoid) holds each segment's points once read, for a
+    caller that asks for overlapping sets of joints (the gait's legs: each foot, its rigid part, both)."""
     wanted = set(joint_names)
-    parts = [points_under(s.node) for s in humanoid.segments.values() if s.joint in wanted and s.node is not None]
+    cache = {} if cache is None else cache
+    parts = []
+    for name, seg in humanoid.segments.items():
+        if seg.joint in wanted and seg.node is not None:
+            if name not in cache:
+                cache[name] = points_under(seg.node)
+            parts.append(cache[name])
     parts = [p for p in parts if len(p)]
     return np.vstack(parts) if parts else np.empty((0, 3))
 
@@ -81,14 +90,14 @@ def foot_joints(humanoid: Humanoid, side: str) -> list[str]:
     return out
 
 
-def sole_height(humanoid: Humanoid) -> float:
+def sole_height(humanoid: Humanoid, cache: dict | None = None) -> float:
     """The lowest point of the feet at rest (y, humanoid coordinates): where the floor goes.
 
     The feet's skin when the avatar draws them with coordinate geometry (the
     rest of the body may hang lower in odd files: a cape, a stray vertex),
-    else the lowest joint center or site less 2 cm of sole.
+    else the lowest joint center or site less 2 cm of sole. `cache`: as for `segment_points`.
     """
-    pts = segment_points(humanoid, foot_joints(humanoid, "l") + foot_joints(humanoid, "r"))
+    pts = segment_points(humanoid, foot_joints(humanoid, "l") + foot_joints(humanoid, "r"), cache)
     if len(pts):
         return float(np.min(pts[:, 1]))
     ys = [float(j.center[1]) for j in humanoid.joints.values()] + [float(s.position[1]) for s in humanoid.sites.values()]

@@ -153,15 +153,16 @@ def _need(humanoid: Humanoid, name: str, what: str):
 
 def legs(humanoid: Humanoid, what: str = "the gait") -> dict[str, Leg]:
     """The two legs, 'l' and 'r', with floor points from the feet's skin (or estimated from the leg)."""
-    floor = sole_height(humanoid)
+    skins: dict = {}  # segment name -> its points: the feet are read once, not once per question
+    floor = sole_height(humanoid, skins)
     out = {}
     for side in "lr":
         hip, knee, ankle = (_need(humanoid, f"{side}_{n}", what) for n in ("hip", "knee", "ankle"))
         toe = humanoid.joint(f"{side}_metatarsal")
         a = np.asarray(ankle.center, float)
-        pts = segment_points(humanoid, foot_joints(humanoid, side))
+        pts = segment_points(humanoid, foot_joints(humanoid, side), skins)
         toes = set(foot_joints_below(humanoid, toe.name)) if toe is not None else set()
-        rigid = segment_points(humanoid, [j for j in foot_joints(humanoid, side) if j not in toes])
+        rigid = segment_points(humanoid, [j for j in foot_joints(humanoid, side) if j not in toes], skins)
         sole = rigid[rigid[:, 1] < floor + 0.02] if len(rigid) else rigid
         leg_len = float(hip.center[1]) - floor
         if len(pts):
