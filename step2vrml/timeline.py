@@ -182,8 +182,15 @@ class Channel:
         return _interp(self.kind, self._froms[i], seg.target, u if seg.linear else eased_part(u, seg.part))
 
     def _resolve(self, upto: int) -> None:
+        segs, froms = self.segments, self._froms
         for i in range(self._valid, upto + 1):
-            self._froms[i] = self.initial if i == 0 else self._curve(i - 1, self._cut(i - 1))
+            if i == 0:
+                froms[0] = self.initial
+                continue
+            prev = segs[i - 1]
+            cut = min(prev.end, segs[i].start)  # _cut(i - 1), written out: a gait has hundreds of segments
+            # _curve's first case (the previous one played to its end: a gait's keys) without the call
+            froms[i] = prev.target if cut >= prev.end or prev.end - prev.start <= _EPS_T else self._curve(i - 1, cut)
         self._valid = max(self._valid, upto + 1)
 
     def value_at(self, t: float) -> np.ndarray:
