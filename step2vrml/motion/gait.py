@@ -366,7 +366,7 @@ def smooth_below(y: np.ndarray, w: int) -> np.ndarray:
 
     n = len(y)
     pad = padded(y, 2 * w)
-    low = np.array([pad[i:i + 4 * w + 1].min() for i in range(n)])
+    low = np.lib.stride_tricks.sliding_window_view(pad, 4 * w + 1)[:n].min(axis=1)  # each window's minimum
     kernel = np.ones(2 * w + 1) / (2 * w + 1)
     for _ in range(2):
         low = np.convolve(padded(low, w), kernel, mode="valid")
