@@ -98,9 +98,9 @@ POSITION = "position"
 OBJECT_PREFIX = "object:"  # channel key and target of a world object's position
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class Segment:
-    """One scheduled motion of one channel."""
+    """One scheduled motion of one channel (slots: a gait schedules hundreds)."""
 
     start: float  # seconds from the clip's start
     end: float  # seconds, >= start (equal: an instant change)
