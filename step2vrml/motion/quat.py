@@ -38,10 +38,16 @@ def _unit3(v, what: str = "vector") -> np.ndarray:
     return v / n
 
 
+def norms(v: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """np.linalg.norm(v, axis=-1) of a real float array: the very sum of squares and sqrt it does
+    for one axis, without its argument handling (normalize runs for every joint of every pose)."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=keepdims))
+
+
 def normalize(q) -> np.ndarray:
     """q scaled to unit length; works row-wise on (n, 4). A zero quaternion is an error."""
     q = np.asarray(q, dtype=float)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    n = norms(q, keepdims=True)
     # One min and one max instead of four array tests: this runs for every joint of every pose.
     # A NaN norm fails `low >= EPS`; an infinite one fails `high < inf`.
     if n.size == 1:
@@ -227,7 +233,7 @@ def angle_between(a, b) -> float:
 def angles_between(a, b) -> np.ndarray:
     """`angle_between` row-wise for (n, 4) batches (or one side (4,)): (n,) radians."""
     r = mul(conj(normalize(a)), normalize(b))
-    return 2.0 * np.arctan2(np.linalg.norm(r[..., 1:], axis=-1), np.abs(r[..., 0]))
+    return 2.0 * np.arctan2(norms(r[..., 1:]), np.abs(r[..., 0]))
 
 
 def same_hemisphere(qs) -> np.ndarray:

@@ -48,15 +48,9 @@ def _spans(times: np.ndarray, i: np.ndarray, j: np.ndarray):
     return inner, span, u
 
 
-def norms(v: np.ndarray, keepdims: bool = False) -> np.ndarray:
-    """np.linalg.norm(v, axis=-1) of real rows, the very sum of squares and sqrt it does, without its
-    argument handling (the reductions call it a dozen times a pass)."""
-    return np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=keepdims))
-
-
 def _unit_rows(q: np.ndarray) -> np.ndarray:
     """Rows scaled to unit length, as `quat.normalize` does, without its validation (the inputs are checked once)."""
-    return q / norms(q, True)
+    return q / quat.norms(q, True)
 
 
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])
@@ -88,7 +82,7 @@ def _rotation_errors(times, once, twice, i, j):
     vector = np.column_stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
                               aw * bz + ax * by - ay * bx + az * bw])
     w = aw * bw - ax * bx - ay * by - az * bz
-    return 2.0 * np.arctan2(norms(vector), np.abs(w)), span
+    return 2.0 * np.arctan2(quat.norms(vector), np.abs(w)), span
 
 
 def _reach_errors(times, once, twice, reaches, i, j):
@@ -104,7 +98,7 @@ def _position_errors(times, positions, i, j):
     inner, span, u = _spans(times, i, j)
     u = u[:, None]
     interp = positions.take(i[span], axis=0) * (1.0 - u) + positions.take(j[span], axis=0) * u
-    return norms(interp - positions.take(inner, axis=0)), span
+    return quat.norms(interp - positions.take(inner, axis=0)), span
 
 
 # Errors are compared on a grid of 1e-9 of the tolerance. A symmetric ease gives two samples

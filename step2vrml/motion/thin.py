@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .reduce import norms
+from .quat import norms
 
 
 def thin(times: np.ndarray, tracks: list[np.ndarray], tol: float, rotation: bool) -> list[np.ndarray]:
