@@ -472,8 +472,9 @@ class Timeline:
         room = (self.max_keys - self._estimated_keys) // 2  # each linear segment is estimated at 2 keys
         fit = max(0, min(count, room))
         starts, ends = times[:-1].tolist(), times[1:].tolist()
-        segs = [Segment(starts[i], ends[i], targets[i + 1], span, label, next(self._order), True)
-                for i in range(fit)]
+        orders = itertools.islice(self._order, fit)  # the next `fit` numbers, as one next() each would take
+        segs = [Segment(a, b, target, span, label, order, True)
+                for a, b, target, order in zip(starts, ends, list(targets[1:fit + 1]), orders)]
         if segs:
             ch.insert_many(segs)
             estimate = 2 * fit
