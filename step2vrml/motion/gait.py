@@ -20,6 +20,8 @@ the thigh turned the shortest way onto the hip-ankle line, the foot set to
 its pitch), so the planted ankle stays where it was put. Pelvis rotation and
 list, a lateral sway, the trunk's lean and the arms' counter-swing (with a
 bent elbow; the run's forearms about 90 degrees forward) ride on top.
+Every stage runs on all samples at once: the first pass (feet, hips,
+height, pelvis, body offset) is motion/gaitplace.py, the IK and arms here.
 
 Conventions: humanoid coordinates (+Z front, +Y up, +X the humanoid's left),
 metres, seconds from the gait's start; rotations are local H-Anim joint
@@ -249,7 +251,8 @@ def slowdown_start(n: int, step: float, T: float, first: float, end: float, styl
 
 
 class _Solver:
-    """The per-sample work: pelvis, height, leg IK, arms."""
+    """The gait's numbers for one avatar and the per-sample work on them: the first pass (gaitplace.place),
+    leg IK and arms (solve_all), every sample at once."""
 
     def __init__(self, humanoid: Humanoid, style: Style, n: int, step: float, T: float, elbow: float,
                  the_legs: dict[str, Leg] | None = None) -> None:
