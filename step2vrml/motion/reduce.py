@@ -65,7 +65,7 @@ def _rotation_errors(times, once, twice, i, j):
     `twice` are the samples normalised once and twice, the values those two functions saw.
     """
     inner, span, u = _spans(times, i, j)
-    a, b = _unit_rows(once.take(i, axis=0)), _unit_rows(once.take(j, axis=0))
+    a, b = twice.take(i, axis=0), twice.take(j, axis=0)  # the ends slerp normalises: rows of `twice`
     d = np.einsum("ij,ij->i", a, b)
     b = np.where((d < 0)[:, None], -b, b)
     d = np.abs(d)
