@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..diagnostics import Diagnostic, Span
+from . import quat
 
 MAX_KEYS_PER_TRACK = 100_000
 
@@ -49,7 +50,8 @@ class RotationTrack:
         _check_times(times, self.target)
         if rots.shape != (len(times), 4):
             raise ValueError(f"{self.target}: rotations must be (n, 4), got {rots.shape}")
-        if not np.allclose(np.linalg.norm(rots, axis=1), 1.0, atol=1e-6):
+        # np.allclose(norms, 1.0, atol=1e-6) written out (its rtol 1e-5 at 1.0; NaN and inf fail): faster
+        if not np.all(np.abs(quat.norms(rots) - 1.0) <= 1e-6 + 1e-5 * 1.0):
             raise ValueError(f"{self.target}: rotations must be unit quaternions")
         if len(rots) > 1 and np.any(np.einsum("ij,ij->i", rots[1:], rots[:-1]) < -1e-9):
             raise ValueError(f"{self.target}: neighbouring keys must be in one hemisphere")
