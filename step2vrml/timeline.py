@@ -141,7 +141,8 @@ class Channel:
         """`insert` each of segs, ordered by (start, order) among themselves and each ordered after every
         segment already here (a later `order`), in one merge instead of a bisect and a list insert each."""
         keys = [(seg.start, seg.order) for seg in segs]
-        if not self._keys or self._keys[-1][0] <= keys[0][0]:  # they all come after the last one here
+        in_order = all(a <= b for a, b in itertools.pairwise(keys))
+        if in_order and (not self._keys or self._keys[-1][0] <= keys[0][0]):  # all after the last one here
             at = len(self._keys)
             self._keys.extend(keys)
             self.segments.extend(segs)

@@ -79,3 +79,19 @@ def test_schedule_run_stops_at_the_key_limit_like_the_per_segment_path():
             _build(bulk, [(0.0, 0.3, 0.4)], [], max_keys=80)
         errors.append(str(err.value))
     assert errors[0] == errors[1] and "more than 80 keyframes" in errors[0]
+
+
+def test_schedule_run_with_keys_out_of_order_sorts_them_as_schedule_does():
+    def state(bulk: bool):
+        tl = Timeline()
+        ch = tl.channel("joint:knee", ROTATION, Q.identity(), "knee")
+        times = np.array([0.0, 0.5, 0.2, 0.9])  # not a gait's, but the channel must stay ordered
+        values = np.array([Q.from_axis_angle((1, 0, 0), a) for a in (0.0, 0.1, 0.2, 0.3)])
+        if bulk:
+            tl.schedule_run(ch, times, values, None, "keys")
+        else:
+            for i in range(1, len(times)):
+                tl.schedule(ch, float(times[i - 1]), float(times[i]), values[i], None, "keys", linear=True)
+        return [(s.start, s.end, s.order) for s in ch.segments]
+
+    assert state(True) == state(False)
