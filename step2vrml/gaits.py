@@ -62,7 +62,7 @@ def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
                    f"more than 0 and at most {longest:.2f} m ({MAX_STEP_LEGS[kind]:g} times the leg length)",
                    b.deref(length_term).span or span)
     end = ev.check_end(t + gait.duration(kind, steps, step_s), span)  # before the work, which grows with it
-    solved = gait.synthesize(ev.humanoid, kind, length, steps, step_s, elbow)
+    solved = gait.synthesize(ev.humanoid, kind, length, steps, step_s, elbow, legs)
     joints, (body_times, offsets) = gaitkeys.reduced(solved)
     for joint_name, (times, rots) in joints.items():
         ch = actions.joint_channel(ev, ev.humanoid.joints[joint_name])
@@ -75,8 +75,8 @@ def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
 
 
 def _schedule(ev, ch, t: float, times: np.ndarray, values: np.ndarray, span, name: str) -> None:
-    for i in range(1, len(times)):
-        ev.timeline.schedule(ch, t + float(times[i - 1]), t + float(times[i]), values[i], span, name, linear=True)
+    """One linear segment per key interval, from t + times[i - 1] to t + times[i], to values[i]."""
+    ev.timeline.schedule_run(ch, t + times, values, span, name)
 
 
 def gait_walk(ev, args, span, t, b, depth):

@@ -99,9 +99,9 @@ POSITION = "position"
 OBJECT_PREFIX = "object:"  # channel key and target of a world object's position
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class Segment:
-    """One scheduled motion of one channel."""
+    """One scheduled motion of one channel (slots: a gait schedules hundreds)."""
 
     start: float  # seconds from the clip's start
     end: float  # seconds, >= start (equal: an instant change)
@@ -138,10 +138,36 @@ class Channel:
         self._froms.insert(i, self.initial)
         self._valid = min(self._valid, i)
 
+    def insert_many(self, segs: list[Segment]) -> None:
+        """`insert` each of segs, ordered by (start, order) among themselves and each ordered after every
+        segment already here (a later `order`), in one merge instead of a bisect and a list insert each."""
+        keys = [(seg.start, seg.order) for seg in segs]
+        in_order = all(a <= b for a, b in itertools.pairwise(keys))
+        if in_order and (not self._keys or self._keys[-1][0] <= keys[0][0]):  # all after the last one here
+            at = len(self._keys)
+            self._keys.extend(keys)
+            self.segments.extend(segs)
+            self._froms.extend([self.initial] * len(segs))
+            self._valid = min(self._valid, at)
+            return
+        for seg in segs:
+            self.insert(seg)
+
     def remove(self, seg: Segment) -> None:
         i = next(k for k in range(len(self.segments) - 1, -1, -1) if self.segments[k] is seg)
         del self.segments[i], self._keys[i], self._froms[i]
         self._valid = min(self._valid, i)
+
+    def remove_many(self, segs: list[Segment]) -> None:
+        """`remove` each of segs (the last first, as an undo log would)."""
+        n = len(segs)
+        if n <= len(self.segments) and all(a is b for a, b in zip(self.segments[-n:], segs)):
+            at = len(self.segments) - n
+            del self.segments[at:], self._keys[at:], self._froms[at:]
+            self._valid = min(self._valid, at)
+            return
+        for seg in reversed(segs):
+            self.remove(seg)
 
     def _cut(self, i: int) -> float:
         """Where segment i stops playing: its end, or the next segment's start if that is earlier."""
@@ -158,8 +184,15 @@ class Channel:
         return _interp(self.kind, self._froms[i], seg.target, u if seg.linear else eased_part(u, seg.part))
 
     def _resolve(self, upto: int) -> None:
+        segs, froms = self.segments, self._froms
         for i in range(self._valid, upto + 1):
-            self._froms[i] = self.initial if i == 0 else self._curve(i - 1, self._cut(i - 1))
+            if i == 0:
+                froms[0] = self.initial
+                continue
+            prev = segs[i - 1]
+            cut = min(prev.end, segs[i].start)  # _cut(i - 1), written out: a gait has hundreds of segments
+            # _curve's first case (the previous one played to its end: a gait's keys) without the call
+            froms[i] = prev.target if cut >= prev.end or prev.end - prev.start <= _EPS_T else self._curve(i - 1, cut)
         self._valid = max(self._valid, upto + 1)
 
     def value_at(self, t: float) -> np.ndarray:
@@ -197,13 +230,16 @@ class Channel:
         """(first, last) segment indices of each piece reduced as one: an eased segment alone, or a
         run of linear segments (a gait's keys) each starting where the previous one stops."""
         out: list[tuple[int, int]] = []
+        prev = None
         for i, seg in enumerate(self.segments):
-            prev = self.segments[i - 1] if i else None
+            # joined end to start, the earlier one not cut (min(...) is _cut(i - 1), written out: a gait has
+            # hundreds of these)
             if prev is not None and prev.linear and seg.linear and abs(seg.start - prev.end) <= _EPS_T \
-                    and self._cut(i - 1) >= prev.end - _EPS_T:  # joined end to start, the earlier one not cut
+                    and min(prev.end, seg.start) >= prev.end - _EPS_T:
                 out[-1] = (out[-1][0], i)
             else:
                 out.append((i, i))
+            prev = seg
         return out
 
     def run_samples(self, first: int, last: int) -> tuple[np.ndarray, np.ndarray]:
@@ -212,7 +248,7 @@ class Channel:
         if segs[0].linear and self._cut(last) >= segs[-1].end - _EPS_T:
             # a run of uncut linear segments: its pieces are the ends, so the samples are the keys themselves
             return (np.array([segs[0].start] + [s.end for s in segs]),
-                    np.vstack([self._froms[first]] + [s.target for s in segs]))
+                    np.array([self._froms[first]] + [s.target for s in segs]))  # rows: vstack's values, faster
         ts, vs = self._piece(first)
         parts_t, parts_v = [ts], [vs]
         for i in range(first + 1, last + 1):
@@ -276,6 +312,7 @@ class Reducer:
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, int]] = {}
         self._runs: dict[int, tuple[Channel, list[tuple[int, int]]]] = {}
         self._keys: dict[tuple[int, int, int], tuple[Channel, tuple]] = {}  # (id(channel), first, last)
+        self._dense: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray]] = {}  # the same -> run_samples
         self.reduction = reduction
         self.reaches = (reaches or {}) if reduction.mode == "mm" else {}  # channel target -> metres (chain_reach)
 
@@ -300,10 +337,17 @@ class Reducer:
     def _work_key(self, ch: Channel, first: int, last: int) -> tuple:
         seg = ch.segments[first]
         if seg.linear:
-            ts, vs = ch.run_samples(first, last)
+            ts, vs = self._samples(ch, first, last)
             return (ch.kind, "run", (ts - seg.start).tobytes(), vs.tobytes(), self._lever(ch))
         return (ch.kind, ch._froms[first].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
                 round(ch._cut(first) - seg.start, 9), seg.part, self._lever(ch))
+
+    def _samples(self, ch: Channel, first: int, last: int) -> tuple[np.ndarray, np.ndarray]:
+        """ch.run_samples(first, last), worked out once per build (a linear run's key and its reduction both need them)."""
+        where = (id(ch), first, last)
+        if where not in self._dense:
+            self._dense[where] = ch.run_samples(first, last)  # the channel is held by self._keys' entry
+        return self._dense[where]
 
     def resolution(self, target: str) -> float | None:
         """Radians a written key of the channel may be off (mm mode, a joint with a reach): the angle
@@ -333,7 +377,7 @@ class Reducer:
             for first, last in self.runs(ch):
                 key = self._key(ch, first, last)
                 if key not in self._cache and key not in pending:
-                    pending[key] = (*ch.run_samples(first, last), ch.segments[first].start)
+                    pending[key] = (*self._samples(ch, first, last), ch.segments[first].start)
         angle = [k for k in pending if k[0] == ROTATION and k[-1] is None]
         lever = [k for k in pending if k[0] == ROTATION and k[-1] is not None]
         moves = [k for k in pending if k[0] == POSITION]
@@ -425,6 +469,30 @@ class Timeline:
 
         self._log.append(undo)
         return seg
+
+    def schedule_run(self, ch: Channel, times: np.ndarray, targets: np.ndarray, span: Span | None,
+                     label: str) -> None:
+        """The linear segments times[i-1]..times[i] to targets[i], i = 1..n-1 ((n,) seconds, (n, k) values),
+        each as `schedule(..., linear=True)` would put it, in one go (one undo takes them all back)."""
+        count = len(times) - 1
+        room = (self.max_keys - self._estimated_keys) // 2  # each linear segment is estimated at 2 keys
+        fit = max(0, min(count, room))
+        starts, ends = times[:-1].tolist(), times[1:].tolist()
+        orders = itertools.islice(self._order, fit)  # the next `fit` numbers, as one next() each would take
+        segs = [Segment(a, b, target, span, label, order, True)
+                for a, b, target, order in zip(starts, ends, list(targets[1:fit + 1]), orders)]
+        if segs:
+            ch.insert_many(segs)
+            estimate = 2 * fit
+            self._estimated_keys += estimate
+
+            def undo() -> None:
+                ch.remove_many(segs)
+                self._estimated_keys -= estimate
+
+            self._log.append(undo)
+        if fit < count:
+            raise fail(f"the animation needs more than {self.max_keys} keyframes (the limit)", span)
 
     def caption(self, start: float, text: str, span: Span | None) -> None:
         bad = NOT_XML.search(text)

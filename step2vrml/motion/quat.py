@@ -38,10 +38,16 @@ def _unit3(v, what: str = "vector") -> np.ndarray:
     return v / n
 
 
+def norms(v: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """np.linalg.norm(v, axis=-1) of a real float array: the very sum of squares and sqrt it does
+    for one axis, without its argument handling (normalize runs for every joint of every pose)."""
+    return np.sqrt(np.add.reduce(v * v, axis=-1, keepdims=keepdims))
+
+
 def normalize(q) -> np.ndarray:
     """q scaled to unit length; works row-wise on (n, 4). A zero quaternion is an error."""
     q = np.asarray(q, dtype=float)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    n = norms(q, keepdims=True)
     # One min and one max instead of four array tests: this runs for every joint of every pose.
     # A NaN norm fails `low >= EPS`; an infinite one fails `high < inf`.
     if n.size == 1:
@@ -94,17 +100,14 @@ def mul(a, b) -> np.ndarray:
         bw, bx, by, bz = b.tolist()
         return np.array([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
                          aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
-    )
+    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))  # filled column by column: np.stack's values, faster
+    out[..., 0] = aw * bw - ax * bx - ay * by - az * bz
+    out[..., 1] = aw * bx + ax * bw + ay * bz - az * by
+    out[..., 2] = aw * by - ax * bz + ay * bw + az * bx
+    out[..., 3] = aw * bz + ax * by - ay * bx + az * bw
+    return out
 
 
 def conj(q) -> np.ndarray:
@@ -230,7 +233,7 @@ def angle_between(a, b) -> float:
 def angles_between(a, b) -> np.ndarray:
     """`angle_between` row-wise for (n, 4) batches (or one side (4,)): (n,) radians."""
     r = mul(conj(normalize(a)), normalize(b))
-    return 2.0 * np.arctan2(np.linalg.norm(r[..., 1:], axis=-1), np.abs(r[..., 0]))
+    return 2.0 * np.arctan2(norms(r[..., 1:]), np.abs(r[..., 0]))
 
 
 def same_hemisphere(qs) -> np.ndarray:

@@ -50,7 +50,11 @@ def _spans(times: np.ndarray, i: np.ndarray, j: np.ndarray):
 
 def _unit_rows(q: np.ndarray) -> np.ndarray:
     """Rows scaled to unit length, as `quat.normalize` does, without its validation (the inputs are checked once)."""
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return q / quat.norms(q, True)
+
+
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+# Rows of (n, k) arrays are gathered with .take(idx, axis=0): the same rows as a[idx], ten times faster here.
 
 
 def _rotation_errors(times, once, twice, i, j):
@@ -61,7 +65,7 @@ def _rotation_errors(times, once, twice, i, j):
     `twice` are the samples normalised once and twice, the values those two functions saw.
     """
     inner, span, u = _spans(times, i, j)
-    a, b = _unit_rows(once[i]), _unit_rows(once[j])
+    a, b = twice.take(i, axis=0), twice.take(j, axis=0)  # the ends slerp normalises: rows of `twice`
     d = np.einsum("ij,ij->i", a, b)
     b = np.where((d < 0)[:, None], -b, b)
     d = np.abs(d)
@@ -71,9 +75,14 @@ def _rotation_errors(times, once, twice, i, j):
     th, sn, nr = theta[span], s[span], near[span]
     wa = np.where(nr, 1 - u, np.sin((1 - u) * th) / sn)
     wb = np.where(nr, u, np.sin(u * th) / sn)
-    interp = _unit_rows(_unit_rows(wa[:, None] * a[span] + wb[:, None] * b[span]))
-    r = quat.mul(quat.conj(interp), twice[inner])
-    return 2.0 * np.arctan2(np.linalg.norm(r[:, 1:], axis=-1), np.abs(r[:, 0])), span
+    interp = _unit_rows(_unit_rows(wa[:, None] * a.take(span, axis=0) + wb[:, None] * b.take(span, axis=0)))
+    # quat.mul(quat.conj(interp), twice[inner]) written out: the same products and sums, column by column
+    aw, ax, ay, az = (interp * _CONJ).T
+    bw, bx, by, bz = twice.take(inner, axis=0).T
+    vector = np.column_stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                              aw * bz + ax * by - ay * bx + az * bw])
+    w = aw * bw - ax * bx - ay * by - az * bz
+    return 2.0 * np.arctan2(quat.norms(vector), np.abs(w)), span
 
 
 def _reach_errors(times, once, twice, reaches, i, j):
@@ -88,8 +97,8 @@ def _position_errors(times, positions, i, j):
     """(errors (m,), span of each (m,)): distance from the line between each span's ends to each inner sample."""
     inner, span, u = _spans(times, i, j)
     u = u[:, None]
-    interp = positions[i][span] * (1.0 - u) + positions[j][span] * u
-    return np.linalg.norm(interp - positions[inner], axis=1), span
+    interp = positions.take(i[span], axis=0) * (1.0 - u) + positions.take(j[span], axis=0) * u
+    return quat.norms(interp - positions.take(inner, axis=0)), span
 
 
 # Errors are compared on a grid of 1e-9 of the tolerance. A symmetric ease gives two samples
@@ -110,7 +119,8 @@ def _worst(err: np.ndarray, span: np.ndarray, count: int) -> tuple[np.ndarray, n
     starts = np.cumsum(lengths) - lengths
     top = np.maximum.reduceat(err, starts)
     hits = np.flatnonzero(err == top[span])
-    first = hits[np.r_[True, span[hits][1:] != span[hits][:-1]]]  # on a tie, the lowest index: a fixed rule
+    at = span[hits]
+    first = hits[np.concatenate(([True], at[1:] != at[:-1]))]  # on a tie, the lowest index: a fixed rule
     return top, first - starts
 
 
