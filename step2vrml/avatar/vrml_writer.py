@@ -19,6 +19,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from .prewritten import Prewritten
 from .scene import (
     IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
 )
@@ -34,12 +35,21 @@ _EVENTS = {"eventIn", "eventOut", "inputOnly", "outputOnly"}
 
 def write_vrml(scene: Scene, *, encoding: str | None = None) -> str:
     """The whole scene as text, in `encoding` ('vrml97' or 'x3dv'; default: the scene's own)."""
+    return write_vrml_recorded(scene, encoding=encoding)[0]
+
+
+def write_vrml_recorded(scene: Scene, *, encoding: str | None = None,
+                        watch: frozenset[int] = frozenset()) -> tuple[str, dict[int, Prewritten]]:
+    """`write_vrml`'s text, and the text of each node or top-level statement whose id() is in `watch`.
+
+    A `Prewritten` in the scene (avatar/prewritten.py) is copied out as its lines.
+    """
     encoding = encoding or scene.encoding
     if encoding == "x3d":
         encoding = "x3dv"  # an XML-read scene written as text is ClassicVRML
     if encoding not in ("vrml97", "x3dv"):
         raise ValueError(f"write_vrml writes 'vrml97' or 'x3dv', not {encoding!r}")
-    writer = _Writer(encoding)
+    writer = _Writer(encoding, watch)
     lines = writer.lines
     lines += _header(scene, encoding)
     previous = None
@@ -48,10 +58,13 @@ def write_vrml(scene: Scene, *, encoding: str | None = None) -> str:
             continue  # written in the header
         if previous is not None and not (_is_line(st) and _is_line(previous)):
             lines.append("")
+        start = len(lines)
         writer.statement(st, 0)
+        if id(st) in watch:
+            writer.found[id(st)] = Prewritten(lines[start:], 0, encoding)
         previous = st
     lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines), writer.found
 
 
 def write_node(node: Node | Use, indent: int = 0, *, encoding: str = "vrml97") -> str:
@@ -194,12 +207,15 @@ def _header(scene: Scene, encoding: str) -> list[str]:
 class _Writer:
     """Appends the text of statements, nodes and fields to `lines`, one output line each."""
 
-    def __init__(self, encoding: str) -> None:
+    def __init__(self, encoding: str, watch: frozenset[int] = frozenset()) -> None:
         self.encoding = encoding
         self.lines: list[str] = []
+        self.watch = watch  # id() of nodes whose text goes in `found`
+        self.found: dict[int, Prewritten] = {}
         self.handlers = {
             Node: self._node_statement, Use: self._node_statement, Proto: self.proto,
             ExternProto: self.externproto, Route: self.route, Import: self.import_,
+            Prewritten: self._node_statement,
         }
 
     def statement(self, st, level: int) -> None:
@@ -208,8 +224,23 @@ class _Writer:
     def _node_statement(self, node: Node | Use, level: int) -> None:
         self.node(node, level, INDENT * level)
 
-    def node(self, node: Node | Use, level: int, prefix: str) -> None:
+    def node(self, node: Node | Use | Prewritten, level: int, prefix: str) -> None:
         """`prefix` is what goes before the node on its first line (indent, maybe a field name)."""
+        if type(node) is Prewritten:
+            node.check(level, self.encoding)
+            self.lines.append(prefix + node.lines[0])
+            self.lines.extend(node.lines[1:])
+            return
+        if self.watch and id(node) in self.watch:
+            start = len(self.lines)
+            self._write_node(node, level, prefix)
+            written = self.lines[start:]
+            written[0] = written[0][len(prefix):]
+            self.found[id(node)] = Prewritten(written, level, self.encoding)
+            return
+        self._write_node(node, level, prefix)
+
+    def _write_node(self, node: Node | Use, level: int, prefix: str) -> None:
         if type(node) is Use:
             self.lines.append(f"{prefix}USE {node.name}")
             return

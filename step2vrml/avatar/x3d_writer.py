@@ -27,6 +27,7 @@ from ..diagnostics import fail
 from .fieldtypes import (
     X3D_ACCESS, accepts_statements, default_container, field_type, is_known_node, x3d_field_name,
 )
+from .prewritten import PLACEHOLDER, Prewritten, by_token
 from .scene import IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scalar, Scene, Use, Values
 
 XML_DECLARATION = '<?xml version="1.0" encoding="UTF-8"?>'
@@ -82,11 +83,14 @@ def format_value(ftype: str | None, values: Values, precision: int | None = None
 class _Builder:
     """Scene statements -> lxml elements, remembering prototypes and DEF'd nodes as it goes."""
 
-    def __init__(self, protos: dict[str, list[FieldDecl]] | None = None, precision: int | None = None):
+    def __init__(self, protos: dict[str, list[FieldDecl]] | None = None, precision: int | None = None,
+                 watch: frozenset[int] = frozenset()):
         self.protos: dict[str, dict[str, FieldDecl]] = {
             name: {d.name: d for d in decls} for name, decls in (protos or {}).items()}
         self.precision = precision
         self.defs: list[dict[str, Node]] = [{}]
+        self.watch = watch  # id() of nodes and statements whose element goes in `found`
+        self.found: dict[int, object] = {}
 
     def statements(self, parent, statements) -> None:
         """Append elements for `statements` to `parent` (a <Scene>, a <ProtoBody> or a grouping node)."""
@@ -98,7 +102,13 @@ class _Builder:
 
     def statement(self, parent, st, pending: list) -> None:
         handler = self.HANDLERS[type(st)]
+        count = len(parent)
         handler(self, parent, st, pending)
+        if self.watch and id(st) in self.watch and len(parent) == count + 1:
+            self.found[id(st)] = parent[count]
+
+    def prewritten(self, parent, st: Prewritten, pending: list) -> None:
+        parent.append(placeholder(st))
 
     def _node_statement(self, parent, node, pending: list) -> None:
         parent.append(self.node(node, None, pending))
@@ -161,7 +171,7 @@ class _Builder:
 
     HANDLERS = {
         Node: _node_statement, Use: _use_statement, Route: route, Import: import_,
-        Proto: proto, ExternProto: extern_proto,
+        Proto: proto, ExternProto: extern_proto, Prewritten: prewritten,
     }
 
     # ------------------------------------------------------------------ nodes
@@ -178,6 +188,8 @@ class _Builder:
         """
         instance = self.is_instance(node.type)
         el = etree.Element("ProtoInstance" if instance else node.type)
+        if self.watch and id(node) in self.watch:
+            self.found[id(node)] = el
         if instance:
             el.set("name", node.type)
         if node.def_name:
@@ -256,7 +268,10 @@ class _Builder:
         """Append the node(s) of an SFNode / MFNode value, each saying `field` where needed."""
         nodes = value.nodes if isinstance(value, NodeList) else [value]
         for item in nodes:
-            el.append(self.use(item, field) if isinstance(item, Use) else self.node(item, field, pending))
+            if type(item) is Prewritten:
+                el.append(placeholder(item))
+            else:
+                el.append(self.use(item, field) if isinstance(item, Use) else self.node(item, field, pending))
 
     def connects(self, el, pairs) -> None:
         is_el = etree.SubElement(el, "IS")
@@ -283,6 +298,11 @@ class _Builder:
         return None
 
 
+def placeholder(pre: Prewritten):
+    """The element `serialize` replaces by `pre`'s lines."""
+    return etree.Element(PLACEHOLDER, ref=pre.token)
+
+
 def _collect_protos(scene: Scene) -> dict[str, list[FieldDecl]]:
     return {st.name: st.interface for st in scene.statements if isinstance(st, (Proto, ExternProto))}
 
@@ -292,6 +312,11 @@ def _collect_protos(scene: Scene) -> dict[str, list[FieldDecl]]:
 
 def x3d_element(scene: Scene, *, precision: int | None = None):
     """The whole document as an lxml <X3D> element (head and Scene)."""
+    return x3d_element_watched(scene, precision=precision)[0]
+
+
+def x3d_element_watched(scene: Scene, *, precision: int | None = None, watch: frozenset[int] = frozenset()):
+    """(<X3D> element, {id of each node or statement in `watch`: its element}), as scene_element_watched."""
     root = etree.Element("X3D", nsmap={"xsd": XSD_NAMESPACE})
     root.set("profile", scene.profile or "Immersive")
     root.set("version", "4.0")
@@ -299,8 +324,9 @@ def x3d_element(scene: Scene, *, precision: int | None = None):
     head = _head(scene)
     if len(head):
         root.append(head)
-    root.append(scene_element(scene, precision=precision))
-    return root
+    scene_el, found = scene_element_watched(scene, precision=precision, watch=watch)
+    root.append(scene_el)
+    return root, found
 
 
 def _head(scene: Scene):
@@ -327,9 +353,15 @@ def _uses_hanim(scene: Scene) -> bool:
 
 def scene_element(scene: Scene, *, precision: int | None = None):
     """The lxml <Scene> element with every statement of the scene."""
+    return scene_element_watched(scene, precision=precision)[0]
+
+
+def scene_element_watched(scene: Scene, *, precision: int | None = None, watch: frozenset[int] = frozenset()):
+    """(<Scene> element, {id of each node or statement in `watch`: its element})."""
     el = etree.Element("Scene")
-    _Builder(_collect_protos(scene), precision).statements(el, scene.statements)
-    return el
+    builder = _Builder(_collect_protos(scene), precision, watch)
+    builder.statements(el, scene.statements)
+    return el, builder.found
 
 
 def write_x3d_node(node: Node | Use, *, protos: dict[str, list[FieldDecl]] | None = None,
@@ -389,9 +421,22 @@ def serialize(el, *, self_closing: bool = True, indent: str = "  ") -> str:
     return "\n".join(out) + "\n"
 
 
+def written(el, *, self_closing: bool = True, indent: str = "  ") -> Prewritten:
+    """One element of a tree as the lines `serialize` writes for it where it stands (its depth)."""
+    depth = sum(1 for _ in el.iterancestors())
+    out: list[str] = []
+    _serialize(el, depth, out, self_closing, indent)
+    return Prewritten(out, depth, "xml" if self_closing else "xml-open")
+
+
 def _serialize(el, depth: int, out: list[str], self_closing: bool, indent: str) -> None:
-    pad = indent * depth
     tag = el.tag
+    if tag == PLACEHOLDER:
+        pre = by_token(el.get("ref"))
+        pre.check(depth, "xml" if self_closing else "xml-open")
+        out.extend(pre.lines)
+        return
+    pad = indent * depth
     attrs = []
     if depth == 0:
         for prefix, uri in el.nsmap.items():

@@ -34,6 +34,7 @@ the first member (the members stand side by side in the world frame).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
@@ -60,34 +61,72 @@ Target = Literal["vrml97", "x3d", "x3dv", "x3dom"]
 def assemble(scene: Scene, humanoid: Humanoid | Cast, animations: list[Animation], options: EmitOptions,
              target: Target, warnings: list[Diagnostic]) -> Scene:
     """The finished output scene; what the target cannot hold is reported in `warnings`."""
+    prepared = prepare(scene, humanoid, animations, options, target, warnings)
+    return finish(prepared, animations, options, target)
+
+
+@dataclass
+class Prepared:
+    """Steps 1-4 done: the converted copy of the avatar with its world, and what the clips' nodes will drive."""
+
+    scene: Scene  # the private copy, converted for the target; no clip nodes yet
+    names: Names  # every DEF name in use so far
+    targets: Targets
+    humanoid_def: str
+    wrap: str | None  # DEF of the Transform to put around the humanoid, or None
+    cast: dict[str, Targets] | None
+    world: list[Node]  # world.py's nodes, as they stand in `scene`
+    names_at_start: frozenset[str]  # the avatar's own DEF names
+    names_before_convert: frozenset[str]
+    warnings_before_convert: int  # len(warnings) when the conversion began
+
+
+def prepare(scene: Scene, humanoid: Humanoid | Cast, animations: list[Animation], options: EmitOptions,
+            target: Target, warnings: list[Diagnostic]) -> Prepared:
+    """Steps 1-4 on a private copy of `scene`."""
     if not animations:
         raise fail("nothing to compile: no clip was given")
     _check_clip_names(animations)
     memo: Memo = {}
     scene = clone_scene(scene, memo)
     names = Names.of(scene)
-    cast = None
+    at_start = frozenset(names.taken)
+    cast, world = None, []
     if not isinstance(humanoid, Humanoid):  # a Cast
         targets, cast, humanoid_def, wrap = _cast_targets(scene, _Mine(memo), humanoid, animations, names,
                                                           options, warnings)
     else:
         targets, humanoid_def, wrap = _targets(scene, _Mine(memo), humanoid, animations, names, options, warnings)
-        add_world(scene, _Mine(memo)(humanoid.node), humanoid, animations, options, names)
+        world = add_world(scene, _Mine(memo)(humanoid.node), humanoid, animations, options, names)
     if options.strip_animation:
         strip_animation(scene)
+    before, converted_from = frozenset(names.taken), len(warnings)
     if target == "x3dom":
         from .x3dom_tree import to_x3dom  # noqa: PLC0415 - lazy: only pages need it (and its PROTO expander)
 
         scene = to_x3dom(scene, names, warnings)
     else:
         scene = convert(scene, target, names, warnings)
+    return Prepared(scene, names, targets, humanoid_def, wrap, cast, world, at_start, before, converted_from)
+
+
+def finish(prepared: Prepared, animations: list[Animation], options: EmitOptions, target: Target,
+           place_body=None) -> Scene:
+    """Steps 5-6: the clips' nodes and ROUTEs added to the prepared scene, the humanoid wrapped and its markers beside it.
+
+    `place_body(scene, parts, wrap)` does the wrapping and the markers instead
+    (emit/avatar_text.py, whose humanoid is text already)."""
+    scene = prepared.scene
     starter = "cycleTime" if target == "vrml97" else "TimeTrigger"
-    parts = build_parts(animations, targets, names, options, starter, cast)
-    body = find_def(scene, humanoid_def)
-    if parts.touch is not None or wrap is not None:
-        body = _wrap(scene, body, parts.touch, wrap)
-    if parts.markers:
-        _beside(scene, body, parts.markers)
+    parts = build_parts(animations, prepared.targets, prepared.names, options, starter, prepared.cast)
+    if place_body is not None:
+        place_body(scene, parts, prepared.wrap)
+    else:
+        body = find_def(scene, prepared.humanoid_def)
+        if parts.touch is not None or prepared.wrap is not None:
+            body = _wrap(scene, body, parts.touch, prepared.wrap)
+        if parts.markers:
+            _beside(scene, body, parts.markers)
     scene.statements.extend(parts.nodes)
     scene.statements.extend(parts.routes)
     if options.info:  # metadata that is not for the viewer's eyes (the captions hold only the words)
@@ -127,12 +166,7 @@ def _targets(scene: Scene, mine: _Mine, humanoid: Humanoid, animations: list[Ani
     `humanoid` is the caller's model, read only; the nodes given DEF names are
     their private copies (`mine`).
     """
-    interfaces = {name: {d.name for d in p.interface} for name, p in scene.protos().items()}
-
-    def has(node: Node, field: str) -> bool:
-        fields = interfaces.get(node.type)
-        return fields is None or field in fields  # built-in nodes (Transform, HAnim*) have it
-
+    has = _field_test(scene)
     joints: dict[str, str] = {}
     for name in _driven(animations):
         joint = humanoid.joints.get(name)
@@ -146,14 +180,28 @@ def _targets(scene: Scene, mine: _Mine, humanoid: Humanoid, animations: list[Ani
     if humanoid.node is None:
         raise fail("the avatar's humanoid has no node to animate")
     humanoid_def = _ensure_def(mine(humanoid.node), f"hanim_{humanoid.name or 'Humanoid'}", names)
-    wrap = None
-    moves = any(a.translation is not None or a.body_rotation is not None for a in animations)
-    if moves and not (has(humanoid.node, "translation") and has(humanoid.node, "rotation")):
-        wrap = names.fresh("step2vrml_Body")
+    wrap = names.fresh("step2vrml_Body") if needs_wrap(scene, humanoid, animations, has) else None
     root = _root_target(humanoid, mine, animations, names, has, warnings)
     position, size, offset = _caption_place(humanoid, options)
     return (Targets(joints, wrap or humanoid_def, root, position, size, _views(humanoid), offset),
             humanoid_def, wrap)
+
+
+def _field_test(scene: Scene):
+    """has(node, field): whether the node's type (a PROTO of the scene, or a built-in node) has that field."""
+    interfaces = {name: {d.name for d in p.interface} for name, p in scene.protos().items()}
+
+    def has(node: Node, field: str) -> bool:
+        fields = interfaces.get(node.type)
+        return fields is None or field in fields  # built-in nodes (Transform, HAnim*) have it
+    return has
+
+
+def needs_wrap(scene: Scene, humanoid: Humanoid, animations: list[Animation], has=None) -> bool:
+    """Whether the clips move the body of a Humanoid whose PROTO has no translation/rotation to move it by."""
+    has = has or _field_test(scene)
+    moves = any(a.translation is not None or a.body_rotation is not None for a in animations)
+    return moves and not (has(humanoid.node, "translation") and has(humanoid.node, "rotation"))
 
 
 def _views(humanoid: Humanoid) -> tuple[View, ...]:
@@ -260,12 +308,17 @@ def _wrap(scene: Scene, body: Node | None, touch: Node | None, wrap: str | None)
     """The humanoid put in a new Group (with the TouchSensor) or Transform (`wrap`); returns that holder."""
     if body is None:
         raise fail(_NO_BODY)
-    children = ([touch] if touch is not None else []) + [body]
-    holder = (Node("Transform", {"children": NodeList(children)}, def_name=wrap)
-              if wrap is not None else Node("Group", {"children": NodeList(children)}))
+    holder = body_holder(body, touch, wrap)
     if not replace(scene, body, holder):
         raise fail(_NO_BODY)
     return holder
+
+
+def body_holder(body, touch: Node | None, wrap: str | None) -> Node:
+    """The Group (with the TouchSensor) or Transform (`wrap`) that holds the humanoid."""
+    children = ([touch] if touch is not None else []) + [body]
+    return (Node("Transform", {"children": NodeList(children)}, def_name=wrap)
+            if wrap is not None else Node("Group", {"children": NodeList(children)}))
 
 
 def _beside(scene: Scene, body: Node | None, markers: list[Node]) -> None:

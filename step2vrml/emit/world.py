@@ -49,20 +49,37 @@ def _vals(items, bracketed: bool = False) -> Values:
 
 
 def add_world(scene: Scene, humanoid_node: Node, humanoid: Humanoid, animations: list[Animation],
-              options: EmitOptions, names: Names) -> None:
-    """Put the world's nodes at the head of the scene (after its PROTO declarations)."""
+              options: EmitOptions, names: Names) -> list[Node]:
+    """Put the world's nodes at the head of the scene (after its PROTO declarations); returns them."""
+    world = world_nodes(_take_viewpoints(humanoid_node), humanoid, animations, options, names)
+    at = next((i for i, st in enumerate(scene.statements) if isinstance(st, Node)), len(scene.statements))
+    at = max([i + 1 for i, st in enumerate(scene.statements[:at]) if isinstance(st, Proto)], default=at)
+    scene.statements[at:at] = world
+    return world
+
+
+def world_nodes(views: list, humanoid: Humanoid, animations: list[Animation], options: EmitOptions,
+                names: Names) -> list[Node]:
+    """The viewpoints' holder (with the path view first when the body travels) and the floor, each when there is one."""
     world: list[Node] = []
     path = _path(humanoid, animations)
-    views = _take_viewpoints(humanoid_node)
-    if float(np.max(np.linalg.norm(path[:, [0, 2]] - path[0, [0, 2]], axis=1))) > PATH_VIEW_MIN_M:
+    views = list(views)
+    if _travels(path):
         views.insert(0, _path_view(humanoid, path, names))  # first: bound at load; beside the others (pages)
     if views:
         world.append(_holder(humanoid, views, names))
     if options.floor:
         world.append(_floor(humanoid, path, animations, names))
-    at = next((i for i, st in enumerate(scene.statements) if isinstance(st, Node)), len(scene.statements))
-    at = max([i + 1 for i, st in enumerate(scene.statements[:at]) if isinstance(st, Proto)], default=at)
-    scene.statements[at:at] = world
+    return world
+
+
+def has_path_view(humanoid: Humanoid, animations: list[Animation]) -> bool:
+    """Whether the world gets a path view: some clip moves the body more than PATH_VIEW_MIN_M."""
+    return _travels(_path(humanoid, animations))
+
+
+def _travels(path: np.ndarray) -> bool:
+    return float(np.max(np.linalg.norm(path[:, [0, 2]] - path[0, [0, 2]], axis=1))) > PATH_VIEW_MIN_M
 
 
 def _path(humanoid: Humanoid, animations: list[Animation]) -> np.ndarray:

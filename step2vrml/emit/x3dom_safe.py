@@ -19,6 +19,7 @@ from __future__ import annotations
 import re
 from collections import Counter
 
+from ..avatar.prewritten import PLACEHOLDER
 from ..avatar.scene import Node, Scene, Values
 from ..diagnostics import Diagnostic, warning
 from ._x3domnodes import NODES
@@ -77,6 +78,8 @@ def filter_element(root, warnings: list[Diagnostic] | None = None) -> None:
         if el is not root and el.getparent() is None:
             continue  # inside a subtree removed already
         tag = el.tag if isinstance(el.tag, str) else None
+        if tag == PLACEHOLDER:
+            continue  # an avatar's text, filtered when it was written (emit/avatar_text.py)
         if tag not in FIELDS:
             lost[tag or "comment"] += 1
             _remove(el)
