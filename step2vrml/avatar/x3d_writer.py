@@ -270,8 +270,13 @@ class _Builder:
         for item in nodes:
             if type(item) is Prewritten:
                 el.append(placeholder(item))
+            elif isinstance(item, Use):
+                child = self.use(item, field)
+                if self.watch and id(item) in self.watch:
+                    self.found[id(item)] = child
+                el.append(child)
             else:
-                el.append(self.use(item, field) if isinstance(item, Use) else self.node(item, field, pending))
+                el.append(self.node(item, field, pending))
 
     def connects(self, el, pairs) -> None:
         is_el = etree.SubElement(el, "IS")

@@ -21,11 +21,11 @@ import jinja2
 
 from ..avatar.model import Humanoid
 from ..avatar.scene import Scene
-from ..avatar.x3d_writer import scene_element, serialize
+from ..avatar.x3d_writer import scene_element_watched, serialize, written
 from ..diagnostics import Diagnostic
 from ..motion.tracks import Animation
 from ..resources import data_dir
-from .assemble import assemble
+from .avatar_text import emit_text
 from .common import EmitOptions, clip_list
 from .x3dom_safe import filter_element
 
@@ -39,14 +39,19 @@ def x3dom_scene_fragment(scene: Scene, humanoid: Humanoid, animations: Animation
                          warnings: list[Diagnostic] | None = None) -> str:
     """The `<Scene>` element (avatar and animation) as X3DOM-ready XML text with end tags."""
     warnings = [] if warnings is None else warnings
-    out = assemble(scene, humanoid, clip_list(animations), options, "x3dom", warnings)
-    element = scene_element(out)
+    return emit_text(scene, humanoid, clip_list(animations), options, "x3dom", warnings, _write_fragment)
+
+
+def _write_fragment(out: Scene, warnings: list[Diagnostic], watch: frozenset[int]) -> tuple[str, dict]:
+    """The fragment's text, and the text of the watched nodes (avatar_text.py)."""
+    element, found = scene_element_watched(out, watch=watch)
     filter_element(element, warnings)
     for el in element.iter():
         name = el.get("DEF")
         if name:
             el.set("id", name)
-    return serialize(element, self_closing=False)
+    return serialize(element, self_closing=False), {key: written(el, self_closing=False)
+                                                    for key, el in found.items()}
 
 
 def emit(scene: Scene, humanoid: Humanoid, animations: Animation | list[Animation],

@@ -1,0 +1,295 @@
+"""An avatar scene, its humanoid, the clips, the options and a target in; the output file's text out, the avatar's own part written once per process and copied in after.
+
+A process that compiles many clips onto one avatar (the resident compiler's
+children, the gallery's workers, `--clip` runs) would copy, convert and
+write the same avatar every time: most of an emit. The memo keeps, per key,
+what `assemble.prepare` and the writer made of the avatar: the text of each
+top-level statement, of the humanoid and of each of its viewpoints, the DEF
+names in use, and the conversion's warnings. A hit builds only what varies
+with the clips (the world's path view and floor, the body's holder and
+object markers, the WorldInfo, the clips' nodes and ROUTEs), puts
+`Prewritten` stand-ins (avatar/prewritten.py) where the avatar's nodes
+stood, and runs the same writer: the bytes are the fresh emit's.
+
+The key is everything the avatar's part depends on: the target, a snapshot
+of the whole scene's content (every node, field value with its Python types,
+DEF, USE, PROTO, ROUTE and header fact, and which nodes are one object, so
+a change to the avatar misses), where the humanoid stands, and the options
+and clip facts that change the avatar's part: strip_animation, floor, start
+(a click wraps the humanoid), whether a Transform must carry the body,
+whether the world gets a path view. A clip that drives a joint without a DEF
+name (assemble would give it one) is compiled fresh.
+
+Safety: an entry is kept only when, on the request that made it, the text
+from the entry equals the fresh text and its warnings the fresh warnings;
+a cast, a humanoid not at the top level, an avatar PROTO named like a node
+the clips add, or anything the snapshot does not know is compiled fresh.
+The entries hold private copies: no later emit changes them.
+STEP2VRML_EMIT_MEMO=off (or `ENABLED = False`) turns the memo off.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections import OrderedDict
+from typing import Callable
+
+from ..avatar.model import Humanoid
+from ..avatar.prewritten import Prewritten
+from ..avatar.scene import IS, ExternProto, FieldDecl, Import, Node, NodeList, Proto, Route, Scene, Use, Values
+from ..diagnostics import Diagnostic, fail
+from ..motion.tracks import Animation
+from .assemble import Prepared, Target, _check_clip_names, _targets, assemble, body_holder, finish, needs_wrap, prepare
+from .common import EmitOptions, Names
+from .tree import find_def
+from .world import has_path_view, world_nodes
+
+ENABLED = os.environ.get("STEP2VRML_EMIT_MEMO", "on").lower() not in ("off", "0", "no")
+MAX_ENTRIES = 24  # 3 shipped avatars x 4 targets x with and without a path view
+# node types the per-clip part is made of: an avatar PROTO of one of these names would change how they are written
+LIVE_TYPES = frozenset({
+    "Transform", "Group", "Viewpoint", "Shape", "Appearance", "Material", "Box", "IndexedLineSet",
+    "Coordinate", "TouchSensor", "TimeSensor", "OrientationInterpolator", "PositionInterpolator",
+    "Billboard", "Text", "FontStyle", "Sphere", "TimeTrigger", "WorldInfo"})
+
+# write(scene, warnings, watch) -> (text, {id(node or statement) in watch: its Prewritten})
+Write = Callable[[Scene, list, frozenset], tuple[str, dict]]
+
+
+@dataclasses.dataclass
+class _Entry:
+    header: Scene  # the converted scene's header facts, no statements
+    items: list[tuple]  # ("as is", statement) | ("text", Prewritten) | ("world", index) | ("body", None)
+    body: Prewritten  # the humanoid, where it stands for this key (top level or in its holder)
+    views: list[Prewritten]  # the avatar's viewpoints, in the world's holder
+    names_at_start: frozenset[str]
+    convert_names: frozenset[str]  # DEF names the conversion added
+    convert_warnings: list[Diagnostic]
+
+
+_MEMO: OrderedDict[tuple, _Entry | None] = OrderedDict()  # None: compiled fresh for this key
+
+
+def clear() -> None:
+    _MEMO.clear()
+
+
+def emit_text(scene: Scene, humanoid, animations: list[Animation], options: EmitOptions, target: Target,
+              warnings: list[Diagnostic], write: Write) -> str:
+    """The text `write` makes of `assemble(...)`, through the memo where it applies."""
+    if not animations:
+        raise fail("nothing to compile: no clip was given")
+    _check_clip_names(animations)
+    key = _key(scene, humanoid, animations, options, target) if ENABLED else None
+    if key is None:
+        return write(assemble(scene, humanoid, animations, options, target, warnings), warnings, frozenset())[0]
+    if key not in _MEMO:
+        return _learn(key, scene, humanoid, animations, options, target, warnings, write)
+    _MEMO.move_to_end(key)
+    entry = _MEMO[key]
+    text = None if entry is None else _from_entry(entry, scene, humanoid, animations, options, target,
+                                                  warnings, write)
+    if text is None:
+        return write(assemble(scene, humanoid, animations, options, target, warnings), warnings, frozenset())[0]
+    return text
+
+
+def _key(scene: Scene, humanoid, animations, options: EmitOptions, target: Target) -> tuple | None:
+    if not isinstance(humanoid, Humanoid) or humanoid.node is None:
+        return None  # a cast, or a model without a node: assemble says what is wrong
+    top = next((i for i, st in enumerate(scene.statements) if st is humanoid.node), None)
+    if top is None:
+        return None
+    try:
+        snapshot = _snapshot(scene)
+    except _Unknown:
+        return None
+    return (target, options.strip_animation, options.floor, options.start,
+            needs_wrap(scene, humanoid, animations), has_path_view(humanoid, animations), top, snapshot)
+
+
+def _learn(key: tuple, scene: Scene, humanoid: Humanoid, animations, options, target, warnings, write) -> str:
+    """The fresh text; and the memo entry made from it, when the entry gives the same text and warnings."""
+    mark = len(warnings)
+    prepared = prepare(scene, humanoid, animations, options, target, warnings)
+    layout = _layout(prepared, options, has_path_view(humanoid, animations))
+    header = dataclasses.replace(prepared.scene, statements=[], components=list(prepared.scene.components),
+                                 meta=list(prepared.scene.meta))
+    convert_warnings = warnings[prepared.warnings_before_convert:]
+    convert_names = frozenset(prepared.names.taken - prepared.names_before_convert)
+    out = finish(prepared, animations, options, target)
+    text, found = write(out, warnings, frozenset(layout[1]) if layout else frozenset())
+    entry = None
+    if layout is not None and all(i in found for i in layout[1]):
+        items, watched, body, views = layout
+        entry = _Entry(header, [(kind, found[v] if kind == "text" else v) for kind, v in items], found[body],
+                       [found[v] for v in views], prepared.names_at_start, convert_names, convert_warnings)
+        trial: list[Diagnostic] = []
+        again = _from_entry(entry, scene, humanoid, animations, options, target, trial, write)
+        if again != text or trial != warnings[mark:]:
+            entry = None
+    _MEMO[key] = entry
+    while len(_MEMO) > MAX_ENTRIES:
+        _MEMO.popitem(last=False)
+    return text
+
+
+def _layout(prepared: Prepared, options: EmitOptions, path_view: bool):
+    """(items, watched ids, id of the humanoid, ids of its viewpoints) of the prepared scene, or None when it does not fit."""
+    scene = prepared.scene
+    if prepared.cast is not None or _declares(scene) & LIVE_TYPES:
+        return None
+    body = find_def(scene, prepared.humanoid_def)
+    world_names = [w.def_name for w in prepared.world]
+    items, watched, found_body, views = [], set(), False, []
+    for st in scene.statements:
+        if isinstance(st, Node) and st.def_name in world_names and st is not body:
+            index = world_names.index(st.def_name)
+            items.append(("world", index))
+            if index == 0 and prepared.world[0].def_name.startswith("step2vrml_Viewpoints"):
+                children = st.fields.get("children")
+                if not isinstance(children, NodeList):
+                    return None
+                views = [id(v) for v in children.nodes[1 if path_view else 0:]]
+        elif st is body:
+            items.append(("body", None))
+            found_body = True
+        elif isinstance(st, (Node, Use, Proto, ExternProto)):
+            items.append(("text", id(st)))
+        elif isinstance(st, (Route, Import)):
+            items.append(("as is", st))
+        else:
+            return None
+    if not found_body or sorted(i for kind, i in items if kind == "world") != list(range(len(world_names))):
+        return None
+    watched = {i for kind, i in items if kind == "text"} | {id(body)} | set(views)
+    return items, watched, id(body), views
+
+
+def _declares(scene: Scene) -> set[str]:
+    """Every PROTO and EXTERNPROTO name of the scene, top level and inside nodes."""
+    names = {st.name for st in scene.statements if isinstance(st, (Proto, ExternProto))}
+    for node in scene.nodes():
+        names |= {st.name for st in node.inner if isinstance(st, (Proto, ExternProto))}
+    return names
+
+
+class _NoDef(Exception):
+    """A node the clips drive has no DEF name: assemble's copy would get one."""
+
+
+def _read_only(node: Node | None) -> Node | None:
+    if node is not None and not node.def_name:
+        raise _NoDef
+    return node
+
+
+def _from_entry(entry: _Entry, scene: Scene, humanoid: Humanoid, animations, options: EmitOptions,
+                target: Target, warnings: list[Diagnostic], write: Write) -> str | None:
+    """The output text built from the entry and this request's clips; None when the clips need a fresh compile."""
+    mark = len(warnings)
+    names = Names(entry.names_at_start)
+    try:  # the caller's own nodes, only read: every one the clips drive has its DEF
+        targets, humanoid_def, wrap = _targets(scene, _read_only, humanoid, animations, names, options, warnings)
+    except _NoDef:
+        del warnings[mark:]
+        return None
+    world = world_nodes(entry.views, humanoid, animations, options, names)
+    names.taken |= entry.convert_names
+    warnings.extend(entry.convert_warnings)
+    statements = [entry.body if kind == "body" else world[value] if kind == "world" else value
+                  for kind, value in entry.items]
+    out = dataclasses.replace(entry.header, statements=statements, components=list(entry.header.components),
+                              meta=list(entry.header.meta))
+    prepared = Prepared(out, names, targets, humanoid_def, wrap, None, world, entry.names_at_start,
+                        frozenset(), mark)
+
+    def place_body(scene: Scene, parts, wrap: str | None) -> None:
+        at = next(i for i, st in enumerate(scene.statements) if st is entry.body)
+        if parts.touch is not None or wrap is not None:
+            scene.statements[at] = body_holder(entry.body, parts.touch, wrap)
+        scene.statements[at + 1:at + 1] = parts.markers
+
+    finish(prepared, animations, options, target, place_body)
+    return write(out, warnings, frozenset())[0]
+
+
+# ------------------------------------------------------------------ the avatar's content, as a key
+
+class _Unknown(Exception):
+    """Something in the scene tree the snapshot has no rule for."""
+
+
+def _snapshot(scene: Scene) -> tuple:
+    """Everything of the scene a writer or a conversion reads, as nested tuples (== when the content is the same)."""
+    out: list = [scene.encoding, scene.header, scene.version, scene.profile, tuple(scene.components),
+                 tuple(scene.meta), scene.filename]
+    seen: dict[int, int] = {}
+    for st in scene.statements:
+        _statement(st, out, seen)
+    return tuple(out)
+
+
+def _statement(st, out: list, seen: dict[int, int]) -> None:
+    kind = type(st)
+    if kind is Node:
+        _node(st, out, seen)
+    elif kind is Use:
+        out.append(("U", st.name, st.node.type if st.node is not None else None, seen.get(id(st.node))))
+    elif kind is Route:
+        out.append(("R", st.from_node, st.from_field, st.to_node, st.to_field))
+    elif kind is Import:
+        out.append(("I", st.keyword, st.text))
+    elif kind is Proto:
+        out.append(("P", st.name, len(st.interface), len(st.body)))
+        for decl in st.interface:
+            _decl(decl, out, seen)
+        for item in st.body:
+            _statement(item, out, seen)
+    elif kind is ExternProto:
+        out.append(("E", st.name, tuple(st.urls), len(st.interface)))
+        for decl in st.interface:
+            _decl(decl, out, seen)
+    else:
+        raise _Unknown(kind)
+
+
+def _node(node: Node, out: list, seen: dict[int, int]) -> None:
+    again = seen.get(id(node))
+    if again is not None:  # one object in two places: a copy keeps that
+        out.append(("again", again))
+        return
+    seen[id(node)] = len(seen)
+    out.append(("N", node.type, node.def_name, node.container_field, tuple(node.fields),
+                len(node.interface), len(node.inner)))
+    for value in node.fields.values():
+        _value(value, out, seen)
+    for decl in node.interface:
+        _decl(decl, out, seen)
+    for st in node.inner:
+        _statement(st, out, seen)
+
+
+def _decl(decl: FieldDecl, out: list, seen: dict[int, int]) -> None:
+    out.append(("F", decl.access, decl.type, decl.name))
+    _value(decl.default, out, seen)
+
+
+def _value(value, out: list, seen: dict[int, int]) -> None:
+    kind = type(value)
+    if kind is Values:
+        items = value.items
+        out.append((value.bracketed, tuple(items), tuple(map(type, items))))
+    elif kind is NodeList:
+        out.append(("L", value.bracketed, len(value.nodes)))
+        for item in value.nodes:
+            _statement(item, out, seen)
+    elif kind is Node or kind is Use:
+        _statement(value, out, seen)
+    elif kind is IS:
+        out.append(("IS", value.name))
+    elif value is None:
+        out.append(None)
+    else:
+        raise _Unknown(kind)
