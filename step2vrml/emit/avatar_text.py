@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections import OrderedDict
+from collections import Counter, OrderedDict
 from typing import Callable
 
 from ..avatar.model import Humanoid
@@ -69,10 +69,12 @@ class _Entry:
 
 
 _MEMO: OrderedDict[tuple, _Entry | None] = OrderedDict()  # None: compiled fresh for this key
+counts: Counter = Counter()  # "hit", "miss", "fresh" (no key, or a clip that needs a fresh compile)
 
 
 def clear() -> None:
     _MEMO.clear()
+    counts.clear()
 
 
 def emit_text(scene: Scene, humanoid, animations: list[Animation], options: EmitOptions, target: Target,
@@ -82,16 +84,18 @@ def emit_text(scene: Scene, humanoid, animations: list[Animation], options: Emit
         raise fail("nothing to compile: no clip was given")
     _check_clip_names(animations)
     key = _key(scene, humanoid, animations, options, target) if ENABLED else None
-    if key is None:
-        return write(assemble(scene, humanoid, animations, options, target, warnings), warnings, frozenset())[0]
-    if key not in _MEMO:
+    if key is not None and key not in _MEMO:
+        counts["miss"] += 1
         return _learn(key, scene, humanoid, animations, options, target, warnings, write)
-    _MEMO.move_to_end(key)
-    entry = _MEMO[key]
+    entry = None if key is None else _MEMO[key]
     text = None if entry is None else _from_entry(entry, scene, humanoid, animations, options, target,
                                                   warnings, write)
     if text is None:
+        if ENABLED:
+            counts["fresh"] += 1
         return write(assemble(scene, humanoid, animations, options, target, warnings), warnings, frozenset())[0]
+    counts["hit"] += 1
+    _MEMO.move_to_end(key)
     return text
 
 
