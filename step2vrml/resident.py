@@ -40,6 +40,7 @@ MAX_TEXT_CHARS = 200_000  # a script or a text to sign
 DEFAULT_BUDGET = Budget(cpu_s=10)
 WARM_SCRIPT = "walk.step"  # compiled once by warm() (gallery/body/walk.step), as is WARM_SIGN
 WARM_SIGN = "Καλημέρα"
+MEMO_FORMATS = ("wrl", "x3d", "x3dv")  # the FORMATS whose avatar part the emit memo keeps
 
 
 @dataclass(frozen=True)
@@ -170,9 +171,10 @@ _WARM = False
 def warm() -> None:
     """Make this process the warm zygote: imports, the stdlib, the shipped avatars held, each compiled once.
 
-    The warm-up compiles one sign on every shipped avatar and the walk on
-    the default one, which fills every lazy import and per-process cache
-    (generated clause code, the writer's formatted avatar lists); then the
+    The warm-up compiles one sign on every shipped avatar (in each of
+    MEMO_FORMATS) and the walk on the default one, which fills every lazy
+    import and per-process cache (generated clause code, the writer's
+    formatted avatar lists, the emit memo's avatar texts); then the
     avatars are held (loader.hold_avatar: each forked child is handed the
     parsed objects, which the warm-up never touched), and gc.freeze() moves
     everything into the permanent generation: the children's collections
@@ -188,7 +190,9 @@ def warm() -> None:
 
     names = list(shipped_avatars())
     walk = data_dir("gallery") / "body" / WARM_SCRIPT
-    warm_ups = [Request("sign", WARM_SIGN, name) for name in names]
+    # one sign per avatar and text format: the emit memo (emit/avatar_text.py) then holds each avatar's
+    # written part, which every child reuses (a sign's entry; the walk's has a path view)
+    warm_ups = [Request("sign", WARM_SIGN, name, fmt) for name in names for fmt in MEMO_FORMATS]
     warm_ups.append(Request("compile", walk.read_text(encoding="utf-8")))
     for request in warm_ups:
         reply = run_command(argv_of(request), request.text)

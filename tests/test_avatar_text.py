@@ -11,7 +11,7 @@ from step2vrml.avatar.loader import load_avatar
 from step2vrml.avatar.prewritten import Prewritten
 from step2vrml.avatar.scene import Values
 from step2vrml.avatar.vrml_writer import write_node
-from step2vrml.emit import avatar_text, emit
+from step2vrml.emit import avatar_text, emit, gltf_body
 from step2vrml.emit.common import EmitOptions
 from step2vrml.motion.tracks import Animation, Caption, PositionTrack, RotationTrack
 from test_emit import names_of, quat, tiny, wave
@@ -23,8 +23,10 @@ AVATARS = ("default", "hanim_models/default.x3d")
 @pytest.fixture(autouse=True)
 def empty_memo():
     avatar_text.clear()
+    gltf_body.clear()
     yield
     avatar_text.clear()
+    gltf_body.clear()
 
 
 def fresh(fmt, scene, humanoid, clips, options=EmitOptions()):
@@ -155,3 +157,24 @@ def test_prewritten_text_is_written_only_where_it_was_written():
     with pytest.raises(ValueError):
         write_node(pre, 1)
     assert write_node(pre, 2) == "    Group { }"
+
+
+@pytest.mark.parametrize("avatar", AVATARS)
+def test_gltf_through_the_memo_gives_the_fresh_bytes_and_keeps_its_body(avatar):
+    import pygltflib as g
+
+    scene, humanoid = loaded(avatar)
+    memo("glb", scene, humanoid, [clip(humanoid, "first")])
+    (body,) = gltf_body._MEMO.values()
+    before = copy.deepcopy([g.gltf_asdict(x) for x in (*body.nodes, *body.meshes, *body.materials,
+                                                        *body.accessors)])
+    for fmt in ("glb", "gltf", "glb"):
+        for clips in ([clip(humanoid, "walk", ("l_hip", "r_knee"), travel=2.0)],
+                      [clip(humanoid, "second", caption="x"), clip(humanoid, "third")]):
+            assert memo(fmt, scene, humanoid, clips) == fresh(fmt, scene, humanoid, clips)
+    assert avatar_text.counts == {"glb miss": 1, "glb hit": 6}
+    assert [g.gltf_asdict(x) for x in (*body.nodes, *body.meshes, *body.materials, *body.accessors)] == before
+    humanoid.joint("l_elbow").center[1] += 0.1  # the model changes: a miss
+    changed = [clip(humanoid, "second")]
+    assert memo("glb", scene, humanoid, changed) == fresh("glb", scene, humanoid, changed)
+    assert avatar_text.counts["glb miss"] == 2

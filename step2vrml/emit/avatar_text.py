@@ -107,7 +107,7 @@ def _key(scene: Scene, humanoid, animations, options: EmitOptions, target: Targe
         return None
     try:
         snapshot = _snapshot(scene)
-    except _Unknown:
+    except Unknown:
         return None
     return (target, options.strip_animation, options.floor, options.start,
             needs_wrap(scene, humanoid, animations), has_path_view(humanoid, animations), top, snapshot)
@@ -221,18 +221,25 @@ def _from_entry(entry: _Entry, scene: Scene, humanoid: Humanoid, animations, opt
 
 # ------------------------------------------------------------------ the avatar's content, as a key
 
-class _Unknown(Exception):
+class Unknown(Exception):
     """Something in the scene tree the snapshot has no rule for."""
 
 
 def _snapshot(scene: Scene) -> tuple:
     """Everything of the scene a writer or a conversion reads, as nested tuples (== when the content is the same)."""
+    return snapshot(scene)[0]
+
+
+def snapshot(scene: Scene) -> tuple[tuple, dict[int, int]]:
+    """(`_snapshot`, the number of each node in it by id()): a node's number names it in another key (gltf.py).
+
+    Raises Unknown for a tree item it has no rule for."""
     out: list = [scene.encoding, scene.header, scene.version, scene.profile, tuple(scene.components),
                  tuple(scene.meta), scene.filename]
     seen: dict[int, int] = {}
     for st in scene.statements:
         _statement(st, out, seen)
-    return tuple(out)
+    return tuple(out), seen
 
 
 def _statement(st, out: list, seen: dict[int, int]) -> None:
@@ -256,7 +263,7 @@ def _statement(st, out: list, seen: dict[int, int]) -> None:
         for decl in st.interface:
             _decl(decl, out, seen)
     else:
-        raise _Unknown(kind)
+        raise Unknown(kind)
 
 
 def _node(node: Node, out: list, seen: dict[int, int]) -> None:
@@ -296,4 +303,4 @@ def _value(value, out: list, seen: dict[int, int]) -> None:
     elif value is None:
         out.append(None)
     else:
-        raise _Unknown(kind)
+        raise Unknown(kind)

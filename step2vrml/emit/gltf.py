@@ -34,6 +34,7 @@ from ..avatar.model import Humanoid, Joint
 from ..avatar.scene import Node, Scene, Values
 from ..diagnostics import Diagnostic, warning
 from ..motion.tracks import Animation
+from . import gltf_body as body_memo
 from .common import EmitOptions, clip_list
 from .geometry import Mesh, ShapeCache, bake, segment_shapes, trs
 from .vrm_bones import human_bones
@@ -45,14 +46,14 @@ GENERATOR = "step2vrml"
 def emit(scene: Scene | None, humanoid: Humanoid, animations: Animation | list[Animation],
          options: EmitOptions = EmitOptions(), warnings: list[Diagnostic] | None = None) -> bytes:
     """The `.glb` bytes."""
-    gltf = build(humanoid, clip_list(animations), warnings if warnings is not None else [])
+    gltf = build(humanoid, clip_list(animations), warnings if warnings is not None else [], scene)
     return b"".join(gltf.save_to_bytes())
 
 
 def emit_json(scene: Scene | None, humanoid: Humanoid, animations: Animation | list[Animation],
               options: EmitOptions = EmitOptions(), warnings: list[Diagnostic] | None = None) -> str:
     """The `.gltf` text, its one buffer embedded as a base64 data URI."""
-    gltf = build(humanoid, clip_list(animations), warnings if warnings is not None else [])
+    gltf = build(humanoid, clip_list(animations), warnings if warnings is not None else [], scene)
     blob = gltf.binary_blob()
     gltf.buffers[0].uri = "data:application/octet-stream;base64," + base64.b64encode(blob).decode("ascii")
     gltf.set_binary_blob(b"")
@@ -135,24 +136,33 @@ def _rest_translation(humanoid: Humanoid, joint: Joint) -> np.ndarray:
     return own + np.asarray(joint.center, float) - base
 
 
-def build(humanoid, animations: list[Animation], warnings: list[Diagnostic]) -> g.GLTF2:
+def build(humanoid, animations: list[Animation], warnings: list[Diagnostic], scene: Scene | None = None) -> g.GLTF2:
     """The glTF document for one humanoid (or a cast of several, avatar/cast.py) and its clips.
 
     A cast gives one subtree per member under its own body node, placed as
     its Humanoid node places it, and each clip animates every member from
-    the clip's per-member tracks (`Animation.cast`)."""
+    the clip's per-member tracks (`Animation.cast`). Given the `scene` the
+    humanoid's nodes are in, one humanoid's nodes and meshes come from the
+    memo of an earlier build with the same content (`gltf_body.py`)."""
     gltf = g.GLTF2(asset=g.Asset(version="2.0", generator=GENERATOR), scene=0)
     buf = _Buffer(gltf)
     members = dict(humanoid.members) if hasattr(humanoid, "members") else {None: humanoid}
     bodies, indexes, bones = [], {}, {}
-    for key, member in members.items():
+    body = body_memo.lookup(scene, humanoid) if None in members else None
+    if body is not None:  # the avatar's nodes and meshes as an earlier build made them
+        bodies.append(0)
+        indexes[None], bones = body.fill(gltf, buf)
+    for key, member in members.items() if body is None else ():
         bodies.append(len(gltf.nodes))
+        mark = len(warnings)
         indexes[key] = _skeleton(gltf, member)
         _meshes(gltf, buf, member, indexes[key], warnings)
         by_canonical = {j.canonical: n for n, j in member.joints.items()}
         for bone, canonical in human_bones([j.canonical for j in member.joints.values()]).items():
             bones.setdefault(bone if key is None else f"{key}:{bone}",
                              {"node": indexes[key][by_canonical[canonical]]})
+        if key is None and len(warnings) == mark:  # an avatar with losses is built afresh, its warnings too
+            body_memo.keep(scene, humanoid, gltf, buf, indexes[key], bones)
     for animation in animations:
         clips = {key: animation.cast.get(key, animation) if key is not None else animation for key in members}
         _animation(gltf, buf, members, clips, indexes, bodies, animation)
