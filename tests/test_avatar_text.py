@@ -178,3 +178,21 @@ def test_gltf_through_the_memo_gives_the_fresh_bytes_and_keeps_its_body(avatar):
     changed = [clip(humanoid, "second")]
     assert memo("glb", scene, humanoid, changed) == fresh("glb", scene, humanoid, changed)
     assert avatar_text.counts["glb miss"] == 2
+
+
+def test_gzip_sizes_over_a_shared_start_are_the_one_shot_sizes():
+    import gzip
+    import random
+
+    from step2vrml.gallery.gzip_size import CHECKPOINT, GzipSizes
+
+    scene, humanoid = loaded("default")
+    texts = [memo("wrl", scene, humanoid, [clip(humanoid, name, joints, travel, caption)])[0].encode()
+             for name, joints, travel, caption in (("a", ("r_shoulder",), 0, None), ("b", ("l_hip",), 0, "x"),
+                                                   ("c", ("r_knee",), 2.5, None))]
+    rng = random.Random(1)
+    noise = bytes(rng.randrange(256) for _ in range(3 * CHECKPOINT))
+    texts += [texts[0][:CHECKPOINT * 2], texts[0][:CHECKPOINT * 2] + noise, noise[:100], b"", texts[1]]
+    sizes = GzipSizes()
+    for data in texts:
+        assert sizes.size("wrl", data) == len(gzip.compress(data, 9, mtime=0))

@@ -32,6 +32,7 @@ from ..diagnostics import StepError, fail, format_diagnostic
 from ..output import write_output
 from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir
 from . import parallel, thumbnails
+from .gzip_size import GzipSizes
 from .i18n import catalogue, page_language, search_key
 from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
 
@@ -259,6 +260,9 @@ def internal_error(entry: Entry, exc: BaseException, doing: str) -> str:
     return f"{entry.span}: error: internal error while {doing}: {type(exc).__name__}: {exc}"
 
 
+_GZIP = GzipSizes()  # per worker process: each avatar's files start alike from entry to entry
+
+
 def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: str, writer: _Writer,
                        x3dom_urls, lang: str) -> list[str]:
     """Downloads, plot and page of one avatar's compile; returns their site-relative paths."""
@@ -266,7 +270,7 @@ def _write_entry_files(entry: Entry, item: Compiled, labels: list[str], folder: 
     for fmt, text in item.files.items():
         name = f"{entry.id}-{item.avatar}.{fmt}"
         data = text if isinstance(text, bytes) else text.encode("utf-8")
-        figures = plots.SizeFigures(item.animation.duration, len(data), len(gzip.compress(data, 9, mtime=0)))
+        figures = plots.SizeFigures(item.animation.duration, len(data), _GZIP.size(f"{item.avatar}.{fmt}", data))
         writer.write(f"{folder}/{name}", data)
         written.append(f"{folder}/{name}")
         downloads.append({"name": name, "href": name, "bytes": figures.bytes,
