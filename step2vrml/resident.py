@@ -186,6 +186,7 @@ def warm() -> None:
     import gc
 
     from .avatar.loader import hold_avatar, shipped_avatars
+    from .emit import avatar_text
     from .resources import data_dir
 
     names = list(shipped_avatars())
@@ -194,10 +195,14 @@ def warm() -> None:
     # written part, which every child reuses (a sign's entry; the walk's has a path view)
     warm_ups = [Request("sign", WARM_SIGN, name, fmt) for name in names for fmt in MEMO_FORMATS]
     warm_ups.append(Request("compile", walk.read_text(encoding="utf-8")))
-    for request in warm_ups:
-        reply = run_command(argv_of(request), request.text)
-        if not reply.ok:
-            raise StepError([Diagnostic("error", d["message"]) for d in reply.diagnostics])
+    avatar_text.EAGER = True  # the warm-up's emits make the entries the children read
+    try:
+        for request in warm_ups:
+            reply = run_command(argv_of(request), request.text)
+            if not reply.ok:
+                raise StepError([Diagnostic("error", d["message"]) for d in reply.diagnostics])
+    finally:
+        avatar_text.EAGER = False  # a child emits once: a key it misses is not worth an entry
     for name in names:
         hold_avatar(name)
     gc.collect()

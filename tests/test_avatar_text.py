@@ -21,7 +21,8 @@ AVATARS = ("default", "hanim_models/default.x3d")
 
 
 @pytest.fixture(autouse=True)
-def empty_memo():
+def empty_memo(monkeypatch):
+    monkeypatch.setattr(avatar_text, "EAGER", True)
     avatar_text.clear()
     gltf_body.clear()
     yield
@@ -196,3 +197,16 @@ def test_gzip_sizes_over_a_shared_start_are_the_one_shot_sizes():
     sizes = GzipSizes()
     for data in texts:
         assert sizes.size("wrl", data) == len(gzip.compress(data, 9, mtime=0))
+
+
+def test_a_one_shot_emit_makes_no_entry():
+    avatar_text.EAGER = False  # the fixture puts it back
+    scene, humanoid = loaded("default")
+    clips = [clip(humanoid, "first")]
+    assert memo("wrl", scene, humanoid, clips) == fresh("wrl", scene, humanoid, clips)
+    assert not avatar_text._MEMO
+    second = [clip(humanoid, "second")]
+    assert memo("wrl", scene, humanoid, second) == fresh("wrl", scene, humanoid, second)
+    third = [clip(humanoid, "third")]
+    assert memo("wrl", scene, humanoid, third) == fresh("wrl", scene, humanoid, third)
+    assert avatar_text.counts == {"miss": 2, "hit": 1}

@@ -25,7 +25,10 @@ from the entry equals the fresh text and its warnings the fresh warnings;
 a cast, a humanoid not at the top level, an avatar PROTO named like a node
 the clips add, or anything the snapshot does not know is compiled fresh.
 The entries hold private copies: no later emit changes them.
-STEP2VRML_EMIT_MEMO=off (or `ENABLED = False`) turns the memo off.
+An entry is made the second time its key comes (a one-shot command pays
+only for the key), or the first time when `EAGER` is set: by
+`resident.warm` for the avatars its children will use, by the gallery's
+workers. STEP2VRML_EMIT_MEMO=off (or `ENABLED = False`) turns the memo off.
 """
 
 from __future__ import annotations
@@ -69,11 +72,14 @@ class _Entry:
 
 
 _MEMO: OrderedDict[tuple, _Entry | None] = OrderedDict()  # None: compiled fresh for this key
+_SEEN: set[int] = set()  # hash() of the keys met once: the second emit with one makes its entry
+EAGER = False  # True: the first emit makes the entry (a process that will emit again: resident.warm, the gallery)
 counts: Counter = Counter()  # "hit", "miss", "fresh" (no key, or a clip that needs a fresh compile)
 
 
 def clear() -> None:
     _MEMO.clear()
+    _SEEN.clear()
     counts.clear()
 
 
@@ -86,7 +92,10 @@ def emit_text(scene: Scene, humanoid, animations: list[Animation], options: Emit
     key = _key(scene, humanoid, animations, options, target) if ENABLED else None
     if key is not None and key not in _MEMO:
         counts["miss"] += 1
-        return _learn(key, scene, humanoid, animations, options, target, warnings, write)
+        if EAGER or hash(key) in _SEEN:
+            return _learn(key, scene, humanoid, animations, options, target, warnings, write)
+        _SEEN.add(hash(key))  # a one-shot command emits once: making an entry would only cost it
+        return write(assemble(scene, humanoid, animations, options, target, warnings), warnings, frozenset())[0]
     entry = None if key is None else _MEMO[key]
     text = None if entry is None else _from_entry(entry, scene, humanoid, animations, options, target,
                                                   warnings, write)

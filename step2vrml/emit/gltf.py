@@ -148,21 +148,21 @@ def build(humanoid, animations: list[Animation], warnings: list[Diagnostic], sce
     buf = _Buffer(gltf)
     members = dict(humanoid.members) if hasattr(humanoid, "members") else {None: humanoid}
     bodies, indexes, bones = [], {}, {}
-    body = body_memo.lookup(scene, humanoid) if None in members else None
+    body, key = body_memo.lookup(scene, humanoid) if None in members else (None, None)
     if body is not None:  # the avatar's nodes and meshes as an earlier build made them
         bodies.append(0)
         indexes[None], bones = body.fill(gltf, buf)
-    for key, member in members.items() if body is None else ():
+    for name, member in members.items() if body is None else ():
         bodies.append(len(gltf.nodes))
         mark = len(warnings)
-        indexes[key] = _skeleton(gltf, member)
-        _meshes(gltf, buf, member, indexes[key], warnings)
+        indexes[name] = _skeleton(gltf, member)
+        _meshes(gltf, buf, member, indexes[name], warnings)
         by_canonical = {j.canonical: n for n, j in member.joints.items()}
         for bone, canonical in human_bones([j.canonical for j in member.joints.values()]).items():
-            bones.setdefault(bone if key is None else f"{key}:{bone}",
-                             {"node": indexes[key][by_canonical[canonical]]})
-        if key is None and len(warnings) == mark:  # an avatar with losses is built afresh, its warnings too
-            body_memo.keep(scene, humanoid, gltf, buf, indexes[key], bones)
+            bones.setdefault(bone if name is None else f"{name}:{bone}",
+                             {"node": indexes[name][by_canonical[canonical]]})
+        if name is None and len(warnings) == mark:  # an avatar with losses is built afresh, its warnings too
+            body_memo.keep(key, gltf, buf, indexes[name], bones)
     for animation in animations:
         clips = {key: animation.cast.get(key, animation) if key is not None else animation for key in members}
         _animation(gltf, buf, members, clips, indexes, bodies, animation)

@@ -58,18 +58,18 @@ def clear() -> None:
     _MEMO.clear()
 
 
-def lookup(scene, humanoid) -> Body | None:
+def lookup(scene, humanoid) -> tuple[Body | None, tuple | None]:
+    """(the body an earlier build kept, or None; the key to `keep` this build's under, or None)."""
     key = _key(scene, humanoid)
     body = _MEMO.get(key) if key is not None else None
     if body is not None:
         _MEMO.move_to_end(key)
         avatar_text.counts["glb hit"] += 1
-    return body
+    return body, key
 
 
-def keep(scene, humanoid, gltf: g.GLTF2, buf, index: dict[str, int], bones: dict[str, dict]) -> None:
+def keep(key: tuple | None, gltf: g.GLTF2, buf, index: dict[str, int], bones: dict[str, dict]) -> None:
     """Remember the document's body (built just now, nothing of the clips in it yet)."""
-    key = _key(scene, humanoid)
     if key is None:
         return
     views = [(v.buffer, v.byteOffset, v.byteLength, v.target) for v in gltf.bufferViews]

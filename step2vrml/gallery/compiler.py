@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..diagnostics import SOURCES, Diagnostic
-from ..emit import EmitOptions, emit
+from ..emit import EmitOptions, avatar_text, emit
 from ..emit.common import id_part
 from ..emit.x3dom import x3dom_scene_fragment
 from ..motion.tracks import Animation
@@ -52,6 +52,7 @@ class Workshop:
         # Where entry files are written (every entry folder is at the same depth): the
         # avatars' relative urls are rewritten to resolve from there.
         self.entry_dir = entry_dir
+        avatar_text.EAGER = True  # every avatar serves many entries: its first emit keeps its written part
 
     def avatar(self, name: str):
         """(scene, humanoid) of a shipped avatar name or an avatar file."""
