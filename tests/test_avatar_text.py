@@ -23,6 +23,7 @@ AVATARS = ("default", "hanim_models/default.x3d")
 @pytest.fixture(autouse=True)
 def empty_memo(monkeypatch):
     monkeypatch.setattr(avatar_text, "EAGER", True)
+    monkeypatch.setenv("STEP2VRML_CACHE", "off")  # entries in memory only (test_the_user_cache_... sets one)
     avatar_text.clear()
     gltf_body.clear()
     yield
@@ -210,3 +211,21 @@ def test_a_one_shot_emit_makes_no_entry():
     third = [clip(humanoid, "third")]
     assert memo("wrl", scene, humanoid, third) == fresh("wrl", scene, humanoid, third)
     assert avatar_text.counts == {"miss": 2, "hit": 1}
+
+
+def test_the_user_cache_holds_entries_for_the_next_process(monkeypatch, tmp_path):
+    monkeypatch.setenv("STEP2VRML_CACHE", str(tmp_path))
+    avatar_text.EAGER = False
+    scene, humanoid = loaded("default")
+    for fmt in ("wrl", "x3d"):
+        memo(fmt, scene, humanoid, [clip(humanoid, "first")])  # made and stored at once
+        avatar_text.clear()  # a new process
+        clips = [clip(humanoid, "second", caption="y")]
+        assert memo(fmt, scene, humanoid, clips) == fresh(fmt, scene, humanoid, clips)
+        assert avatar_text.counts == {"miss": 1, "disk": 1, "hit": 1}
+        avatar_text.clear()
+    for entry in tmp_path.glob("emit-avatar-*.pickle"):
+        entry.write_bytes(entry.read_bytes()[:100])  # truncated: a miss, made again
+    clips = [clip(humanoid, "third")]
+    assert memo("wrl", scene, humanoid, clips) == fresh("wrl", scene, humanoid, clips)
+    assert avatar_text.counts == {"miss": 1}

@@ -34,6 +34,10 @@ class Prewritten:
         self.token = str(next(_SERIAL))
         _BY_TOKEN[self.token] = self
 
+    def __setstate__(self, state: dict) -> None:  # read from the user cache: a token of this process
+        self.__dict__.update(state)
+        self.__post_init__()
+
     def check(self, level: int, style: str) -> None:
         if level != self.level or style != self.style:
             raise ValueError(f"prewritten text for {self.style} level {self.level} written at "

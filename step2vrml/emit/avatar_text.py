@@ -25,18 +25,25 @@ from the entry equals the fresh text and its warnings the fresh warnings;
 a cast, a humanoid not at the top level, an avatar PROTO named like a node
 the clips add, or anything the snapshot does not know is compiled fresh.
 The entries hold private copies: no later emit changes them.
-An entry is made the second time its key comes (a one-shot command pays
-only for the key), or the first time when `EAGER` is set: by
-`resident.warm` for the avatars its children will use, by the gallery's
-workers. STEP2VRML_EMIT_MEMO=off (or `ENABLED = False`) turns the memo off.
+Entries also go to the user cache (step2vrml/cache.py: named by the
+sha256 of the pickled key and the code stamp, written atomically, a
+corrupt or stale one a miss), so a cold command reads the avatar's text
+instead of writing it. Without the user cache an entry is made the second
+time its key comes (a one-shot command pays only for the key), or the first
+time when `EAGER` is set: by `resident.warm` for the avatars its children
+will use, by the gallery's workers. STEP2VRML_EMIT_MEMO=off (or `ENABLED = False`) turns the memo off.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+import pickle
 from collections import Counter, OrderedDict
+from pathlib import Path
 from typing import Callable
+
+from .. import cache
 
 from ..avatar.model import Humanoid
 from ..avatar.prewritten import Prewritten
@@ -92,10 +99,20 @@ def emit_text(scene: Scene, humanoid, animations: list[Animation], options: Emit
     key = _key(scene, humanoid, animations, options, target) if ENABLED else None
     if key is not None and key not in _MEMO:
         counts["miss"] += 1
-        if EAGER or hash(key) in _SEEN:
-            return _learn(key, scene, humanoid, animations, options, target, warnings, write)
-        _SEEN.add(hash(key))  # a one-shot command emits once: making an entry would only cost it
-        return write(assemble(scene, humanoid, animations, options, target, warnings), warnings, frozenset())[0]
+        disk = _disk_name(key)
+        found = cache.load(*disk) if disk is not None else None
+        if found is not None:
+            counts["disk"] += 1
+            _MEMO[key] = found[0]
+        elif EAGER or disk is not None or hash(key) in _SEEN:
+            text = _learn(key, scene, humanoid, animations, options, target, warnings, write)
+            if disk is not None:
+                cache.save(*disk, _MEMO[key])
+            return text
+        else:
+            _SEEN.add(hash(key))  # a one-shot command emits once: making an entry would only cost it
+            return write(assemble(scene, humanoid, animations, options, target, warnings), warnings,
+                         frozenset())[0]
     entry = None if key is None else _MEMO[key]
     text = None if entry is None else _from_entry(entry, scene, humanoid, animations, options, target,
                                                   warnings, write)
@@ -106,6 +123,18 @@ def emit_text(scene: Scene, humanoid, animations: list[Animation], options: Emit
     counts["hit"] += 1
     _MEMO.move_to_end(key)
     return text
+
+
+def _disk_name(key: tuple) -> tuple[Path, str] | None:
+    """(user cache folder, entry name) for the key; None when the cache is off or the key does not pickle."""
+    where = cache.folder()
+    if where is None:
+        return None
+    try:
+        data = pickle.dumps(key, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception:  # noqa: BLE001 - a value that does not pickle: this key stays in memory only
+        return None
+    return where, cache.key("emit-avatar", [data])
 
 
 def _key(scene: Scene, humanoid, animations, options: EmitOptions, target: Target) -> tuple | None:
