@@ -57,6 +57,7 @@ from .world import has_path_view, world_nodes
 
 ENABLED = os.environ.get("STEP2VRML_EMIT_MEMO", "on").lower() not in ("off", "0", "no")
 MAX_ENTRIES = 24  # 3 shipped avatars x 4 targets x with and without a path view
+MAX_SEEN = 4096  # keys met once, remembered (by hash) until the set starts afresh
 # node types the per-clip part is made of: an avatar PROTO of one of these names would change how they are written
 LIVE_TYPES = frozenset({
     "Transform", "Group", "Viewpoint", "Shape", "Appearance", "Material", "Box", "IndexedLineSet",
@@ -110,6 +111,8 @@ def emit_text(scene: Scene, humanoid, animations: list[Animation], options: Emit
                 cache.save(*disk, _MEMO[key])
             return text
         else:
+            if len(_SEEN) >= MAX_SEEN:
+                _SEEN.clear()
             _SEEN.add(hash(key))  # a one-shot command emits once: making an entry would only cost it
             return write(assemble(scene, humanoid, animations, options, target, warnings), warnings,
                          frozenset())[0]
