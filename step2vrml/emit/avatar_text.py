@@ -158,7 +158,7 @@ def _learn(key: tuple, scene: Scene, humanoid: Humanoid, animations, options, ta
     """The fresh text; and the memo entry made from it, when the entry gives the same text and warnings."""
     mark = len(warnings)
     prepared = prepare(scene, humanoid, animations, options, target, warnings)
-    layout = _layout(prepared, options, has_path_view(humanoid, animations))
+    layout = _layout(prepared, has_path_view(humanoid, animations))
     header = dataclasses.replace(prepared.scene, statements=[], components=list(prepared.scene.components),
                                  meta=list(prepared.scene.meta))
     convert_warnings = warnings[prepared.warnings_before_convert:]
@@ -180,14 +180,14 @@ def _learn(key: tuple, scene: Scene, humanoid: Humanoid, animations, options, ta
     return text
 
 
-def _layout(prepared: Prepared, options: EmitOptions, path_view: bool):
+def _layout(prepared: Prepared, path_view: bool):
     """(items, watched ids, id of the humanoid, ids of its viewpoints) of the prepared scene, or None when it does not fit."""
     scene = prepared.scene
     if prepared.cast is not None or _declares(scene) & LIVE_TYPES:
         return None
     body = find_def(scene, prepared.humanoid_def)
     world_names = [w.def_name for w in prepared.world]
-    items, watched, found_body, views = [], set(), False, []
+    items, found_body, views = [], False, []
     for st in scene.statements:
         if isinstance(st, Node) and st.def_name in world_names and st is not body:
             index = world_names.index(st.def_name)
