@@ -89,9 +89,26 @@ def axis_angles(quaternions: np.ndarray) -> np.ndarray:
     return out
 
 
+# The same clip written in several formats (the gallery writes four) spells each track once: its
+# numbers by the quaternions' float64 bytes and the resolution (type and value), a pure function of both.
+_ROTATIONS: dict[tuple, list[int | float]] = {}
+ROTATIONS_MEMO = 2048  # tracks remembered; the memo starts afresh when it is full
+
+
 def rotation_items(quaternions: np.ndarray, resolution: float | None = None) -> list[int | float]:
     """Flat SFRotation numbers for an MFRotation keyValue: ROTATION_DECIMALS each, or, given a
     `resolution` (radians), per key the fewest decimals (axis, angle) that keep it that close."""
+    q = np.asarray(quaternions, dtype=float)
+    key = (q.shape, q.tobytes(), type(resolution), resolution)
+    done = _ROTATIONS.get(key)
+    if done is None:
+        if len(_ROTATIONS) >= ROTATIONS_MEMO:
+            _ROTATIONS.clear()
+        done = _ROTATIONS[key] = _rotation_items(q, resolution)
+    return list(done)
+
+
+def _rotation_items(quaternions: np.ndarray, resolution: float | None) -> list[int | float]:
     if resolution is None:
         return numbers(axis_angles(quaternions).ravel(), ROTATION_DECIMALS)
     aa = axis_angles(quaternions)
