@@ -33,7 +33,7 @@ from .step import vocabulary as voc
 from .step.engine import Engine
 from .step.library import Combined, combine, conjuncts, script_key
 from .step.syntax import NIL, Atom, Number, Program, Struct, Term, Var, format_term, list_items
-from .world import WORLD_PREDICATES
+from .world_state import WORLD_PREDICATES
 
 _GOAL_CONTROL = {(",", 2), (";", 2), ("->", 2), ("\\+", 1), ("not", 1), ("once", 1), ("ignore", 1),
                  ("forall", 2)}

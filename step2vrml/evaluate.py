@@ -70,7 +70,7 @@ from .step.engine import Bindings, Engine, Limits
 from .step.library import Combined, TopLevel, combine, script_key
 from .step.syntax import NIL, Atom, Program, Struct, Term, Var, format_term
 from .timeline import Timeline
-from .world import World
+from .world_state import World
 
 _STDLIB_PREFIX = str(STDLIB_DIR)  # spans in these files are the library's, not the user's
 

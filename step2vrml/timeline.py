@@ -39,7 +39,7 @@ every segment's start and end, which a hold needs anyway, and lets a
 repeated motion be reduced once.
 
 World objects and the built-ins that read and change this state from a script
-are in `world.py`.
+are in `world_state.py`.
 """
 
 from __future__ import annotations

@@ -415,7 +415,7 @@ def test_real_shipped_avatars_load():
         assert humanoids and humanoids[0].root is not None, name
 
 
-# ------------------------------------------------------------------ arm geometry queries (world.World.arm_query)
+# ------------------------------------------------------------------ arm geometry queries (world_state.World.arm_query)
 
 # query -> what it reads from the humanoid's rest centers; the result goes into setPosition(h, X, Y, Z)
 ARM_QUERIES = {
