@@ -20,7 +20,7 @@ import re
 from collections import Counter
 
 from ..avatar.prewritten import PLACEHOLDER
-from ..avatar.scene import Node, Scene, Values
+from ..avatar.scene import Scene, Values
 from ..diagnostics import Diagnostic, warning
 from ._x3domnodes import NODES
 from .strip import remove_nodes

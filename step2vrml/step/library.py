@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Iterable, Sequence
 
 from .. import cache
-from ..diagnostics import SOURCES, Diagnostic, Span, StepError, fail, warning
+from ..diagnostics import SOURCES, Diagnostic, Span, StepError, warning
 from ..resources import STDLIB_DIR
 from . import vocabulary
 from .clauses import templates
