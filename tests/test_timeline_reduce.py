@@ -9,7 +9,8 @@ import re
 import numpy as np
 import pytest
 
-from step2vrml.emit.common import AXIS_UNIT_TOL, ROTATION_DECIMALS, rotation_items
+from step2vrml.emit import common
+from step2vrml.emit.common import AXIS_UNIT_TOL, ROTATION_DECIMALS, prepare_rotation_items, rotation_items
 from step2vrml.motion import quat as Q
 from step2vrml.motion.reduce import LEVER_FALLBACK_M, Reduction
 from step2vrml.timeline import ROTATION, Timeline
@@ -92,6 +93,18 @@ def test_rotation_numbers_round_trip_within_the_resolution(resolution):
     assert rotation_items(quats, resolution) == items  # the same digits every time
     axes = np.array(items, dtype=float).reshape(-1, 4)[:, :3]
     assert np.max(np.abs(np.linalg.norm(axes, axis=1) - 1.0)) <= AXIS_UNIT_TOL  # the spec's unit axis
+
+
+def test_rotation_numbers_worked_out_together_equal_one_track_at_a_time(monkeypatch):
+    rng = np.random.default_rng(11)
+    tracks = [(Q.normalize(rng.normal(size=(int(n), 4))), res)
+              for n, res in zip(rng.integers(1, 40, 12), [3e-4, 1e-3, 5e-3, 0.02] * 3)]
+    monkeypatch.setattr(common, "_ROTATIONS", {})
+    alone = [rotation_items(q, res) for q, res in tracks]
+    common._ROTATIONS.clear()
+    prepare_rotation_items(tracks)
+    assert len(common._ROTATIONS) == len(tracks)  # all worked out in the one batch
+    assert [rotation_items(q, res) for q, res in tracks] == alone
 
 
 def test_a_coarse_resolution_writes_short_numbers():

@@ -56,7 +56,7 @@ from ..motion.tracks import CLOCK_DECIMALS, Animation, Caption, Clock, PositionT
 from .caption_fit import View, fitted_size, plate_extent
 from .common import (
     POSITION_DECIMALS, TIME_DECIMALS, EmitOptions, Names, id_part, key_items, number, numbers,
-    position_items, rotation_items, vals,
+    position_items, prepare_rotation_items, rotation_items, vals,
 )
 
 Starter = Literal["cycleTime", "TimeTrigger"]
@@ -168,6 +168,7 @@ def _clip(animation: Animation, targets: Targets, moving: dict[str, str], names:
 def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duration: float, names: Names,
                     drive) -> None:
     """The interpolators of one humanoid's joint and body tracks, handed to `drive(interp, target, field)`."""
+    prepare_rotation_items([(track.rotations, track.resolution) for track in animation.tracks.values()])
     for joint, track in animation.tracks.items():
         target = targets.joints.get(joint)
         if target is not None:

@@ -108,11 +108,40 @@ def rotation_items(quaternions: np.ndarray, resolution: float | None = None) -> 
     return list(done)
 
 
+def prepare_rotation_items(tracks: Iterable[tuple[np.ndarray, float | None]]) -> None:
+    """Work out `rotation_items` of many (quaternions, resolution) tracks at once, into the memo: the
+    fewest-decimals search runs once over all their keys instead of once per track. Each key is worked
+    out alone in either case (element-wise operations), so the numbers are the same."""
+    todo: dict[tuple, tuple[np.ndarray, float]] = {}
+    for quaternions, resolution in tracks:
+        q = np.asarray(quaternions, dtype=float)
+        key = (q.shape, q.tobytes(), type(resolution), resolution)
+        if resolution is not None and key not in _ROTATIONS:
+            todo[key] = (q, resolution)
+    if len(todo) < 2:
+        return
+    if len(_ROTATIONS) + len(todo) > ROTATIONS_MEMO:
+        _ROTATIONS.clear()
+    aas = [axis_angles(q) for q, _ in todo.values()]
+    rows = np.concatenate([np.full(len(aa), res, dtype=float) for aa, (_, res) in zip(aas, todo.values())])
+    d_axis, d_angle = _shortest_decimals(np.vstack(aas), rows)
+    start = 0
+    for key, aa in zip(todo, aas):
+        stop = start + len(aa)
+        _ROTATIONS[key] = _written(aa, d_axis[start:stop], d_angle[start:stop])
+        start = stop
+
+
 def _rotation_items(quaternions: np.ndarray, resolution: float | None) -> list[int | float]:
     if resolution is None:
         return numbers(axis_angles(quaternions).ravel(), ROTATION_DECIMALS)
     aa = axis_angles(quaternions)
-    d_axis, d_angle = _shortest_decimals(aa, resolution)
+    d_axis, d_angle = _shortest_decimals(aa, np.full(len(aa), resolution, dtype=float))
+    return _written(aa, d_axis, d_angle)
+
+
+def _written(aa: np.ndarray, d_axis: np.ndarray, d_angle: np.ndarray) -> list[int | float]:
+    """The flat SFRotation numbers of axis-angle rows (n, 4), each row to its (axis, angle) decimals."""
     out: list[int | float] = []
     for row, da, dn in zip(aa, d_axis, d_angle):
         angle = number(row[3], int(dn))
@@ -120,10 +149,10 @@ def _rotation_items(quaternions: np.ndarray, resolution: float | None) -> list[i
     return out
 
 
-def _shortest_decimals(aa: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+def _shortest_decimals(aa: np.ndarray, resolution: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per axis-angle row (n, 4), the (axis, angle) decimals, 0..ROTATION_DECIMALS, with the fewest
     digits (3 per axis decimal, 1 per angle decimal; on a tie the finer axis) whose rounded rotation,
-    axis normalised as players do, is within `resolution` radians of the row's and whose rounded axis
+    axis normalised as players do, is within its `resolution` ((n,) radians) of the row's and whose rounded axis
     is within AXIS_UNIT_TOL of unit length (the spec's normalised axis). The comparisons are
     on a grid of 1e-6 of the resolution, so a last-bit difference does not change the digits; the
     full ROTATION_DECIMALS stand when nothing coarser fits."""
@@ -145,7 +174,7 @@ def _shortest_decimals(aa: np.ndarray, resolution: float) -> tuple[np.ndarray, n
         got = _quats(np.where(ok_axis[:, None], axis, (0.0, 0.0, 1.0)), np.where(angle == 0, 0.0, angle))
         cos_half = np.minimum(np.abs(np.einsum("ij,ij->i", got, want[rows])), 1.0)
         err = 2.0 * np.arccos(cos_half)
-        fits = rows[ok_axis & (np.round(err / resolution, 6) <= 1.0)]
+        fits = rows[ok_axis & (np.round(err / resolution[rows], 6) <= 1.0)]
         best_axis[fits], best_angle[fits] = da, dn
         settled[fits] = True
     return best_axis, best_angle
