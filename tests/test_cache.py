@@ -52,7 +52,7 @@ def test_cached_and_uncached_compiles_give_the_same_bytes(tmp_path):
     uncached = _command("off", tmp_path / "off.wrl")
     filling = _command(str(where), tmp_path / "fill.wrl")
     kinds = {p.name.split("-")[0] for p in _entries(where)}
-    assert kinds == {"avatar", "lexicon", "stdlib", "step"}  # step-grammar
+    assert kinds == {"avatar", "emit", "lexicon", "stdlib", "step"}  # step-grammar; emit: the avatar's written text
     hit = _command(str(where), tmp_path / "hit.wrl")
     assert uncached == filling == hit
 
