@@ -182,6 +182,21 @@ def test_gltf_through_the_memo_gives_the_fresh_bytes_and_keeps_its_body(avatar):
     assert avatar_text.counts["glb miss"] == 2
 
 
+def test_a_filled_documents_json_is_pygltflibs_own():
+    import pygltflib as g
+
+    from step2vrml.emit.gltf import build
+
+    scene, humanoid = loaded("default")
+    build(humanoid, [clip(humanoid, "first")], [], scene)  # kept
+    for name in ("second", "third"):  # the second hit writes the dicts the first one made
+        doc = build(humanoid, [clip(humanoid, name, ("l_hip",), travel=1.0, caption="x")], [], scene)
+        assert doc.body is not None and doc.body.written or name == "second"
+        for separators, indent in (((",", ":"), None), (None, "  ")):
+            assert doc.gltf_to_json(separators, indent) == g.GLTF2.gltf_to_json(doc, separators, indent)
+    assert len(doc.body.written) == sum(len(getattr(doc.body, n)) for n in gltf_body.SHARED_LISTS)
+
+
 def test_gzip_sizes_over_a_shared_start_are_the_one_shot_sizes():
     import gzip
     import random

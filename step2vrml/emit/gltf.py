@@ -144,7 +144,7 @@ def build(humanoid, animations: list[Animation], warnings: list[Diagnostic], sce
     the clip's per-member tracks (`Animation.cast`). Given the `scene` the
     humanoid's nodes are in, one humanoid's nodes and meshes come from the
     memo of an earlier build with the same content (`gltf_body.py`)."""
-    gltf = g.GLTF2(asset=g.Asset(version="2.0", generator=GENERATOR), scene=0)
+    gltf = body_memo.Document(asset=g.Asset(version="2.0", generator=GENERATOR), scene=0)
     buf = _Buffer(gltf)
     members = dict(humanoid.members) if hasattr(humanoid, "members") else {None: humanoid}
     bodies, indexes, bones = [], {}, {}

@@ -13,14 +13,21 @@ What is shared and what is copied: the pygltflib Node, Mesh, Material and
 Accessor objects are shared (nothing in the build or in pygltflib's writers
 changes them); the lists holding them, the buffer bytes and the BufferViews
 (pygltflib's `save_to_bytes` rewrites their offsets) are new per build.
+
+The JSON of a document (`Document.gltf_to_json`, which pygltflib's
+`save_to_bytes` calls too) is pygltflib's own, but the dicts of a body's
+shared objects are made once per body: pygltflib turns every object of
+every build into dicts again, most of a `.glb`'s time on a memo hit.
 """
 
 from __future__ import annotations
 
+import json
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 import pygltflib as g
+from pygltflib import JsonEncoder, _asdict_inner, delete_empty_keys, json_serial
 
 from . import avatar_text
 
@@ -39,9 +46,11 @@ class Body:
     data: bytes
     index: dict[str, int]  # joint name -> node
     bones: dict[str, dict]  # VRM bone -> {"node": index}
+    written: dict[int, dict] = field(default_factory=dict)  # id of a shared object -> its JSON dict, as cleaned
 
-    def fill(self, gltf: g.GLTF2, buf) -> tuple[dict[str, int], dict[str, dict]]:
+    def fill(self, gltf: "Document", buf) -> tuple[dict[str, int], dict[str, dict]]:
         """Put the body in an empty document and buffer; returns (joint name -> node, bones)."""
+        gltf.body = self
         gltf.nodes = list(self.nodes)
         gltf.meshes = list(self.meshes)
         gltf.materials = list(self.materials)
@@ -49,6 +58,58 @@ class Body:
         gltf.bufferViews = [g.BufferView(buffer=b, byteOffset=o, byteLength=n, target=t) for b, o, n, t in self.views]
         buf.data = bytearray(self.data)
         return dict(self.index), {bone: dict(where) for bone, where in self.bones.items()}
+
+
+SHARED_LISTS = ("nodes", "meshes", "materials", "accessors")  # the Document fields whose objects a Body shares
+
+
+class Document(g.GLTF2):
+    """A pygltflib document that knows the Body it was filled from (None: built afresh)."""
+
+    body: Body | None = None  # a plain attribute, not a dataclass field: never written
+
+    def gltf_to_json(self, separators=None, indent="  ") -> str:
+        """pygltflib's GLTF2.gltf_to_json, with the dicts of the body's objects made once."""
+        if self.body is None:
+            return super().gltf_to_json(separators=separators, indent=indent)
+        return json.dumps(_as_dict(self, self.body.written), cls=JsonEncoder, default=json_serial, indent=indent,
+                          allow_nan=False, skipkeys=True, separators=separators)
+
+
+def _as_dict(doc: Document, written: dict[int, dict]) -> dict:
+    """delete_empty_keys(gltf_asdict(doc)), each shared object's dict made and cleaned only the first time.
+
+    delete_empty_keys cleans each dict in a top-level list once, so a dict
+    cleaned before is taken as it is (cleaning twice could drop a dict that the
+    first pass emptied). The Body holds its objects, so their ids stay theirs."""
+    shared = {id(obj) for name in SHARED_LISTS for obj in getattr(doc.body, name)}
+    data: dict = {}
+    made: set[int] = set()
+    for f in fields(doc):
+        value = getattr(doc, f.name)
+        if f.name in SHARED_LISTS:
+            items = []
+            for obj in value:
+                if id(obj) in shared:
+                    if id(obj) not in written:
+                        written[id(obj)] = delete_empty_keys(_asdict_inner(obj, dict))
+                    made.add(id(written[id(obj)]))
+                    items.append(written[id(obj)])
+                else:
+                    items.append(_asdict_inner(obj, dict))
+            data[f.name] = items
+        else:
+            data[f.name] = _asdict_inner(value, dict)
+    for key, value in list(data.items()):  # delete_empty_keys' top level, the cleaned dicts left as they are
+        if value is None or (hasattr(value, "__iter__") and len(value) == 0):
+            del data[key]
+        elif isinstance(value, dict) and key != "extensions":
+            delete_empty_keys(value)
+        elif isinstance(value, list):
+            for item in value:
+                if isinstance(item, dict) and id(item) not in made:
+                    delete_empty_keys(item)
+    return data
 
 
 _MEMO: OrderedDict[tuple, Body] = OrderedDict()
