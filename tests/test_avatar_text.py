@@ -197,6 +197,21 @@ def test_a_filled_documents_json_is_pygltflibs_own():
     assert len(doc.body.written) == sum(len(getattr(doc.body, n)) for n in gltf_body.SHARED_LISTS)
 
 
+def test_an_unchanged_scene_is_walked_once_for_all_formats(monkeypatch):
+    scene, humanoid = loaded("default")
+    clips = [clip(humanoid, "first", caption="x")]
+    want = {fmt: fresh(fmt, scene, humanoid, clips) for fmt in ("wrl", "x3d", "x3dv", "glb")}
+    taken = []
+    real = avatar_text._take_snapshot
+    monkeypatch.setattr(avatar_text, "_take_snapshot", lambda s: taken.append(s) or real(s))
+    with avatar_text.unchanged(scene):
+        got = {fmt: memo(fmt, scene, humanoid, clips) for fmt in want}
+    assert got == want
+    assert len(taken) == 1
+    memo("wrl", scene, humanoid, clips)  # outside: taken afresh
+    assert len(taken) == 2
+
+
 def test_gzip_sizes_over_a_shared_start_are_the_one_shot_sizes():
     import gzip
     import random

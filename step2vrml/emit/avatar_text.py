@@ -40,8 +40,9 @@ import dataclasses
 import os
 import pickle
 from collections import Counter, OrderedDict
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 from .. import cache
 
@@ -271,10 +272,33 @@ def _snapshot(scene: Scene) -> tuple:
     return snapshot(scene)[0]
 
 
+_UNCHANGED: dict[int, tuple[Scene, tuple | None]] = {}  # id -> (scene, its snapshot once taken), in `unchanged`
+
+
+@contextmanager
+def unchanged(scene: Scene) -> Iterator[None]:
+    """Within it the caller promises `scene` does not change, so its snapshot is taken once: one clip
+    written in five formats (the gallery) would otherwise walk the whole avatar five times."""
+    _UNCHANGED[id(scene)] = (scene, None)
+    try:
+        yield
+    finally:
+        _UNCHANGED.pop(id(scene), None)
+
+
 def snapshot(scene: Scene) -> tuple[tuple, dict[int, int]]:
     """(`_snapshot`, the number of each node in it by id()): a node's number names it in another key (gltf.py).
 
     Raises Unknown for a tree item it has no rule for."""
+    held = _UNCHANGED.get(id(scene))
+    if held is None or held[0] is not scene:
+        return _take_snapshot(scene)
+    if held[1] is None:
+        _UNCHANGED[id(scene)] = held = (scene, _take_snapshot(scene))
+    return held[1]
+
+
+def _take_snapshot(scene: Scene) -> tuple[tuple, dict[int, int]]:
     out: list = [scene.encoding, scene.header, scene.version, scene.profile, tuple(scene.components),
                  tuple(scene.meta), scene.filename]
     seen: dict[int, int] = {}

@@ -91,8 +91,9 @@ class Workshop:
             animation, source = KINDS[entry.kind](self, entry, humanoid)
         options = EmitOptions(loop=True, start="load", title=entry.title)
         warnings = list(animation.warnings)
-        files = {fmt: emit(fmt, scene, humanoid, [animation], options, warnings) for fmt in DOWNLOAD_FORMATS}
-        fragment = x3dom_scene_fragment(scene, humanoid, [animation], options, [])
+        with avatar_text.unchanged(scene):  # emits copy the avatar, never change it
+            files = {fmt: emit(fmt, scene, humanoid, [animation], options, warnings) for fmt in DOWNLOAD_FORMATS}
+            fragment = x3dom_scene_fragment(scene, humanoid, [animation], options, [])
         if entry.viewpoint:
             fragment, note = start_at_viewpoint(fragment, entry.viewpoint)
             if note:
