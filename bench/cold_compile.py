@@ -34,6 +34,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from childenv import installed_env  # bench/childenv.py: python puts this script's folder first on the path
+
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {
     "sign Καλημέρα": ["sign", "Καλημέρα", "-a", "default", "-o", "{out}"],
@@ -62,11 +64,7 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=7)
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="step2vrml-bench-") as tmp:
-        # Installed packages run from .pyc files; a private prefix gives every process here
-        # the same compiled files without writing __pycache__ folders into the checkout.
-        base = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-        base["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), base.get("PYTHONPATH")]))
-        base["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pyc")
+        base = installed_env(Path(tmp) / "pyc")
         numpy_cpu = median_cpu([sys.executable, "-c", "import numpy"], base, args.runs)
         one_thread = dict(base, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
         numpy_one = median_cpu([sys.executable, "-c", "import numpy"], one_thread, args.runs)

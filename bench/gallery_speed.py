@@ -35,11 +35,11 @@ import time
 import tomllib
 from pathlib import Path
 
+from childenv import installed_env  # bench/childenv.py: python puts this script's folder first on the path
+
 ROOT = Path(__file__).resolve().parents[1]
 GALLERY = ROOT / "gallery"
-# .pyc files written (to a private folder) as an installed package has them; one BLAS thread
-ENV = {**{k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"},
-       "PYTHONPYCACHEPREFIX": str(Path(tempfile.gettempdir()) / "gallery-speed-pyc"), "OPENBLAS_NUM_THREADS": "1"}
+ENV = installed_env(Path(tempfile.gettempdir()) / "gallery-speed-pyc", OPENBLAS_NUM_THREADS="1")  # one BLAS thread
 
 
 def build(site: Path, *extra: str, src: Path = GALLERY) -> tuple[float, float]:

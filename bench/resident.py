@@ -37,6 +37,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from childenv import installed_env  # bench/childenv.py: python puts this script's folder first on the path
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 WALK = ROOT / "gallery" / "body" / "walk.step"
@@ -109,10 +111,7 @@ def main() -> int:
     ap.add_argument("--cold-runs", type=int, default=10)
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="step2vrml-bench-") as tmp:
-        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
-        env["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pyc")
-        env["STEP2VRML_CACHE"] = str(Path(tmp) / "cache")
+        env = installed_env(Path(tmp) / "pyc", STEP2VRML_CACHE=str(Path(tmp) / "cache"))
         os.environ["STEP2VRML_CACHE"] = env["STEP2VRML_CACHE"]  # the servers here use the same cache
         from step2vrml.author.server import running as author_running
         from step2vrml.serve import running as serve_running
