@@ -41,12 +41,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .motion import quat
-from .motion.reduce import reduce_position_tracks, sample_times
+from .motion.reduce import SAME_INSTANT_S as EPS_T
+from .motion.reduce import SAMPLES_PER_SECOND, reduce_position_tracks, sample_times
 from .motion.timing import eased_part
 from .motion.tracks import CLOCK_RESOLUTION_S
-
-EPS_T = 1e-9  # seconds: closer than this is the same instant (timeline._EPS_T)
-CLOCK_SAMPLES_PER_SECOND = 30.0  # as the tracks (timeline.SAMPLES_PER_SECOND): the same samples, the same error rule
 
 
 @dataclass
@@ -103,7 +101,7 @@ def _key(ch, first: int, last: int) -> tuple:
 
 def _progress(s: float, c: float, e: float, part) -> tuple[np.ndarray, np.ndarray]:
     """(times (n,), P (n,)) of a warped piece at the segment's own sample times, P 0 at s and 1 at c."""
-    ts = sample_times(s, e, CLOCK_SAMPLES_PER_SECOND)
+    ts = sample_times(s, e, SAMPLES_PER_SECOND)  # the tracks' samples: the same error rule
     ts = np.append(ts[ts < c - EPS_T], c)
     p = eased_part((ts - s) / (e - s), part) / eased_part((c - s) / (e - s), part)
     p[0], p[-1] = 0.0, 1.0

@@ -56,6 +56,8 @@ from .clocking import share
 from .diagnostics import Diagnostic, Span, fail, warning
 from .motion import quat
 from .motion.reduce import (
+    SAME_INSTANT_S,
+    SAMPLES_PER_SECOND,
     Reduction,
     reduce_position_tracks,
     reduce_reach_tracks,
@@ -66,9 +68,8 @@ from .motion.reduce import (
 from .motion.timing import eased_part
 from .step.syntax import NOT_XML
 
-SAMPLES_PER_SECOND = 30.0
 POSITION_TOL_M = 0.001
-_EPS_T = 1e-9  # seconds: closer than this counts as the same instant
+_EPS_T = SAME_INSTANT_S
 
 ROTATION = "rotation"
 POSITION = "position"

@@ -54,6 +54,8 @@ def _unit_rows(q: np.ndarray) -> np.ndarray:
 
 
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+SAMPLES_PER_SECOND = 30.0  # the dense samples of an eased segment, for its keys (timeline) and its clock (clocking)
+SAME_INSTANT_S = 1e-9  # seconds: times closer than this are the same instant
 # Rows of (n, k) arrays are gathered with .take(idx, axis=0): the same rows as a[idx], ten times faster here.
 
 
