@@ -4,7 +4,8 @@ The torso is a capsule from sacroiliac up to the midpoint of the shoulders,
 its radius TORSO_RADIUS_SHARE of the half shoulder width; each forearm
 (elbow to wrist) and hand (wrist to the middle finger's base, else a hand's
 length on) is a capsule of LIMB_RADIUS_M. Poses are taken at every key time
-of the clip (at most MAX_SAMPLES of them, evenly picked), by forward
+of the clip in its seconds (tracks on shared clocks baked back to them, so
+every clock key counts; at most MAX_SAMPLES of them, evenly picked), by forward
 kinematics on the joints of the arm chains only. The rest pose, arms hanging
 beside the body, never touches by this measure.
 """
@@ -84,7 +85,8 @@ def body_passes(humanoid, animation) -> list[Diagnostic]:
         return []
     real = {k: j.name for k, j in names.items() if j is not None}
     chains = _Chains(humanoid, list(real.values()))
-    tracks = {n: tr for n, tr in animation.tracks.items() if n in chains.order}
+    # in the clip's seconds: a track on a shared clock keys warped seconds, and the baked one keys every clock key
+    tracks = {n: tr for n, tr in animation.baked().tracks.items() if n in chains.order}
     if not tracks:
         return []
     times = np.unique(np.concatenate([tr.times for tr in tracks.values()]))

@@ -1,7 +1,8 @@
 """An Animation (or a file's byte counts) in; small self-contained SVG figures out: joint angles over time, and file size against video bitrates.
 
 The angle plot draws, for each driven joint, the angle of its rotation (the
-axis-angle angle away from the zero rotation, in degrees, 0..180) at each key,
+axis-angle angle away from the zero rotation, in degrees, 0..180) at each key
+in the clip's seconds (a track on a shared clock is baked back to them first),
 joined by straight lines: the players slerp between keys, and the angle of
 a slerp between two keys is close to linear for the small steps the
 reducer leaves. Deterministic text (fixed decimals, sorted joints).
@@ -34,11 +35,12 @@ MAX_LINES = 10  # more joints than this: the ten that move most
 
 
 def joint_angles(animation: Animation) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Joint name -> (times in s, angle from rest in degrees) for every driven joint (a cast: `anna.r_elbow`)."""
+    """Joint name -> (times in s, angle from rest in degrees) for every driven joint (a cast: `anna.r_elbow`);
+    tracks on shared clocks are read baked (`Animation.baked`): their own keys are warped seconds."""
     out = {}
     for member, tracks in animation.cast.items():
         out.update({f"{member}.{name}": curve for name, curve in joint_angles(tracks).items()})
-    for name, track in sorted(animation.tracks.items()):
+    for name, track in sorted(animation.baked().tracks.items()):
         w = np.clip(np.abs(track.rotations[:, 0]), 0.0, 1.0)
         out[name] = (track.times, np.degrees(2.0 * np.arccos(w)))
     return out
