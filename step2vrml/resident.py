@@ -55,6 +55,7 @@ class Request:
     seed: int = 0  # compile: choice()'s seed
     entry: str | None = None  # compile: the action to compile instead of the top level
     speed: float = 1.0  # sign: the utterance's speed factor
+    clocks: str | None = None  # --clocks: a motion.clockmodes.CLOCK_MODES value; None: the command's default
 
 
 @dataclass
@@ -76,7 +77,7 @@ def request_from_json(payload: dict, kind: str) -> Request:
         raise fail(f"the request's text is {len(text)} characters; at most {MAX_TEXT_CHARS} are taken")
     request = Request(kind, text, payload.get("avatar", "default"), payload.get("format", "wrl"),
                       payload.get("loop", True), payload.get("seed", 0), payload.get("entry"),
-                      payload.get("speed", 1.0))
+                      payload.get("speed", 1.0), payload.get("clocks"))
     check(request)
     return request
 
@@ -85,6 +86,7 @@ def check(request: Request) -> None:
     """A StepError unless every field has its type and an allowed value."""
     from .avatar.loader import shipped_avatars
     from .diagnostics import did_you_mean
+    from .motion.clockmodes import CLOCK_MODES
 
     shipped = shipped_avatars()
     if request.kind not in KINDS:
@@ -101,6 +103,9 @@ def check(request: Request) -> None:
         raise fail("'entry' is an action name (a string) of a compile request")
     if isinstance(request.speed, bool) or not isinstance(request.speed, (int, float)) or not request.speed > 0:
         raise fail("'speed' must be a positive number")
+    if request.clocks is not None and request.clocks not in CLOCK_MODES:
+        raise fail(f"unknown clocks '{request.clocks}'{did_you_mean(str(request.clocks), CLOCK_MODES)}",
+                   hint=f"one of {', '.join(CLOCK_MODES)}, or leave it out for the command's default")
 
 
 def argv_of(request: Request, max_steps: int | None = None) -> list[str]:
@@ -108,6 +113,7 @@ def argv_of(request: Request, max_steps: int | None = None) -> list[str]:
     # Values ride in `--option=value` and the text after `--`: a text or an entry that starts with
     # '-' is never taken for an option (a sign text '--script=FILE' must not write FILE).
     common = [f"--avatar={request.avatar}", f"--format={request.format}"] + ([] if request.loop else ["--no-loop"])
+    common += [] if request.clocks is None else [f"--clocks={request.clocks}"]
     if request.kind == "sign":
         return ["sign", *common, f"--speed={float(request.speed)!r}", "--", request.text]
     argv = ["compile", *common, f"--seed={request.seed}"]

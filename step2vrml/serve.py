@@ -1,8 +1,9 @@
 """A host and port in; the resident compiler (resident.py) answering JSON compile requests over HTTP on 127.0.0.1 out.
 
 Routes: POST /compile {"script", "avatar", "format", "loop", "seed",
-"entry"} and POST /sign {"text", "avatar", "format", "loop", "speed"}
-answer 200 with the compiled file's bytes, exactly what `step2vrml compile
+"entry", "clocks"} and POST /sign {"text", "avatar", "format", "loop",
+"speed", "clocks"} ("clocks": "none" or "shared", as `--clocks`; left out,
+the command's default) answer 200 with the compiled file's bytes, exactly what `step2vrml compile
 - -a AVATAR --format F` or `step2vrml sign TEXT -a AVATAR --format F`
 write to stdout (the stderr report, warnings and the sign plan, in the
 X-Step2vrml-Report header, percent-encoded UTF-8); with "reply": "json"

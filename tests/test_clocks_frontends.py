@@ -10,13 +10,22 @@ shows at 0.33 s.
 from __future__ import annotations
 
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
+import pytest
 
+from step2vrml import resident
+from step2vrml.author import api
+from step2vrml.author.avatars import AvatarCache
 from step2vrml.author.collide import body_passes
 from step2vrml.avatar.loader import load_avatar
+from step2vrml.diagnostics import StepError
 from step2vrml.evaluate import evaluate
+from step2vrml.gallery.compiler import Workshop
+from step2vrml.gallery.manifest import load_manifest
 from step2vrml.gallery.plots import angle_plot, joint_angles
+from step2vrml.motion.clockmodes import DEFAULT_CLOCKS
 from step2vrml.motion.reduce import Reduction
 from step2vrml.step.library import stdlib_programs
 from step2vrml.step.parser import parse
@@ -56,3 +65,67 @@ def test_the_through_the_body_check_reads_clocked_tracks_in_the_clips_seconds():
     plain = messages(swing("none"))
     assert plain and all(m.startswith("at 0.33 s ") for m in plain)
     assert messages(swing("shared")) == plain
+
+
+# ------------------------------------------------------------ the front ends' `clocks` option
+
+def _manifest(tmp_path, extra: str, kind: str = "step") -> Path:
+    (tmp_path / "swing.step").write_text(SWING, encoding="utf-8")
+    (tmp_path / "word.txt").write_text("Ζαχαρίας\n", encoding="utf-8")
+    script = "swing.step" if kind == "step" else "word.txt"
+    (tmp_path / "manifest.toml").write_text(
+        f'[[entry]]\ntitle="s"\ncategory="signs"\nscript="{script}"\nkind="{kind}"\ndescription="d"\n{extra}\n',
+        encoding="utf-8")
+    return tmp_path / "manifest.toml"
+
+
+@pytest.mark.parametrize("kind", ["step", "sign"])
+def test_a_gallery_entry_takes_its_commands_clocks_or_its_own(tmp_path, kind):
+    (default,) = load_manifest(_manifest(tmp_path, "", kind))
+    (shared,) = load_manifest(_manifest(tmp_path, 'clocks = "shared"', kind))
+    (plain,) = load_manifest(_manifest(tmp_path, 'clocks = "none"', kind))
+    assert default.problem is shared.problem is plain.problem is None and default.clocks is None
+    shop = Workshop()
+    routed = lambda e: "ScalarInterpolator" in shop.compile(e, "default").files["wrl"]
+    assert routed(shared) and not routed(plain)
+    assert routed(default) == (DEFAULT_CLOCKS["compile" if kind == "step" else "sign"] == "shared")
+    compiled = shop.compile(shared, "default")
+    assert "ScalarInterpolator" in compiled.fragment and compiled.animation.clocks
+    assert angle_plot(compiled.animation, "s") == angle_plot(compiled.animation.baked(), "s")
+
+
+def test_a_bad_gallery_clocks_value_is_the_entrys_problem(tmp_path):
+    (entry,) = load_manifest(_manifest(tmp_path, 'clocks = "yes"'))
+    assert "unknown clocks 'yes'" in entry.problem.message and entry.problem.span.line == 1
+
+
+def test_the_resident_request_takes_clocks_and_checks_it():
+    plain = resident.request_from_json({"text": "Ζαχαρίας"}, "sign")
+    shared = resident.request_from_json({"text": "Ζαχαρίας", "clocks": "shared"}, "sign")
+    assert plain.clocks is None and "--clocks=shared" in resident.argv_of(shared)
+    assert not any(a.startswith("--clocks") for a in resident.argv_of(plain))  # the command's default
+    assert "--clocks=none" in resident.argv_of(resident.request_from_json(
+        {"script": SWING, "clocks": "none"}, "compile"))
+    for bad in ("shard", 1):
+        with pytest.raises(StepError, match="unknown clocks"):
+            resident.request_from_json({"script": SWING, "clocks": bad}, "compile")
+    reply = resident.serve_request(resident.Request("compile", SWING, format="x3d", clocks="shared"))
+    assert reply.ok and b"ScalarInterpolator" in reply.output
+    assert b"ScalarInterpolator" not in resident.serve_request(
+        resident.Request("compile", SWING, format="x3d", clocks="none")).output
+
+
+def test_the_author_api_takes_clocks_and_checks_it():
+    cache = AvatarCache()
+    out = {c: api.compile_request(cache, {"script": SWING, "avatar": "default", "format": f, "clocks": c})
+           for c, f in (("shared", "x3dom"), ("none", "x3dom"))}
+    assert all(o["ok"] for o in out.values())
+    assert "ScalarInterpolator" in out["shared"]["fragment"] and "ScalarInterpolator" not in out["none"]["fragment"]
+    wrl = api.compile_request(cache, {"script": SWING, "avatar": "default", "format": "wrl", "clocks": "shared"})
+    assert "ScalarInterpolator" in wrl["file"]
+    passes = lambda o: [w["message"] for w in o["warnings"] if "passes through" in w["message"]]
+    assert passes(out["shared"]) == passes(out["none"]) and passes(out["none"])
+    default = api.compile_request(cache, {"script": SWING, "avatar": "default"})
+    assert ("ScalarInterpolator" in default["fragment"]) == (DEFAULT_CLOCKS["compile"] == "shared")
+    bad = api.compile_request(cache, {"script": SWING, "avatar": "default", "clocks": "shard"})
+    assert not bad["ok"] and "unknown clocks 'shard'" in bad["diagnostics"][0]["message"]

@@ -129,39 +129,47 @@ def _parse_rotation(text: str) -> np.ndarray:
 
 
 def compile_request(cache: AvatarCache, payload: dict) -> dict:
-    """POST /api/compile: {script, avatar, format} -> {ok, fragment|file, timer, duration, warnings} or diagnostics."""
+    """POST /api/compile: {script, avatar, format[, clocks]} -> {ok, fragment|file, timer, duration, warnings} or
+    diagnostics; `clocks` is `--clocks` ("none" or "shared"; left out: `step2vrml compile`'s default)."""
+    from ..motion.clockmodes import CLOCK_MODES, DEFAULT_CLOCKS
+
     script, key, fmt = payload.get("script"), payload.get("avatar", "default"), payload.get("format", "x3dom")
+    clocks = payload.get("clocks", DEFAULT_CLOCKS["compile"])
     if not isinstance(script, str) or not isinstance(key, str) or fmt not in FORMATS:
         return failure(fail("the request needs 'script' (text), 'avatar' (a name or path) and 'format' "
                             f"(one of {', '.join(FORMATS)})"))
+    if clocks not in CLOCK_MODES:
+        return failure(fail(f"unknown clocks '{clocks}'{did_you_mean(str(clocks), CLOCK_MODES)}",
+                            hint=f"one of {', '.join(CLOCK_MODES)}, or leave it out for the default"))
     if len(script) > MAX_SCRIPT_CHARS:
         return failure(fail(f"the script is {len(script)} characters; the page takes at most {MAX_SCRIPT_CHARS}"))
     from . import worker
 
     started = time.perf_counter()
     try:
-        result = worker.run(_compile_safely, cache.get(key), script, fmt, budget=cache.budget)
+        result = worker.run(_compile_safely, cache.get(key), script, fmt, clocks, budget=cache.budget)
     except StepError as err:
         result = failure(err)
     result["compile_ms"] = round((time.perf_counter() - started) * 1000.0, 1)
     return result
 
 
-def _compile_safely(av: LoadedAvatar, script: str, fmt: str) -> dict:
+def _compile_safely(av: LoadedAvatar, script: str, fmt: str, clocks: str) -> dict:
     """_compile in the worker process: its errors as the page's JSON (formatted where the sources are)."""
     try:
-        return _compile(av, script, fmt)
+        return _compile(av, script, fmt, clocks)
     except StepError as err:
         return failure(err)
     except RecursionError:  # the bounds normally stop a runaway first; never a traceback on the page
         return failure(fail("the script nests too deeply to compile", hint="the limit is Limits.max_depth"))
 
 
-def _compile(av: LoadedAvatar, script: str, fmt: str) -> dict:
+def _compile(av: LoadedAvatar, script: str, fmt: str, clocks: str) -> dict:
     from ..check import check
     from ..emit import EmitOptions, emit
     from ..emit.x3dom import x3dom_scene_fragment
     from ..evaluate import evaluate
+    from ..motion.reduce import Reduction
     from ..step.library import stdlib_programs
     from ..step.parser import parse
 
@@ -171,7 +179,8 @@ def _compile(av: LoadedAvatar, script: str, fmt: str) -> dict:
     found = check(program, av.humanoid, library=library)
     if any(d.severity == "error" for d in found):
         raise StepError(found)
-    animation = evaluate(program, av.humanoid, library=library, limits=LIMITS, name=CLIP_NAME)
+    animation = evaluate(program, av.humanoid, library=library, limits=LIMITS, name=CLIP_NAME,
+                         reduction=Reduction(clocks=clocks))
     from .collide import body_passes
 
     warnings = list(av.notes) + list(animation.warnings) + body_passes(av.humanoid, animation)

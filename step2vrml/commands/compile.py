@@ -65,7 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--reduce", type=_reduction, default="mm:2", metavar="MODE:TOL",
                         help="keyframe reduction of rotations: mm:MILLIMETRES (any point of each joint's "
                              "chain; default mm:2) or angle:DEGREES (every joint alike, e.g. angle:0.5)")
-    add_clock_argument(parser)
+    add_clock_argument(parser, "compile")
     parser.add_argument("--entry", action="append", default=[], metavar="NAME",
                         help="compile this script (or action) instead of the top-level actions; "
                              "repeat for one clip per entry")
@@ -150,19 +150,22 @@ def _reduction(text: str):
         raise argparse.ArgumentTypeError(str(exc).removeprefix("--reduce: ")) from None
 
 
-def add_clock_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--clocks", choices=("none", "shared"), default="none",
+def add_clock_argument(parser: argparse.ArgumentParser, command: str) -> None:
+    from ..motion.clockmodes import CLOCK_MODES, DEFAULT_CLOCKS
+
+    parser.add_argument("--clocks", choices=CLOCK_MODES, default=DEFAULT_CLOCKS[command],
                         help="shared: joints moving with the same eased timing share one clock (a "
                              "ScalarInterpolator warping time), so each eased move is two keys (about half "
                              "the bytes; wrl/x3d/x3dv/html route it, glb/gltf/bvh/json bake it back); "
-                             "default none: every interpolator on the clip's TimeSensor")
+                             "none: every interpolator on the clip's TimeSensor (default: "
+                             f"{DEFAULT_CLOCKS[command]})")
 
 
 def clock_reduction(args: argparse.Namespace):
-    """The default Reduction with `--clocks` applied (sign, notation), or None for the plain default."""
+    """The default Reduction with `--clocks` applied (sign, notation)."""
     from ..motion.reduce import Reduction
 
-    return None if args.clocks == "none" else Reduction(clocks=args.clocks)
+    return Reduction(clocks=args.clocks)
 
 
 def _fps(text: str) -> float:

@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--loop", action=argparse.BooleanOptionalAction, default=True,
                         help="loop the animation (default: --loop)")
     parser.add_argument("--title", help="html: the page title")
-    add_clock_argument(parser)
+    add_clock_argument(parser, "notation")
     parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
                         help="bvh: frames per second sampled from the tracks (default: 30)")
     parser.add_argument("--x3dom", metavar="URL|DIR",

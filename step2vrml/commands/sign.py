@@ -46,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--x3dom", metavar="URL|DIR",
                         help="html: link X3DOM from URL, or copy it from DIR beside the page "
                              "(default: copy the pinned node_modules/x3dom beside the page)")
-    add_clock_argument(parser)
+    add_clock_argument(parser, "sign")
     parser.add_argument("--fps", type=_fps, default=30.0, metavar="N",
                         help="bvh: frames per second sampled from the tracks (default: 30)")
     from .limits import add_limit_arguments

@@ -5,7 +5,8 @@ them), so an entry compiled for three avatars reads each avatar once and
 the standard library once. `kind = "step"` entries are parsed and evaluated
 like `step2vrml compile`; `kind = "sign"` entries sign their text with
 step2vrml.sign (its lexicon and fingerspelling) and show the generated
-STEP program as their source.
+STEP program as their source. Each takes the `--clocks` of the command it
+compiles like (an entry's `clocks` key, else that command's default).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from ..diagnostics import SOURCES, Diagnostic
 from ..emit import EmitOptions, avatar_text, emit
 from ..emit.common import id_part
 from ..emit.x3dom import x3dom_scene_fragment
+from ..motion.reduce import Reduction
 from ..motion.tracks import Animation
 from .manifest import Entry
 
@@ -121,7 +123,8 @@ def _compile_step(shop: Workshop, entry: Entry, humanoid) -> tuple[Animation, st
     SOURCES.add(str(entry.script), text)
     program = parse(text, str(entry.script))
     animation = evaluate(program, humanoid, entry=entry.entry, tempo=entry.tempo,
-                         library=shop.library(entry.include), name=clip_name(entry.id))
+                         library=shop.library(entry.include), name=clip_name(entry.id),
+                         reduction=Reduction.clocked("compile", entry.clocks))
     return animation, text
 
 
@@ -131,7 +134,7 @@ def _compile_sign(shop: Workshop, entry: Entry, humanoid) -> tuple[Animation, st
     text = entry.script.read_text(encoding="utf-8")
     SOURCES.add(str(entry.script), text)
     speed = (entry.tempo or 60.0) / 60.0
-    result = sign_text(text, humanoid, speed=speed)
+    result = sign_text(text, humanoid, speed=speed, reduction=Reduction.clocked("sign", entry.clocks))
     result.animation.name = clip_name(entry.id)
     return result.animation, result.program
 
@@ -148,7 +151,7 @@ def _compile_notation(shop: Workshop, entry: Entry, humanoid) -> tuple[Animation
     source = f"<{entry.id}>"
     SOURCES.add(source, result.script)
     animation = evaluate(parse(result.script, source), humanoid, library=shop.library([]),
-                         name=clip_name(entry.id))
+                         name=clip_name(entry.id), reduction=Reduction.clocked("notation", entry.clocks))
     animation.warnings[:0] = [warning(p.message, entry.span) for p in (*sign.warnings, *result.problems)]
     return animation, result.script
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from ..diagnostics import SOURCES, Diagnostic, Span, did_you_mean, fail
 from ..inputs import read_text
+from ..motion.clockmodes import CLOCK_MODES
 
 # category key -> heading on the index, in index order
 CATEGORIES: dict[str, str] = {
@@ -37,7 +38,7 @@ DEFAULT_VIEWPOINTS: dict[str, str] = {"signs": "Best_view", "phrases": "Best_vie
 KINDS = ("step", "sign")  # a lexicon's entries (gallery --lexicon) are kind "notation"
 KEYS = {"id", "title", "category", "description", "script", "kind", "avatars", "repeat", "entry",
         "tempo", "include", "certainty", "viewpoint", "greek", "english", "handshape",
-        "scene"}
+        "scene", "clocks"}
 REQUIRED = ("title", "category", "description", "script")
 FIRST_MANIFEST = "manifest.toml"
 _ID = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
@@ -67,6 +68,7 @@ class Entry:
     notation: object | None = None  # kind "notation": the notation lexicon's LexEntry (lexicon_entries.py)
     credit: str = ""  # kind "notation": the lexicon's name as the page credits it
     scene: Path | None = None  # a cast scene file (several humanoids, avatar/cast.py) instead of `avatars`
+    clocks: str | None = None  # a CLOCK_MODES value (--clocks); None: its command's (motion/clockmodes.py)
     raw: dict = field(default_factory=dict)  # the manifest table itself (hashed for rebuilds)
     problem: Diagnostic | None = None  # why this entry cannot be built, if it cannot
 
@@ -130,10 +132,12 @@ def _entry(path: Path, table: dict, span: Span, shared_include) -> Entry:
         if not _ID.match(entry.id):
             raise fail(f"entry id '{entry.id}' must be lower-case letters, digits, '_' or '-'", span)
         entry.script = resolve_path(path, str(script), "script", span)
+        if table.get("clocks") is not None:
+            entry.clocks = _choice(table["clocks"], CLOCK_MODES, "clocks", span)
         if table.get("scene") is not None:
-            if "avatars" in table or entry.kind != "step":
-                raise fail("an entry with a scene (several humanoids) takes no 'avatars' and is kind = \"step\"",
-                           span)
+            if "avatars" in table or "clocks" in table or entry.kind != "step":
+                raise fail("an entry with a scene (several humanoids) takes no 'avatars' nor 'clocks' (a cast "
+                           "has no shared clocks) and is kind = \"step\"", span)
             entry.scene = resolve_path(path, str(table["scene"]), "scene", span)
             entry.avatars = [str(entry.scene)]
         includes = _string_list(shared_include, "include", span) + _string_list(

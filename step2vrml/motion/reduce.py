@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import quat
+from .clockmodes import DEFAULT_CLOCKS
 from .timing import eased_part
 
 
@@ -226,6 +227,11 @@ class Reduction:
     mode: str = "mm"  # "mm" or "angle"
     tol: float = 2.0  # millimetres (mm) or degrees (angle)
     clocks: str = "none"  # "none": every track on the clip's TimeSensor; "shared": eased moves on clocks (clocking.py)
+
+    @classmethod
+    def clocked(cls, command: str, clocks: str | None = None) -> "Reduction":
+        """The default reduction with `clocks` (one of CLOCK_MODES), or `command`'s default when None."""
+        return cls(clocks=DEFAULT_CLOCKS[command] if clocks is None else clocks)
 
     @classmethod
     def parse(cls, text: str) -> "Reduction":
