@@ -70,6 +70,7 @@ def test_the_through_the_body_check_reads_clocked_tracks_in_the_clips_seconds():
 # ------------------------------------------------------------ the front ends' `clocks` option
 
 def _manifest(tmp_path, extra: str, kind: str = "step") -> Path:
+    tmp_path.mkdir(parents=True, exist_ok=True)
     (tmp_path / "swing.step").write_text(SWING, encoding="utf-8")
     (tmp_path / "word.txt").write_text("Ζαχαρίας\n", encoding="utf-8")
     script = "swing.step" if kind == "step" else "word.txt"
@@ -129,3 +130,25 @@ def test_the_author_api_takes_clocks_and_checks_it():
     assert ("ScalarInterpolator" in default["fragment"]) == (DEFAULT_CLOCKS["compile"] == "shared")
     bad = api.compile_request(cache, {"script": SWING, "avatar": "default", "clocks": "shard"})
     assert not bad["ok"] and "unknown clocks 'shard'" in bad["diagnostics"][0]["message"]
+
+
+def test_a_manifest_files_clocks_is_each_entrys_unless_it_has_its_own(tmp_path):
+    path = _manifest(tmp_path, "")
+    text = path.read_text(encoding="utf-8")
+    path.write_text('clocks = "shared"\n' + text + text.replace('title="s"', 'title="t"\nclocks = "none"'),
+                    encoding="utf-8")
+    first, second = load_manifest(path)
+    assert first.problem is second.problem is None and (first.clocks, second.clocks) == ("shared", "none")
+    path.write_text('clocks = "sometimes"\n' + text, encoding="utf-8")
+    assert "unknown clocks 'sometimes'" in load_manifest(path)[0].problem.message
+
+
+def test_a_rebuild_sees_a_manifest_files_clocks(tmp_path):
+    from step2vrml.gallery.build import build_site
+
+    path = _manifest(tmp_path / "src", "")
+    site = tmp_path / "site"
+    assert build_site(path.parent, site, thumbnails_on=False, progress=False).built == ["swing"]
+    path.write_text('clocks = "shared"\n' + path.read_text(encoding="utf-8"), encoding="utf-8")
+    again = build_site(path.parent, site, thumbnails_on=False, progress=False)
+    assert again.built == ["swing"] and "ScalarInterpolator" in (site / "entries" / "swing" / "swing-default.wrl").read_text("utf-8")

@@ -464,14 +464,14 @@ def _build_key(x3dom_js: str, thumbnails_on: bool, lang: str | None = None) -> s
 
 
 def _entry_key(entry: Entry, build_key: str, digests: dict | None = None) -> str:
-    """Hash of one entry's inputs: its manifest table, script, libraries and avatar files.
+    """Hash of one entry's inputs: its manifest table (and its file's `clocks`), script, libraries and avatar files.
 
     `digests` (path -> sha256 of its bytes, shared by one build's entries) reads each avatar
     or library file once per build, not once per entry; the key is the same either way."""
     digests = {} if digests is None else digests
     h = hashlib.sha256(build_key.encode())
     h.update(json.dumps(entry.raw, sort_keys=True, default=str).encode())
-    h.update(json.dumps([entry.id, entry.avatars, entry.problem is None]).encode())
+    h.update(json.dumps([entry.id, entry.avatars, entry.problem is None, entry.clocks]).encode())  # clocks: also a file's
     files = [entry.script] if entry.script else []
     if entry.scene is not None:  # a cast: its scene file (the avatars it names are read by their name)
         files.append(entry.scene)

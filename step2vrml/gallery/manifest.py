@@ -40,6 +40,7 @@ KEYS = {"id", "title", "category", "description", "script", "kind", "avatars", "
         "tempo", "include", "certainty", "viewpoint", "greek", "english", "handshape",
         "scene", "clocks"}
 REQUIRED = ("title", "category", "description", "script")
+FILE_KEYS = ("include", "clocks")  # top-level keys of a manifest file: they apply to each of its entries
 FIRST_MANIFEST = "manifest.toml"
 _ID = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
 
@@ -106,12 +107,12 @@ def load_manifest(path: Path) -> list[Entry]:
     if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
         line = next((i for i, ln in enumerate(text.splitlines(), 1) if ln.lstrip().startswith("entry")), 1)
         raise fail("'entry' must be an array of tables: write each as [[entry]]", Span(str(path), line, 1))
-    shared = data.get("include", [])
+    shared = {key: data[key] for key in FILE_KEYS if key in data}
     return [_entry(path, table, Span(str(path), lines[i] if i < len(lines) else 1, 1), shared)
             for i, table in enumerate(tables)]
 
 
-def _entry(path: Path, table: dict, span: Span, shared_include) -> Entry:
+def _entry(path: Path, table: dict, span: Span, shared: dict) -> Entry:
     """One [[entry]] table as an Entry (with `problem` set when it is not buildable)."""
     script = table.get("script")
     entry = Entry(id=str(table.get("id") or (Path(str(script)).stem if script else "entry")),
@@ -132,15 +133,16 @@ def _entry(path: Path, table: dict, span: Span, shared_include) -> Entry:
         if not _ID.match(entry.id):
             raise fail(f"entry id '{entry.id}' must be lower-case letters, digits, '_' or '-'", span)
         entry.script = resolve_path(path, str(script), "script", span)
-        if table.get("clocks") is not None:
-            entry.clocks = _choice(table["clocks"], CLOCK_MODES, "clocks", span)
+        clocks = table.get("clocks", None if table.get("scene") is not None else shared.get("clocks"))
+        if clocks is not None:
+            entry.clocks = _choice(clocks, CLOCK_MODES, "clocks", span)
         if table.get("scene") is not None:
             if "avatars" in table or "clocks" in table or entry.kind != "step":
                 raise fail("an entry with a scene (several humanoids) takes no 'avatars' nor 'clocks' (a cast "
                            "has no shared clocks) and is kind = \"step\"", span)
             entry.scene = resolve_path(path, str(table["scene"]), "scene", span)
             entry.avatars = [str(entry.scene)]
-        includes = _string_list(shared_include, "include", span) + _string_list(
+        includes = _string_list(shared.get("include", []), "include", span) + _string_list(
             table.get("include", []), "include", span)
         entry.include = [resolve_path(path, inc, "include", span) for inc in includes]
     except Exception as exc:  # noqa: BLE001 - any bad value makes this entry (only) fail
