@@ -7,7 +7,8 @@ is evaluated with `--reduce angle:0.5` (the old rule), `--reduce mm:2` (the
 default: every point of each joint's chain within 2 mm) and nearly
 unreduced (`angle:1e-6`, the reference); `mm:2/shared` is mm:2 with shared
 clocks (`--clocks shared`: the eased moves' timing in ScalarInterpolators,
-clocking.py), played through the clock's ROUTE as a player does. For each mode: gzip bytes of
+clocking.py), played through the clock's ROUTE as a player does; `*` marks
+the line each clip's command writes with no options. For each mode: gzip bytes of
 `emit.animation_part` of the VRML file per second of clip, in kbit/s; and,
 from the numbers as written in that file (read back, so the rounding
 counts), interpolated as a player does, against the reference at its keys
@@ -37,6 +38,7 @@ from step2vrml.avatar.loader import load_avatar
 from step2vrml.emit import EmitOptions, animation_part, emit
 from step2vrml.evaluate import evaluate
 from step2vrml.motion import quat
+from step2vrml.motion.clockmodes import DEFAULT_CLOCKS
 from step2vrml.motion.reduce import Reduction, chain_reach
 from step2vrml.sign import Lexicon, gsl_library, sign_text
 from step2vrml.step.library import stdlib_programs
@@ -160,12 +162,20 @@ def _words(lexicon) -> list[str]:
 
 
 def _clips(humanoid, lexicon):
+    """(label, the command that makes it, reduction -> Animation) per clip."""
     walk = parse(WALK.read_text(encoding="utf-8"), str(WALK))
-    yield "walk", lambda r: evaluate(walk, humanoid, library=stdlib_programs(), reduction=r)
+    yield "walk", "compile", lambda r: evaluate(walk, humanoid, library=stdlib_programs(), reduction=r)
     words = _words(lexicon)
     for label, text in (("ten signed words", " ".join(words)), ("fingerspelled word", "Ζαχαρίας")):
         program = parse(sign_text(text, humanoid, lexicon=lexicon).program, "<sign>")
-        yield label, lambda r, p=program: evaluate(p, humanoid, tempo=60.0, library=gsl_library(), reduction=r)
+        yield label, "sign", lambda r, p=program: evaluate(p, humanoid, tempo=60.0, library=gsl_library(),
+                                                           reduction=r)
+
+
+def _is_default(mode: str, command: str) -> bool:
+    """Whether MODE[/clocks] is what `command` writes with no options (--reduce mm:2, its --clocks)."""
+    rule, _, clocks = mode.partition("/")
+    return Reduction.parse(rule) == Reduction.parse("mm:2") and (clocks or "none") == DEFAULT_CLOCKS[command]
 
 
 def main(modes: tuple[str, ...] = MODES) -> None:
@@ -176,7 +186,7 @@ def main(modes: tuple[str, ...] = MODES) -> None:
     print("ten words:", _words(lexicon))
     print(f"{'clip':20} {'mode':12} {'s':>6} {'keys':>6} {'gzip B':>7} {'kbps':>6} "
           f"{'chain mm':>8} {'deg':>6} {'world mm':>8} {'foot mm':>7}")
-    for label, run in _clips(humanoid, lexicon):
+    for label, command, run in _clips(humanoid, lexicon):
         reference = run(Reduction.parse(REFERENCE))
         rates = []
         for mode in modes:
@@ -188,7 +198,8 @@ def main(modes: tuple[str, ...] = MODES) -> None:
             keys = sum(len(t.times) for t in anim.tracks.values()) + sum(len(c.times) for c in anim.clocks.values())
             chain, deg, world, foot = _errors(_written(text, anim.duration), reference, humanoid, reaches)
             rates.append(kbps)
-            print(f"{label:20} {mode:12} {anim.duration:6.2f} {keys:6d} {size:7d} {kbps:6.2f} "
+            shown = mode + ("*" if _is_default(mode, command) else "")
+            print(f"{label:20} {shown:12} {anim.duration:6.2f} {keys:6d} {size:7d} {kbps:6.2f} "
                   f"{chain:8.2f} {deg:6.2f} {world:8.2f} {foot:7.2f}")
         if len(rates) > 1:
             print(f"{label:20} {'ratio':12} {'':6} {'':6} {'':7} {rates[-1] / rates[0]:6.2f}  "
@@ -196,6 +207,10 @@ def main(modes: tuple[str, ...] = MODES) -> None:
         if len(rates) > 2:
             print(f"{label:20} {'ratio':12} {'':6} {'':6} {'':7} {rates[-1] / rates[-2]:6.2f}  "
                   f"({modes[-1]} / {modes[-2]})")
+
+
+    print(f"* the command's default (walk: compile --clocks {DEFAULT_CLOCKS['compile']}; the words: "
+          f"sign --clocks {DEFAULT_CLOCKS['sign']})")
 
 
 if __name__ == "__main__":

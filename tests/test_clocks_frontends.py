@@ -152,3 +152,35 @@ def test_a_rebuild_sees_a_manifest_files_clocks(tmp_path):
     path.write_text('clocks = "shared"\n' + path.read_text(encoding="utf-8"), encoding="utf-8")
     again = build_site(path.parent, site, thumbnails_on=False, progress=False)
     assert again.built == ["swing"] and "ScalarInterpolator" in (site / "entries" / "swing" / "swing-default.wrl").read_text("utf-8")
+
+
+# ------------------------------------------------------------ the defaults
+
+def test_sign_and_notation_default_to_shared_clocks_and_compile_to_none(tmp_path, capsys):
+    from step2vrml.cli import main
+
+    script = tmp_path / "swing.step"
+    script.write_text(SWING, encoding="utf-8")
+    runs = {"sign": ["sign", "Ζαχαρίας"], "notation": ["notation", "hamflathand hamchest hammover"],
+            "compile": [str(script), "default"]}
+    for command, argv in runs.items():
+        routed = {}
+        for clocks in (None, "none", "shared"):
+            out = tmp_path / f"{command}-{clocks}.wrl"
+            assert main(argv + ["-o", str(out)] + ([] if clocks is None else ["--clocks", clocks])) == 0
+            routed[clocks] = out.read_bytes()
+        assert routed[None] == routed[DEFAULT_CLOCKS[command]] != routed["none" if DEFAULT_CLOCKS[command] ==
+                                                                         "shared" else "shared"]
+        assert b"ScalarInterpolator" in routed["shared"] and b"ScalarInterpolator" not in routed["none"]
+    assert DEFAULT_CLOCKS == {"compile": "none", "sign": "shared", "notation": "shared"}
+
+
+def test_the_walk_is_the_same_file_on_shared_clocks(tmp_path, capsys):
+    from conftest import ROOT
+    from step2vrml.cli import main
+
+    walk = ROOT / "gallery" / "body" / "walk.step"
+    files = [tmp_path / "plain.wrl", tmp_path / "shared.wrl"]
+    for out, clocks in zip(files, ("none", "shared")):
+        assert main([str(walk), "default", "--clocks", clocks, "-o", str(out)]) == 0
+    assert files[0].read_bytes() == files[1].read_bytes()

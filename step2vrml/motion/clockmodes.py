@@ -8,4 +8,4 @@ the author page (a STEP script: `compile`).
 """
 
 CLOCK_MODES = ("none", "shared")
-DEFAULT_CLOCKS = {"compile": "none", "sign": "none", "notation": "none"}  # command -> its --clocks default
+DEFAULT_CLOCKS = {"compile": "none", "sign": "shared", "notation": "shared"}  # command -> its --clocks default
