@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from step2vrml.motion import quat as Q
@@ -104,6 +104,7 @@ def test_mul_order_is_not_commutative():
 
 @SETTINGS
 @given(vectors, vectors)
+@example(np.array([0.0, 0.0, 1.0]), np.array([0.0, 1e-9, -0.5]))  # 2e-9 rad off anti-parallel: once a bare half-turn
 def test_between_takes_u_to_v_the_short_way(u, v):
     q = Q.between(u, v)
     un, vn = u / np.linalg.norm(u), v / np.linalg.norm(v)

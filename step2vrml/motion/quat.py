@@ -186,8 +186,18 @@ def between(u, v, hint=None) -> np.ndarray:
     v = _unit3(v, "direction")
     d = float(np.dot(u, v))
     if d < -PARALLEL_DOT:
-        p = perpendicular(u, hint)
-        return np.concatenate(([0.0], np.cross(u, p)))
+        # Within ~1.4e-6 rad of anti-parallel, u x v is too small to trust as the axis: turn
+        # half-way round through the documented side, then the short arc that is left from -u
+        # to v, so the result takes u to v whichever side of the threshold d falls (the
+        # half-turn alone missed v by up to 1.4e-6 rad).
+        half = np.concatenate(([0.0], np.cross(u, perpendicular(u, hint))))
+        rest = _short_arc(-u, v, -d)  # -u . v is -d to the last bit: negation is exact
+        return half if not rest[1:].any() else normalize(mul(rest, half))
+    return _short_arc(u, v, d)
+
+
+def _short_arc(u: np.ndarray, v: np.ndarray, d: float) -> np.ndarray:
+    """The shortest-arc rotation from unit u to unit v whose dot product is d (not near -1)."""
     # (1 + cos, sin * axis) is twice the half-angle quaternion, unnormalised.
     return normalize(np.concatenate(([1.0 + d], np.cross(u, v))))
 
