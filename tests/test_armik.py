@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import functools
 import struct
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.cli import main
 from step2vrml.diagnostics import StepError
+from step2vrml.motion import quat as Q
 from step2vrml.sign import gsl_library
+from step2vrml.step import armik
 from step2vrml.step.engine import Bindings, Engine
 from step2vrml.step.library import combine
 from step2vrml.step.parser import parse, parse_term
@@ -80,6 +85,7 @@ def _bits(term) -> list:
     return [struct.pack("<d", float(a.value)) if isinstance(a, Number) else a for a in term.args]
 
 
+@functools.cache
 def _arm(side: str):
     h = load_avatar("default")[1][0]
     s, e, w = (np.asarray(h.joint(f"{side}_{p}").center, float) for p in ("shoulder", "elbow", "wrist"))
@@ -121,6 +127,38 @@ def test_arm_rotations_calls_the_builtin(engine):
     assert engine.has_predicate("arm_solve", 9) and not engine.clauses_for("arm_solve", 9)
     (clause,) = engine.clauses_for("arm_rotations", 7)
     assert "arm_solve(Out, Shoulder, VA, VF, position(TX, TY, TZ), Q, RS, RE, RW)" in str(clause.body)
+
+
+def _q(rotation) -> np.ndarray:
+    return Q.from_axis_angle(rotation[:3], rotation[3])
+
+
+targets = st.tuples(*[st.floats(-0.9, 0.9, allow_nan=False)] * 3).map(np.array)
+
+
+@settings(max_examples=200, deadline=None)
+@given(targets, st.sampled_from([("r", -1), ("l", 1)]), st.floats(0.0, 3.0))
+def test_arm_solve_puts_the_wrist_on_the_target_or_as_near_as_the_arm_reaches(offset, arm, palm_angle):
+    """Forward kinematics of the solve (the shoulder's rotation on the upper arm, the elbow's on top of it on
+    the forearm): the wrist lands on the comfortable target within reach (the arm stretched to 99.5 % of
+    its length toward it beyond), the elbow bends to the hanging pole's side, the hand ends at the palm."""
+    side, out = arm
+    s, va, vf = _arm(side)
+    palm = (0.0, 1.0, 0.0, palm_angle)
+    rs, re, rw = armik.solve(out, s, va, vf, s + offset, palm)
+    l1, l2 = float(np.linalg.norm(va)), float(np.linalg.norm(vf))
+    goal = np.array(armik.comfortable(*offset, l1, l2))
+    d = float(np.linalg.norm(goal))
+    if d > armik.REACH * (l1 + l2):
+        goal *= armik.REACH * (l1 + l2) / d
+    qs, qe = _q(rs), _q(re)
+    elbow = Q.rotate(qs, va)
+    wrist = elbow + Q.rotate(Q.mul(qs, qe), vf)
+    assert np.linalg.norm(wrist - goal) < 1e-9
+    aim = goal / np.linalg.norm(goal)
+    bend = elbow - np.dot(elbow, aim) * aim
+    assert np.linalg.norm(bend) < 1e-9 or np.dot(bend, armik.elbow_pole(out, *aim)) > 0
+    assert abs(abs(float(np.dot(Q.mul(Q.mul(qs, qe), _q(rw)), _q(palm)))) - 1.0) < 1e-9
 
 
 BAD = [

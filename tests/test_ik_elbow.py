@@ -25,6 +25,7 @@ from step2vrml.notation.lexicon import load_lexicon
 from step2vrml.notation.realise import realise
 from step2vrml.notation.report import evaluate_script
 from step2vrml.sign import gsl_library, sign_text
+from step2vrml.step.armik import elbow_pole
 from step2vrml.step.parser import parse
 
 FPS = 30.0
@@ -127,38 +128,20 @@ def test_a_sweep_over_the_shoulder_keeps_the_elbow_down_and_continuous():
     assert (s[-3:, 1] - e[-3:, 1]).min() > BELOW_M  # a hand on the shoulder's top: the elbow below, in front
 
 
-def test_python_reach_hangs_the_elbow_where_the_signing_library_does():
-    """motion/ik.py's default pole and gsl/signing.step's elbow_pole are the same rule."""
-    from step2vrml.motion import ik
-
-    h = humanoid()
-    sh = np.asarray(h.joint("r_shoulder").center, float)
-    targets = [sh + np.array(d) for d in ((0.15, 0.05, 0.35), (0.0, 0.2, 0.2), (-0.1, -0.2, 0.3), (0.3, -0.1, 0.2))]
-    moves = ",\n".join(f"place_at(h, right, position({p[0]:.6f}, {p[1]:.6f}, {p[2]:.6f}), up_back, 1)"
-                       for p in targets)
-    anim = evaluate(parse(f"seq([{moves}]).\n", "<both>"), h, library=gsl_library())
-    elbow = h.joint("r_elbow").name
-    for k, target in enumerate(targets):
-        pose, _, _ = state_at(anim, k + 1.0)
-        step_elbow = world_positions(h, pose)[elbow]
-        py_elbow = world_positions(h, ik.reach(h, {}, ik.RIGHT_ARM, target))[elbow]
-        assert np.linalg.norm(step_elbow - py_elbow) < 0.002, (k, step_elbow, py_elbow)
-
-
 def test_the_hanging_pole_is_perpendicular_and_continuous():
-    from step2vrml.motion import ik
-
+    """step/armik.py's elbow_pole (gsl/signing.step's rule): a unit side off the shoulder-wrist line, moving little
+    for a little change of the line, forward for a hand straight above and back for one straight below."""
     rng = np.random.default_rng(7)
     for _ in range(200):
         aim = rng.normal(size=3)
         aim[2] = abs(aim[2])  # in front of the shoulder, where hands go
         aim /= np.linalg.norm(aim)
-        p = ik.hanging_pole(aim, -1.0)
+        p = np.array(elbow_pole(-1, *aim))
         assert abs(np.linalg.norm(p) - 1) < 1e-12 and abs(np.dot(p, aim)) < 1e-9
-        nudged = ik.hanging_pole(aim + 1e-4 * rng.normal(size=3), -1.0)
-        assert np.linalg.norm(nudged - p) < 0.01
-    assert ik.hanging_pole((0, 1, 0), -1.0)[2] > 0.9  # straight up: the elbow forward
-    assert ik.hanging_pole((0, -1, 0), 1.0)[2] < -0.9  # straight down: back
+        nudged = aim + 1e-4 * rng.normal(size=3)
+        assert np.linalg.norm(np.array(elbow_pole(-1, *(nudged / np.linalg.norm(nudged)))) - p) < 0.01
+    assert elbow_pole(-1, 0.0, 1.0, 0.0)[2] > 0.9  # straight up: the elbow forward
+    assert elbow_pole(1, 0.0, -1.0, 0.0)[2] < -0.9  # straight down: back
 
 
 def test_a_target_crossing_the_fold_limit_behind_the_shoulder_moves_the_hand_continuously():

@@ -1,4 +1,4 @@
-"""Forward kinematics, turning a joint to a named direction, and two-link IK on a small hand-built humanoid."""
+"""Forward kinematics and turning a joint to a named direction on a small hand-built humanoid."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ from hypothesis import strategies as st
 from step2vrml.avatar.model import Humanoid, Joint, Site
 from step2vrml.diagnostics import StepError
 from step2vrml.motion import directions as D
-from step2vrml.motion import ik
 from step2vrml.motion import kinematics as K
 from step2vrml.motion import quat as Q
 
@@ -181,8 +180,6 @@ def test_site_moves_with_its_joint():
         (lambda: K.local_rotation_for_direction(H, "l_sholder", (0, 0, 1)), "did you mean 'l_shoulder'"),
         (lambda: K.local_rotation_for_direction(H, "l_shoulder", (0, 0, 0)), "zero-length"),
         (lambda: K.site_position(H, {}, "l_hand_tp"), "did you mean 'l_hand_tip'"),
-        (lambda: ik.reach(H, {}, ("l_shoulder", "r_elbow", "r_wrist"), (0, 1, 0)), "not a chain"),
-        (lambda: ik.reach(H, {}, ("l_shoulder", "l_elbw", "l_wrist"), (0, 1, 0)), "did you mean 'l_elbow'"),
     ],
 )
 def test_bad_input_is_a_step_error(call, message):
@@ -194,134 +191,6 @@ def test_bad_input_is_a_step_error(call, message):
 def test_stray_pose_key_is_a_bug_upstream():
     with pytest.raises(ValueError):
         K.world_positions(H, {"l_knee": Q.identity()})
-
-
-# --- two-link IK -------------------------------------------------------------------------
-
-coords = st.floats(-1.0, 1.0, allow_nan=False)
-points = st.tuples(coords, coords, coords).map(np.array)
-dirs = points.filter(lambda v: np.linalg.norm(v) > 0.1).map(_unit)
-lengths = st.floats(0.1, 0.5)
-
-
-def _two_link_end(sol, shoulder, u, f, rest, fore_rest):
-    upper = Q.rotate(sol.shoulder_rotation, rest) * u
-    fore = Q.rotate(Q.mul(sol.shoulder_rotation, sol.elbow_rotation), fore_rest) * f
-    return shoulder + upper, shoulder + upper + fore
-
-
-@SETTINGS
-@given(points, lengths, lengths, points, dirs, st.one_of(st.none(), dirs))
-def test_two_link_reaches_or_points(shoulder, u, f, target, rest, fore_rest):
-    sol = ik.two_link(shoulder, u, f, target, rest, fore_rest_dir=fore_rest)
-    elbow, end = _two_link_end(sol, shoulder, u, f, rest, rest if fore_rest is None else fore_rest)
-    d = np.linalg.norm(target - shoulder)
-    assert math.isclose(sol.distance, d) and np.all(np.isfinite(sol.shoulder_rotation))
-    # 1e-6 m: nearly parallel rest directions cost a few ulps of angle in the composed rotations
-    assert np.allclose(elbow, sol.elbow_position, atol=1e-6) and np.allclose(end, sol.end_position, atol=1e-6)
-    on_boundary = min(abs(d - abs(u - f)), abs(d - (u + f))) < 1e-9  # floating point decides either way
-    assert on_boundary or sol.reachable == (abs(u - f) <= d <= u + f)
-    if sol.reachable:
-        assert np.linalg.norm(end - target) < 1e-6
-    elif d > u + f and not on_boundary:
-        assert _deg(end - shoulder, target - shoulder) < 1e-6 and sol.elbow_angle < 1e-9
-        assert _deg(elbow - shoulder, target - shoulder) < 1e-6
-
-
-@SETTINGS
-@given(points, lengths, lengths, points, dirs)
-def test_two_link_bends_in_the_rest_target_plane(shoulder, u, f, target, rest):
-    aim = target - shoulder
-    normal = np.cross(rest, aim)
-    if np.linalg.norm(aim) < 1e-3 or np.linalg.norm(normal) < 1e-3 * np.linalg.norm(aim):
-        return  # plane undefined: covered by the degenerate tests
-    sol = ik.two_link(shoulder, u, f, target, rest)
-    assert abs(np.dot(_unit(normal), sol.elbow_position - shoulder)) < 1e-9
-    # the elbow is on the rest direction's side of the shoulder-target line
-    side = rest - np.dot(rest, _unit(aim)) * _unit(aim)
-    assert np.dot(sol.elbow_position - shoulder, side) >= -1e-9
-    axis, angle = Q.to_axis_angle(sol.shoulder_rotation)
-    assert angle < 1e-9 or abs(np.dot(axis, _unit(normal))) > 1 - 1e-9  # turns about n = rest x target
-
-
-def test_two_link_thesis_numbers():
-    # u = f = 0.3, target 0.3*sqrt(2) away in front-down: a right angle at the elbow
-    shoulder = np.array([0.2, 1.4, 0.0])
-    target = shoulder + 0.3 * np.array([0.0, -1.0, 1.0])
-    sol = ik.two_link(shoulder, 0.3, 0.3, target, (0, -1, 0))
-    assert sol.reachable and math.isclose(sol.elbow_angle, math.pi / 2)
-    assert np.allclose(sol.elbow_position, shoulder + (0, -0.3, 0), atol=1e-12)  # beta = gamma = 45 deg
-    assert np.allclose(sol.shoulder_rotation, Q.identity(), atol=1e-12)
-
-
-@pytest.mark.parametrize("offset", [(0, 0, 0), (1e-9, 0, 0)])
-@pytest.mark.parametrize("u, f", [(0.3, 0.3), (0.3, 0.25)])
-def test_two_link_target_at_the_shoulder(offset, u, f):
-    shoulder = np.array([0.2, 1.4, 0.0])
-    sol = ik.two_link(shoulder, u, f, shoulder + offset, (0, -1, 0))
-    assert sol.reachable == (u == f) and sol.distance < 1e-6
-    assert np.all(np.isfinite(sol.shoulder_rotation)) and np.all(np.isfinite(sol.elbow_rotation))
-    assert np.allclose(sol.shoulder_rotation, Q.identity())  # the thesis's alpha = beta = 0
-    assert math.isclose(sol.elbow_angle, math.pi)
-    assert np.allclose(sol.end_position, shoulder + (0, f - u, 0), atol=1e-12)
-
-
-def test_two_link_target_on_the_rest_line_uses_a_stable_plane():
-    shoulder = np.zeros(3)
-    sol = ik.two_link(shoulder, 0.3, 0.25, (0, -0.4, 0), (0, -1, 0))
-    assert sol.reachable and np.linalg.norm(sol.end_position - (0, -0.4, 0)) < 1e-9
-    assert sol.elbow_position[2] > 0  # the documented default side: front
-
-
-def _left_pole_ok(elbow, shoulder, target):
-    """The elbow's offset from the shoulder-target line points down and to the pole's side (left arm)."""
-    aim = _unit(target - shoulder)
-    offset = elbow - (shoulder + np.dot(elbow - shoulder, aim) * aim)
-    return offset[1] < 0 and np.dot(offset, ik.ARM_POLE) > 0
-
-
-targets = st.tuples(st.floats(-0.3, 0.9), st.floats(0.7, 2.0), st.floats(-0.3, 0.9)).map(np.array)
-torso = st.one_of(st.just(Q.identity()), quats.map(lambda q: Q.slerp(Q.identity(), q, 0.3)))
-
-
-@SETTINGS
-@given(targets, torso, st.booleans())
-def test_reach_on_the_humanoid(target, bend, to_tip):
-    pose = {"vc7": bend, "l_wrist": Q.from_axis_angle((1, 0, 0), -0.4)}
-    site = "l_hand_tip" if to_tip else None
-    rots = ik.reach(H, pose, ik.LEFT_ARM, target, end_site=site)
-    assert set(rots) == {"l_shoulder", "l_elbow"}
-    pose.update(rots)
-    pos = K.world_positions(H, pose)
-    end = K.site_position(H, pose, site) if to_tip else pos["l_wrist"]
-    u = np.linalg.norm(H.joints["l_elbow"].center - H.joints["l_shoulder"].center)
-    rest_pose = {"l_wrist": pose["l_wrist"]}
-    rest_end = K.site_position(H, rest_pose, site) if to_tip else H.joints["l_wrist"].center
-    f = np.linalg.norm(rest_end - H.joints["l_elbow"].center)
-    d = np.linalg.norm(target - pos["l_shoulder"])
-    if abs(u - f) <= d <= u + f:
-        assert np.linalg.norm(end - target) < 0.01
-    elif d > u + f:
-        assert _deg(end - pos["l_shoulder"], target - pos["l_shoulder"]) < 1.0
-
-
-@pytest.mark.parametrize(
-    "chain, target",
-    [(ik.LEFT_ARM, (0.2, 1.4, 0.4)), (ik.LEFT_ARM, (0.0, 1.2, 0.3)), (ik.LEFT_ARM, (0.35, 1.0, 0.2)),
-     (ik.RIGHT_ARM, (-0.2, 1.4, 0.4)), (ik.RIGHT_ARM, (0.05, 1.5, 0.3))],
-)
-def test_reach_drops_the_elbow_down_and_out(chain, target):
-    pose = ik.reach(H, {}, chain, np.array(target))
-    pos = K.world_positions(H, pose)
-    sign = 1 if chain is ik.LEFT_ARM else -1
-    mirror = np.array([sign, 1, 1])
-    assert np.linalg.norm(pos[chain[2]] - target) < 1e-6
-    assert _left_pole_ok(pos[chain[1]] * mirror, pos[chain[0]] * mirror, np.array(target) * mirror)
-
-
-def test_reach_needs_a_target():
-    with pytest.raises(ValueError):
-        ik.reach(H, {})
 
 
 def test_one_joints_position_is_the_whole_skeletons_to_the_bit(humanoid):

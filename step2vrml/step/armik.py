@@ -16,6 +16,12 @@ Every input is a number (arithmetic expressions are evaluated); a bad
 argument, an arm of zero length or a solve that leaves the floats is a
 StepError at the call. A target out of reach is not an error: the wrist
 goes as far toward it as the arm reaches (99.5 % of its length).
+
+This is the one arm IK in Python: the numpy two-link solver that stood beside
+it (motion/ik.py, whose `reach` copied this elbow rule and which only tests
+imported) is gone, so the rule lives here and in signing.step's words only.
+The thesis's own `touch` (2.4.4) is solved in STEP (stdlib/touch.step), as
+the thesis wrote it.
 """
 
 from __future__ import annotations
