@@ -1,8 +1,9 @@
 """Greek text (or timed subtitle cues) and a humanoid in, a signed GSL utterance out: the plan of signs and fingerspelled words, the STEP program, the Animation and a per-cue report.
 
-- Normalisation (`normalize_words`): NFD, combining accents (tonos,
-  dialytika) stripped, lower case, final sigma to sigma, punctuation removed;
-  the lexicon's keys are normalised the same way.
+- Normalisation (`normalize_words`, gsllexicon.py beside the lexicon it
+  keys): NFD, combining accents (tonos, dialytika) stripped, lower case,
+  final sigma to sigma, punctuation removed; the lexicon's keys are
+  normalised the same way.
 - Lookup (`plan_words`): at each word the longest lexicon key (in words)
   wins, so multi-word entries come first; a word with no entry is
   fingerspelled (`fingerspell/3`, stdlib/gsl/alphabet.step). With a
@@ -48,109 +49,23 @@
 
 from __future__ import annotations
 
-import functools
 import re
 import unicodedata
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
 
 from .avatar.model import Humanoid
 from .diagnostics import SOURCES, fail
-from .motion.tracks import Animation
-from .resources import STDLIB_DIR
 from .greektext import PUNCTUATION, normalize
-from .signlex import NotationSigns
+from .gsllexicon import Lexicon, normalize_words
+from .motion.tracks import Animation
 
 if TYPE_CHECKING:  # subtitles' module is imported by the caller that reads them (commands/sign.py)
     from .srt import Cue
 
-GSL_DIR = STDLIB_DIR / "gsl"
 MAX_COMPRESSION = 1.6  # signing may be played at most this much faster to fit a cue
 HAND = "right"  # the dominant hand
 _PUNCT = PUNCTUATION
-
-
-# ---------------------------------------------------------------- normalisation
-
-
-def normalize_words(text: str) -> list[str]:
-    return normalize(text).split()
-
-
-# ---------------------------------------------------------------- the lexicon
-
-
-@dataclass(frozen=True)
-class Entry:
-    """One sign of lexicon.toml / lexicon.step."""
-
-    gloss: str  # the id: sign(H, gloss) in lexicon.step
-    greek: str
-    english: str
-    keys: tuple[tuple[str, ...], ...]  # normalised word sequences that mean this sign
-    sources: tuple[str, ...]  # gsl-reference.md ids, e.g. ("S10",)
-    certainty: str  # verified | partial | unverified
-    priority: int  # 1 (dropped first) .. 5
-    function_word: bool
-    description: str
-
-
-@dataclass
-class Lexicon:
-    entries: dict[str, Entry]  # by gloss
-    index: dict[tuple[str, ...], str]  # normalised key -> gloss
-    function_words: frozenset[str]  # normalised
-    longest: int  # the most words in a key
-    question_words: frozenset[str] = frozenset()  # normalised; [grammar] of lexicon.toml
-    future_particles: frozenset[str] = frozenset()
-    negators: frozenset[str] = frozenset()
-    notation: "NotationSigns | None" = None  # a notation lexicon whose signs win (signlex.py)
-
-    def with_notation(self, path: str | Path) -> "Lexicon":
-        """This lexicon with the signs of a notation lexicon in front of its own."""
-        from dataclasses import replace
-
-        return replace(self, notation=NotationSigns.load(path, normalize_words))
-
-    @classmethod
-    def load(cls, path: Path | None = None) -> "Lexicon":
-        path = path or GSL_DIR / "lexicon.toml"
-        text = path.read_text(encoding="utf-8")
-        SOURCES.add(str(path), text)
-        return _parsed_lexicon(str(path), text)
-
-
-@functools.lru_cache(maxsize=4)
-def _parsed_lexicon(path: str, text: str) -> Lexicon:
-    """The Lexicon of lexicon.toml's text, parsed once per process per text (no caller changes it),
-    and read from the user's cache (cache.py, keyed by the file's name and text) when it holds it."""
-    from . import cache  # noqa: PLC0415
-
-    return cache.cached("lexicon", [path, text], lambda: _parse_lexicon(path, text))
-
-
-def _parse_lexicon(path: str, text: str) -> Lexicon:
-    import tomllib  # noqa: PLC0415 - only a cache miss parses the TOML
-
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise fail(f"cannot read the lexicon {path}: {exc}") from None
-    entries: dict[str, Entry] = {}
-    index: dict[tuple[str, ...], str] = {}
-    for gloss, d in data.get("signs", {}).items():
-        keys = tuple(tuple(normalize_words(k)) for k in d.get("keys", []))
-        entries[gloss] = Entry(gloss, d["greek"], d["english"], keys, tuple(d.get("sources", [])),
-                               d["certainty"], int(d.get("priority", 3)),
-                               bool(d.get("function_word", False)), d.get("description", ""))
-        for key in keys:
-            index.setdefault(key, gloss)
-    words = frozenset(normalize(w) for w in data.get("function_words", {}).get("words", []))
-    grammar = {k: frozenset(normalize(w) for w in v) for k, v in data.get("grammar", {}).items()}
-    return Lexicon(entries, index, words, max((len(k) for k in index), default=1),
-                   grammar.get("question_words", frozenset()), grammar.get("future_particles", frozenset()),
-                   grammar.get("negators", frozenset()))
 
 
 # ---------------------------------------------------------------- planning

@@ -13,7 +13,8 @@ from conftest import CORPUS
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.motion import quat
 from step2vrml.motion.kinematics import site_position, world_positions
-from step2vrml.sign import GSL_DIR, run_program
+from step2vrml.gsllexicon import GSL_DIR
+from step2vrml.sign import run_program
 from animkit import held_pose_at as pose_at
 
 FINGERS = ("index", "middle", "ring", "pinky")

@@ -14,7 +14,8 @@ from step2vrml.avatar.loader import load_avatar
 from step2vrml.emit import EmitOptions, emit
 from step2vrml.motion import quat
 from step2vrml.motion.kinematics import world_positions
-from step2vrml.sign import GSL_DIR, run_program
+from step2vrml.gsllexicon import GSL_DIR
+from step2vrml.sign import run_program
 from step2vrml.step.parser import parse
 from step2vrml.step.syntax import Atom, Number, Struct, list_items
 from animkit import held_pose_at as pose_at
