@@ -12,8 +12,9 @@ are made once per process for the same Clause objects (the standard library's),
 so building a second Engine costs a lookup per predicate; everything an
 evaluation changes (bindings, the fresh-variable counter, steps, clauses
 added) belongs to its Engine.
-Builtins live in builtins.py, lists.py and vectors.py; terms and the
-substitution in terms.py; `is` in arith.py.
+Builtins live in builtins.py, lists.py and vectors.py; the control
+constructs (`,` `;` `->` `\\+` call/N findall/3 ...) in control.py; terms and
+the substitution in terms.py; `is` in arith.py.
 
 Documented choices: no occurs check (`X = f(X)` succeeds and makes a cyclic
 term; resolving it is a StepError, unifying two of them terminates); `1 = 1.0`
@@ -34,6 +35,7 @@ from .arith import eval_arith
 from .builtins import BUILTINS, PROTECTED
 from .clauses import Clause, Predicate, build, clause_of, shared_predicate
 from .clauses import compiled as compiled_of
+from .control import _CP_CLAUSES, _CP_GEN, _CP_GOAL, _FAIL, Control, _Collect, _CutTo
 from .syntax import Atom, Struct, Term, Var, make_list
 from .terms import Bindings, describe, plain_name, to_python
 
@@ -48,10 +50,6 @@ _RECURSION_LIMIT = 8_000  # a few Python frames per nested solve, plus the calle
 
 STEPS_HINT = ("the limit is Limits.max_steps (for a clip, plus 1000 per term of its top-level actions); "
               "raise it with --max-steps N")
-
-_FAIL = object()  # "no continuation": backtrack
-_CP_GOAL, _CP_CLAUSES, _CP_GEN, _CP_FINDALL = range(4)
-
 
 @dataclass(frozen=True)
 class Limits:
@@ -69,29 +67,10 @@ class Limits:
     max_keys: int = 1_000_000  # total keyframes (evaluator)
 
 
-class _CutTo:
-    """A continuation entry (not a term): cut the choice-point stack back to `height`."""
-
-    __slots__ = ("height",)
-
-    def __init__(self, height: int):
-        self.height = height
-
-
-class _Collect:
-    """A continuation entry for findall/3: record a copy of the template, then fail for the next."""
-
-    __slots__ = ("results", "template")
-
-    def __init__(self, results: list, template: Term):
-        self.results = results
-        self.template = template
-
-
 # ---------------------------------------------------------------- the engine
 
 
-class Engine:
+class Engine(Control):
     """Runs goals against user clauses and builtins (see the module docstring for the semantics)."""
 
     def __init__(
@@ -393,82 +372,6 @@ class Engine:
             gens = [cp[3] for cp in dropped if cp[0] == _CP_GEN]
             if gens:
                 self._close_committed(gens)
-
-    # ------------------------------------------------------------ control constructs
-    # Each takes (goal, args, depth, cut barrier, next frame, choice points, bindings)
-    # and returns the continuation to run, or _FAIL.
-
-    def _conj(self, goal, args, depth, cb, nxt, cps, b):
-        return (args[0], depth, cb, (args[1], depth, cb, nxt))
-
-    def _disj(self, goal, args, depth, cb, nxt, cps, b):
-        left = b.deref(args[0])
-        if type(left) is Struct and left.functor == "->" and len(left.args) == 2:
-            return self._ite(left.args[0], left.args[1], args[1], depth, cb, nxt, cps, b)
-        cps.append((_CP_GOAL, len(b.trail), (args[1], depth, cb, nxt)))
-        return (left, depth, cb, nxt)
-
-    def _if_then(self, goal, args, depth, cb, nxt, cps, b):
-        return self._ite(args[0], args[1], None, depth, cb, nxt, cps, b)
-
-    def _ite(self, cond, then, otherwise, depth, cb, nxt, cps, b):
-        """(C -> T ; E): C runs with a local cut; its success cuts E and C's own choice points."""
-        height = len(cps)
-        if otherwise is not None:
-            cps.append((_CP_GOAL, len(b.trail), (otherwise, depth, cb, nxt)))
-        return (cond, depth, len(cps), (_CutTo(height), depth, cb, (then, depth, cb, nxt)))
-
-    def _naf(self, goal, args, depth, cb, nxt, cps, b):
-        return self._ite(args[0], Atom("fail"), Atom("true"), depth, cb, nxt, cps, b)
-
-    def _once(self, goal, args, depth, cb, nxt, cps, b):
-        return self._ite(args[0], Atom("true"), None, depth, cb, nxt, cps, b)
-
-    def _ignore(self, goal, args, depth, cb, nxt, cps, b):
-        return self._ite(args[0], Atom("true"), Atom("true"), depth, cb, nxt, cps, b)
-
-    def _forall(self, goal, args, depth, cb, nxt, cps, b):
-        # forall(C, A) is \+ (C, \+ A)
-        inner = Struct(",", (args[0], Struct("\\+", (args[1],), goal.span)), goal.span)
-        return self._ite(inner, Atom("fail"), Atom("true"), depth, cb, nxt, cps, b)
-
-    def _cut_goal(self, goal, args, depth, cb, nxt, cps, b):
-        self._cut(cps, cb)
-        return nxt
-
-    def _call(self, goal, args, depth, cb, nxt, cps, b):
-        target = b.deref(args[0])
-        if len(args) > 1:
-            target = self._add_args(target, args[1:], goal)
-        return self._meta_call(target, depth, nxt, cps, b, goal)
-
-    def _add_args(self, target: Term, extra: tuple[Term, ...], goal: Term) -> Term:
-        if type(target) is Atom:
-            return Struct(target.name, tuple(extra), goal.span)
-        if type(target) is Struct:
-            return Struct(target.functor, target.args + tuple(extra), target.span or goal.span)
-        return self._not_callable(target, goal)
-
-    def _meta_call(self, target: Term, depth, nxt, cps, b: Bindings, goal: Term | None = None):
-        """Run a goal given as data: cut inside it is local (opaque), as for call/1."""
-        target = b.deref(target)
-        if type(target) in (Atom, Struct):
-            return (target, depth, len(cps), nxt)
-        return self._not_callable(target, goal or target)
-
-    def _not_callable(self, target: Term, goal: Term):
-        span = goal.span or target.span
-        if type(target) is Var:
-            raise fail(f"the goal '{plain_name(target.name)}' is not bound when '{describe(goal)}' is called", span)
-        raise fail(f"'{describe(target)}' is not callable (a goal must be an atom or a compound term)", span)
-
-    def _findall(self, goal, args, depth, cb, nxt, cps, b):
-        results: list[Term] = []
-        cps.append((_CP_FINDALL, len(b.trail), results, args[2], nxt))
-        body = b.deref(args[1])
-        if type(body) not in (Atom, Struct):
-            return self._not_callable(body, goal)
-        return (body, depth + 1, len(cps), (_Collect(results, args[0]), depth, 0, None))
 
     # ------------------------------------------------------------ errors
 
