@@ -1,6 +1,7 @@
 """The primitive actions: a primitive's arguments and the start time in, segments scheduled on the timeline and the end time out.
 
-Semantics (decided for the whole team, see also evaluate.py):
+Semantics (decided for the whole team, see also evaluate.py and operators.py;
+the arguments are read by arguments.py):
 - `turn(H, J, Dir, T)`: a named direction turns J by the shortest arc taking
   its rest segment direction (the avatar's geometry) to the direction, read
   in the parent's rest frame (`motion.kinematics.local_rotation_for_direction`),
@@ -52,192 +53,18 @@ import re
 
 import numpy as np
 
-from .diagnostics import Span, did_you_mean, fail
+from .arguments import (Label, checked_position, joint_arg, label, named_direction, not_one, number,
+                        path_part_of, rotation_arg, seconds, triple, unbound)
+from .avatar.names import ROOT_ALIASES
+from .diagnostics import fail
 from .motion import quat
-from .motion.directions import BODY_STEP_M, DIRECTION_NAMES, MOVE_STEP_M, direction
+from .motion.directions import BODY_STEP_M, MOVE_STEP_M
 from .motion.kinematics import local_rotation_for_direction, rest_direction
 from .motion.limits import JointLimits, describe_direction, describe_rotation, nearest_allowed
-from .motion.timing import DURATION_WORDS, MAX_PATH_KEYS, SPEED_BEATS, duration_seconds, path_part
-from .avatar.names import is_standard_joint
-from .step.engine import eval_arith
-from .step.terms import plain_name
 from .step.syntax import Atom, Number, String, Struct, Term, Var, format_term, list_items
 
-ROOT_ALIASES = frozenset({"HumanoidRoot", "humanoid_root", "root", "body"})
 FINGER_RE = re.compile(r"^[lr]_(thumb|index|middle|ring|pinky)[0-3]$")
-MAX_POSITION_M = 1e6  # farther than this from the origin is a mistake, not a place
-ARITH_FUNCTORS = frozenset({"+", "-", "*", "/", "//", "mod", "**", "min", "max", "abs", "sqrt", "pi"})
 _TURN_DIRECTION_HELP = "a direction word (front, left_front2, ...) or rotation(X, Y, Z, Angle)"
-
-
-def var_name(var: Var) -> str:
-    """A variable as the user wrote it (renaming appends '#<n>'), for messages."""
-    return plain_name(var.name)
-
-
-def unbound(what: str, var: Var) -> str:
-    """'<what> is not bound (variable 'X')', with a hint when X is a capitalised joint name."""
-    name = var_name(var)
-    note = ""
-    if name in ROOT_ALIASES or is_standard_joint(name):
-        note = f"; a capitalised word is a variable: write the joint name in quotes, '{name}'"
-    return f"{what} is not bound (variable '{name}'){note}"
-
-
-def _not_one(term: Term) -> str:
-    return f"variable '{var_name(term)}' is not bound" if isinstance(term, Var) else f"'{label(term)}' is not one"
-
-
-def label(term: Term, limit: int = 60) -> str:
-    text = format_term(term)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-class Label:
-    """label(term), written only when shown: a segment's name is read only by an overlap warning,
-    and every turn made one (the term's text is fixed, so later is the same as now)."""
-
-    __slots__ = ("term",)
-
-    def __init__(self, term: Term) -> None:
-        self.term = term
-
-    def __str__(self) -> str:
-        return label(self.term)
-
-
-# ---------------------------------------------------------------- argument readers
-
-
-def number(ev, term: Term, b, span: Span | None, what: str) -> float:
-    """An arithmetic argument, evaluated (unbound variable -> error naming `what`)."""
-    term = b.deref(term)
-    if type(term) is Number and type(term.value) is float and term.value - term.value == 0.0:
-        return term.value  # most arguments: a finite float already
-    if isinstance(term, Var):
-        raise fail(unbound(what, term), term.span or span)
-    try:
-        value = float(eval_arith(term, b))
-    except OverflowError:
-        raise fail(f"{what} is too large a number", term.span or span) from None
-    if not math.isfinite(value):
-        raise fail(f"{what} must be a finite number, not {value}", term.span or span)
-    return value
-
-
-def count(ev, term: Term, b, span: Span | None, what: str) -> int:
-    value = number(ev, term, b, span, what)
-    if value < 0 or value != int(value):
-        raise fail(f"{what} must be a whole number >= 0, not {value:g}", b.deref(term).span or span)
-    return int(value)
-
-
-def seconds(ev, term: Term, b, span: Span | None) -> float:
-    """A duration in seconds at the current tempo (see the module docstring)."""
-    term = b.deref(term)
-    where = term.span or span
-    tempo = ev.tempo_bpm * ev.tempo_scale
-    if isinstance(term, Var):
-        raise fail(unbound("the duration", term), where)
-    if isinstance(term, Atom):
-        out = duration_seconds(term.name, None, tempo) if term.name in SPEED_BEATS else None
-        if out is None:
-            raise fail(f"unknown duration '{term.name}'{did_you_mean(term.name, SPEED_BEATS)}", where,
-                       hint="a duration is a speed word (" + ", ".join(SPEED_BEATS)
-                       + "), a number of beats, or time(N, second)")
-    elif isinstance(term, Struct) and term.functor == "time" and len(term.args) == 2:
-        amount = number(ev, term.args[0], b, where, "the amount of time")
-        unit = b.deref(term.args[1])
-        out = duration_seconds(unit.name, amount, tempo) if isinstance(unit, Atom) else None
-        if out is None or unit.name in SPEED_BEATS:
-            name = format_term(unit)
-            raise fail(f"unknown time unit '{name}'{did_you_mean(name, DURATION_WORDS)}", unit.span or where,
-                       hint="write time(N, second), time(N, millisecond) or time(N, beat)")
-    elif isinstance(term, Number) or (isinstance(term, Struct) and term.functor in ARITH_FUNCTORS):
-        out = duration_seconds("beat", number(ev, term, b, where, "the duration"), tempo)
-    elif isinstance(term, Struct) and term.functor == "path_part" and len(term.args) == 3:
-        a, z = path_part_of(ev, term, b, where)
-        return seconds(ev, term.args[0], b, where) * (z - a)
-    else:
-        raise fail(f"'{label(term)}' is not a duration", where,
-                   hint="a duration is a speed word (fast, slow, ...), a number of beats, time(N, second) "
-                   "or path_part(T, K, N)")
-    if out < 0:
-        raise fail(f"a duration cannot be negative ({out:g} s)", where)
-    return out
-
-
-def path_part_of(ev, term: Term, b, span: Span | None) -> tuple[float, float] | None:
-    """The (a, b) slice of one ease over a whole path that a `path_part(T, K, N)` duration plays
-    (`motion.timing.path_part`); None for any other duration. The whole T is read by `seconds`."""
-    term = b.deref(term)
-    if not (isinstance(term, Struct) and term.functor == "path_part" and len(term.args) == 3):
-        return None
-    where = term.span or span
-    whole = b.deref(term.args[0])
-    if isinstance(whole, Struct) and whole.functor == "path_part":
-        raise fail("a path part's first argument is the whole path's duration, not another part",
-                   whole.span or where)
-    n = count(ev, term.args[2], b, where, "path_part's number of keys N")
-    k = count(ev, term.args[1], b, where, "path_part's key K")
-    if not 1 <= n <= MAX_PATH_KEYS:
-        raise fail(f"path_part's number of keys N must be 1 to {MAX_PATH_KEYS}, not {n}",
-                   b.deref(term.args[2]).span or where)
-    if k >= n:
-        raise fail(f"path_part's key K counts from 0 and must be below N = {n}, not {k}",
-                   b.deref(term.args[1]).span or where)
-    return path_part(k, n)
-
-
-def direction_problem(name: str) -> tuple[str, str | None]:
-    """(message, hint) for a word that is not a direction."""
-    words = name.rstrip("2").split("_")
-    hint = None
-    opposite = [(a, b) for a, b in (("left", "right"), ("front", "back"), ("up", "down")) if a in words and b in words]
-    if opposite:
-        a, b = opposite[0]
-        hint = f"'{a}' and '{b}' point opposite ways: a direction takes at most one word of each pair"
-    return f"unknown direction '{name}'{did_you_mean(name, DIRECTION_NAMES)}", hint
-
-
-def _named_direction(term: Atom, span: Span | None) -> np.ndarray:
-    vec = direction(term.name)
-    if vec is None:
-        message, hint = direction_problem(term.name)
-        raise fail(message, term.span or span, hint=hint)
-    return vec
-
-
-def _triple(ev, term: Struct, b, span) -> np.ndarray:
-    return np.array([number(ev, a, b, span, f"{term.functor}'s {axis}") for a, axis in zip(term.args, "XYZ")])
-
-
-def rotation_arg(ev, term: Term, b, span) -> np.ndarray | None:
-    """rotation(X, Y, Z, Angle) as a quaternion; None when the term is not a rotation(...)."""
-    if isinstance(term, Struct) and term.functor == "rotation" and len(term.args) == 4:
-        axis = _triple(ev, Struct("rotation", term.args[:3], term.span), b, term.span or span)
-        angle = number(ev, term.args[3], b, term.span or span, "the rotation angle")
-        key = (axis.tobytes(), angle.hex())  # by bits: -0.0 is not 0.0 here
-        q = ev.rotation_cache.get(key)  # scripts repeat their rotations (every finger of a handshape)
-        if q is None:
-            biggest = float(np.max(np.abs(axis)))
-            q = ev.rotation_cache[key] = quat.from_axis_angle(axis / biggest if biggest > 0 else axis, angle)
-        return q  # scaled: no overflow
-    return None
-
-
-def joint_arg(ev, term: Term, b, span, action: str):
-    """The avatar's Joint a name means, or None when the avatar lacks it (warning; error for a typo)."""
-    term = b.deref(term)
-    where = term.span or span
-    if isinstance(term, Var):
-        raise fail(unbound(f"the joint of {action}", term), where)
-    if not isinstance(term, Atom):
-        raise fail(f"expected a joint name in {action}, not '{label(term)}'", where)
-    joint = ev.humanoid.joint(term.name)
-    if joint is None:
-        ev.missing_joint(term.name, where)
-    return joint
 
 
 # ---------------------------------------------------------------- channels and limits
@@ -297,7 +124,7 @@ def _turn_target(ev, joint, term: Term, b, span, t: float) -> tuple[np.ndarray, 
     term = b.deref(term)
     where = term.span or span
     if isinstance(term, Atom):
-        vec = _named_direction(term, where)
+        vec = named_direction(term, where)
         if joint is None:
             return quat.identity(), vec
         _, source = rest_direction(ev.humanoid, joint.name)
@@ -312,7 +139,7 @@ def _turn_target(ev, joint, term: Term, b, span, t: float) -> tuple[np.ndarray, 
         return q, vec
     q = rotation_arg(ev, term, b, where)
     if q is None:
-        what = _not_one(term)
+        what = not_one(term)
         raise fail(f"expected {_TURN_DIRECTION_HELP}: {what}", where)
     return q, None
 
@@ -331,22 +158,15 @@ def turn(ev, args, span, t, b, depth):
     return end
 
 
-def checked_position(p: np.ndarray, span: Span | None) -> np.ndarray:
-    if not np.all(np.abs(p) <= MAX_POSITION_M):
-        where = "(" + ", ".join(f"{v:.6g}" for v in p) + ")"
-        raise fail(f"the position {where} is more than {MAX_POSITION_M:g} m from the origin", span)
-    return p
-
-
 def _move_target(ev, term: Term, b, span, current: np.ndarray, step: float, frame: np.ndarray) -> np.ndarray:
     term = b.deref(term)
     where = term.span or span
     if isinstance(term, Atom):
-        return current + step * quat.rotate(frame, _named_direction(term, where))
+        return current + step * quat.rotate(frame, named_direction(term, where))
     if isinstance(term, Struct) and len(term.args) == 3 and term.functor in ("position", "increment"):
-        v = _triple(ev, term, b, where)
+        v = triple(ev, term, b, where)
         return checked_position(v if term.functor == "position" else current + v, where)
-    what = _not_one(term)
+    what = not_one(term)
     raise fail(f"expected a direction word, position(X, Y, Z) or increment(X, Y, Z): {what}", where)
 
 
@@ -390,7 +210,7 @@ def turn_body(ev, args, span, t, b, depth):
     term = b.deref(dir_term)
     where = term.span or span
     if isinstance(term, Atom):
-        vec = _named_direction(term, where)
+        vec = named_direction(term, where)
         if math.hypot(vec[0], vec[2]) < 1e-9:
             raise fail(f"turn_body turns the body about the vertical only: '{term.name}' has no horizontal part",
                        where)
@@ -398,7 +218,7 @@ def turn_body(ev, args, span, t, b, depth):
     else:
         q = rotation_arg(ev, term, b, where)
         if q is None:
-            what = _not_one(term)
+            what = not_one(term)
             raise fail(f"expected {_TURN_DIRECTION_HELP}: {what}", where)
     end = ev.check_end(t + dur, span)
     ev.timeline.schedule(body_rotation(ev), t, end, q, span, name, part=path_part_of(ev, dur_term, b, span))

@@ -27,9 +27,9 @@ from .avatar.model import Humanoid
 from .diagnostics import Span, did_you_mean, fail
 from .motion import quat
 from .step.syntax import Atom, Term, Var, format_term
+from .step.vocabulary import DEFAULT_NAMES
 
 NO_HUMANOID = frozenset({("wait", 1), ("set_tempo", 1), ("speak", 1), ("say", 1)})
-DEFAULT_NAMES = ("h", "humanoid")  # in a cast: the first member, unless a member has the name
 
 
 @dataclass(eq=False)
@@ -70,7 +70,7 @@ def resolve(agents: dict[str, Agent], is_cast: bool, term: Term, b, span: Span |
     term = b.deref(term)
     where = term.span or span
     if isinstance(term, Var):
-        from .actions import unbound
+        from .arguments import unbound
 
         raise fail(unbound("the humanoid", term), where, hint="name a humanoid of the cast: " + ", ".join(agents))
     name = term.name if isinstance(term, Atom) else format_term(term)

@@ -22,18 +22,16 @@ from __future__ import annotations
 
 from typing import Iterable, Mapping, Sequence
 
-from .actions import ARITH_FUNCTORS, ROOT_ALIASES, direction_problem
-from .agents import DEFAULT_NAMES
 from .avatar.model import Humanoid
-from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
+from .avatar.names import ALIASES, JOINT_NAMES_11, ROOT_ALIASES, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, warning
-from .motion.directions import direction
+from .motion.directions import direction, direction_problem
 from .motion.timing import DURATION_WORDS, MAX_PATH_KEYS, SPEED_BEATS, UNIT_SECONDS, BEAT_WORDS
 from .step import vocabulary as voc
+from .step.arith import ARITH_FUNCTORS
 from .step.engine import Engine
 from .step.library import Combined, combine, conjuncts, script_key
 from .step.syntax import NIL, Atom, Number, Program, Struct, Term, Var, format_term, list_items
-from .world_state import WORLD_PREDICATES
 
 _GOAL_CONTROL = {(",", 2), (";", 2), ("->", 2), ("\\+", 1), ("not", 1), ("once", 1), ("ignore", 1),
                  ("forall", 2)}
@@ -302,7 +300,7 @@ class _Checker:
         name = term.name if isinstance(term, Atom) else format_term(term)
         if name in self.cast:
             self.humanoid = self.cast[name]
-        elif name in DEFAULT_NAMES:
+        elif name in voc.DEFAULT_NAMES:
             self.humanoid = next(iter(self.cast.values()))
         else:
             self.error(f"unknown humanoid '{name}'{did_you_mean(name, list(self.cast))}", span,
@@ -383,7 +381,7 @@ def _predicates(combined: Combined, out: list[Diagnostic]) -> set[tuple[str, int
             engine.add_clause(clause)
         except StepError as err:
             out.extend(err.diagnostics)
-    return engine.predicates() | set(WORLD_PREDICATES)
+    return engine.predicates() | set(voc.WORLD_PREDICATES)
 
 
 def _sorted(diags: Iterable[Diagnostic]) -> list[Diagnostic]:

@@ -4,7 +4,7 @@ Actions run on a simulated timeline (timeline.py) with state: every joint's
 rotation, the body's position and orientation, world objects, the tempo.
 Evaluating an action at start time t returns its end time, or None when it
 fails. The vocabulary (step/vocabulary.py) maps each primitive and operator
-to a handler: primitives in actions.py, operators here.
+to a handler: primitives in actions.py, operators in operators.py.
 
 - An action term is a primitive/operator by its handler; else a defined
   script: `script(Term, Action)` solved with the engine's `first` (the first
@@ -12,21 +12,12 @@ to a handler: primitives in actions.py, operators here.
   evaluated; else a predicate or builtin, run as `do(Term)`; else an
   "unknown action" error with a did-you-mean. A plain list is a sequence.
 - Bindings made by one action (`do(X is ...)`, a pure-computation script)
-  are visible to the actions after it. `repeat` and `until` run a fresh copy
-  of their action's unbound variables each iteration, so one iteration's
-  bindings do not constrain the next (and are not visible after the loop).
-- `seq` chains; `par`/`parallel` start every child at t and end at the
-  latest; `choice` picks one child with `random.Random(seed)`; `disjunct`
-  tries children in order until one succeeds, taking back the motion and
-  bindings of each failed one; `test(G)` fails unless G holds (its bindings
-  are kept); `do(G)` runs G (a failing G fails the action, and world changes
-  it made are taken back); `if_then_else(G, A, B)`; `until(A, G)` runs A
-  while G holds (G is tested before each iteration, as the thesis says: "the
-  action runs as long as the condition holds"). A failure propagates to the
-  enclosing sequence; a failed top-level action is an error.
-  The error names the innermost action that failed (a `test`, a `do`, a
-  script none of whose clauses applies), with a note pointing at the
-  top-level action when that is elsewhere.
+  are visible to the actions after it (the loops' fresh copies: operators.py).
+- The operators' meaning (seq, par, choice, disjunct, repeat, until, test,
+  do, if_then_else) is written down in operators.py. A failed top-level
+  action is an error naming the innermost action that failed (a `test`, a
+  `do`, a script none of whose clauses applies), with a note pointing at
+  the top-level action when that is elsewhere.
 - Top-level action groups run one after another; each group has its own
   variables. With `entry` (a script name, or an action's text), that one
   action runs instead; a bare name of a script of arity 1 means `name(h)`.
@@ -59,6 +50,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from . import actions, agents, gaits
+from .arguments import label, unbound
 from .avatar.model import Humanoid
 from .avatar.names import ALIASES, JOINT_NAMES_11, is_standard_joint
 from .diagnostics import Diagnostic, Span, StepError, did_you_mean, fail, warning
@@ -69,6 +61,7 @@ from .step import vocabulary
 from .step.engine import Bindings, Engine, Limits
 from .step.library import Combined, TopLevel, combine, script_key
 from .step.syntax import NIL, Atom, Program, Struct, Term, Var, format_term
+from .operators import OPERATORS
 from .timeline import Timeline
 from .world_state import World
 
@@ -175,7 +168,7 @@ class Evaluator:
             raise fail(f"actions nested deeper than {self.limits.max_depth} levels (a script that never stops "
                        f"calling itself?)", span, hint="the limit is Limits.max_depth")
         if isinstance(term, Var):
-            raise fail(actions.unbound("the action", term), span)
+            raise fail(unbound("the action", term), span)
         if term == NIL or (isinstance(term, Struct) and term.functor == "[|]"):
             return self.run_seq(self.action_list(term, b, span), t, b, depth, span)
         key = script_key(term)
@@ -190,7 +183,7 @@ class Evaluator:
         if key in self.combined.scripts:
             return self.run_script(term, t, b, depth, span)
         if self.engine.has_predicate(*key):
-            return self.run_goal(term, t, b, span, lambda: f"{actions.label(b.resolve(term))} failed")
+            return self.run_goal(term, t, b, span, lambda: f"{label(b.resolve(term))} failed")
         raise self.unknown_action(key, span)
 
     def unknown_action(self, key: tuple[str, int], span: Span | None) -> StepError:
@@ -231,7 +224,7 @@ class Evaluator:
         action = self.engine.fresh_var("Action")
         if not self.engine.first(Struct("script", (term, action), span), b):
             return self.failed(f"no clause of script '{script_key(term)[0]}' applies to "
-                               f"{actions.label(b.resolve(term))}", span)
+                               f"{label(b.resolve(term))}", span)
         outer = self.user_call
         if span is not None and not span.file.startswith(_STDLIB_PREFIX):
             self.user_call = span
@@ -287,7 +280,7 @@ class Evaluator:
                 raise fail(f"actions or terms nested too deeply (more than Python can follow; the limit is "
                            f"{self.limits.max_depth})", original.span or group.span) from None
             if end is None:
-                message, span = self.failure or (f"{actions.label(original)} failed", None)
+                message, span = self.failure or (f"{label(original)} failed", None)
                 where = original.span or group.span
                 hint = None
                 if span is not None and where is not None and span.line != where.line:
@@ -323,104 +316,6 @@ class Evaluator:
             keys = positions.get(ch.target) or (np.zeros(1), ch.initial.reshape(1, 3))
             out[name] = PositionTrack(name, *keys)
         return out
-
-
-# ---------------------------------------------------------------- operators
-
-
-def _seq(ev: Evaluator, args, span, t, b, depth):
-    return ev.run_seq(ev.action_list(args[0], b, span), t, b, depth, span)
-
-
-def _par(ev: Evaluator, args, span, t, b, depth):
-    end = t
-    for item in ev.action_list(args[0], b, span):
-        out = ev.eval(item, t, b, depth + 1, span)
-        if out is None:
-            return None
-        end = max(end, out)
-    return end
-
-
-def _choice(ev: Evaluator, args, span, t, b, depth):
-    items = ev.action_list(args[0], b, span)
-    if not items:
-        return ev.failed("choice([]) has nothing to choose from", span)
-    return ev.eval(items[ev.rng.randrange(len(items))], t, b, depth + 1, span)
-
-
-def _disjunct(ev: Evaluator, args, span, t, b, depth):
-    for item in ev.action_list(args[0], b, span):
-        mark, bmark = ev.timeline.mark(), b.mark()
-        out = ev.eval(item, t, b, depth + 1, span)
-        if out is not None:
-            return out
-        ev.timeline.rollback(mark)
-        b.undo(bmark)
-    return ev.failed(f"no alternative of {actions.label(Struct('disjunct', args))} succeeded", span)
-
-
-def _repeat(ev: Evaluator, args, span, t, b, depth):
-    n = actions.count(ev, args[1], b, span, "the repeat count")
-    if n > ev.limits.max_iterations:
-        raise fail(f"repeat count {n} is more than the limit of {ev.limits.max_iterations} iterations", span)
-    for _ in range(n):
-        _count_iteration(ev, span)
-        out = ev.eval(ev.fresh_copy(args[0], b, span), t, b, depth + 1, span)
-        if out is None:
-            return None
-        t = out
-    return t
-
-
-def _count_iteration(ev: Evaluator, span) -> None:
-    ev.iterations += 1
-    if ev.iterations > ev.limits.max_iterations:
-        raise fail(f"more than {ev.limits.max_iterations} repeat/until iterations in all (loops inside loops "
-                   f"multiply)", span, hint="the limit is Limits.max_iterations")
-
-
-def _until(ev: Evaluator, args, span, t, b, depth):
-    for _ in range(ev.limits.max_iterations):
-        _count_iteration(ev, span)
-        action, goal = ev.fresh_copy(Struct("$until", args), b, span).args
-        ev.world.now = t
-        if not ev.engine.first(goal, b):
-            return t
-        out = ev.eval(action, t, b, depth + 1, span)
-        if out is None:
-            return None
-        t = out
-    raise fail(f"{actions.label(Struct('until', args))} did not stop after {ev.limits.max_iterations} iterations",
-               span, hint="the limit is Limits.max_iterations")
-
-
-def _test(ev: Evaluator, args, span, t, b, depth):
-    return ev.run_goal(args[0], t, b, span, lambda: f"{actions.label(b.resolve(Struct('test', args)))} did not hold")
-
-
-def _do(ev: Evaluator, args, span, t, b, depth):
-    return ev.run_goal(args[0], t, b, span, lambda: f"{actions.label(b.resolve(Struct('do', args)))} failed")
-
-
-def _if_then_else(ev: Evaluator, args, span, t, b, depth):
-    ev.world.now = t
-    branch = args[1] if ev.engine.first(args[0], b) else args[2]
-    return ev.eval(branch, t, b, depth + 1, span)
-
-
-OPERATORS = {
-    ("seq", 1): _seq,
-    ("par", 1): _par,
-    ("parallel", 1): _par,
-    ("choice", 1): _choice,
-    ("disjunct", 1): _disjunct,
-    ("repeat", 2): _repeat,
-    ("until", 2): _until,
-    ("test", 1): _test,
-    ("do", 1): _do,
-    ("if_then_else", 3): _if_then_else,
-}
 
 
 # ---------------------------------------------------------------- helpers

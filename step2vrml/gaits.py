@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from . import actions
+from .arguments import count, label, number, seconds
 from .diagnostics import fail
 from .motion import quat
 from .step.syntax import Struct
@@ -36,10 +37,10 @@ MAX_STEP_LEGS = {"walk": 1.2, "run": 2.0}  # the longest step, times the leg len
 
 def _run(ev, kind: str, args, span, t, b, elbow: float | None) -> float:
     _, length_term, steps_term, dur_term = args[:4]
-    name = actions.label(Struct(f"gait_{kind}", args))
-    length = actions.number(ev, length_term, b, span, "the step length")
-    steps = actions.count(ev, steps_term, b, span, "the step count")
-    step_s = actions.seconds(ev, dur_term, b, span)
+    name = label(Struct(f"gait_{kind}", args))
+    length = number(ev, length_term, b, span, "the step length")
+    steps = count(ev, steps_term, b, span, "the step count")
+    step_s = seconds(ev, dur_term, b, span)
     if steps > ev.limits.max_iterations:
         raise fail(f"{steps} steps are more than the limit of {ev.limits.max_iterations}", span)
     if steps == 0:
@@ -84,7 +85,7 @@ def gait_walk(ev, args, span, t, b, depth):
 
 
 def gait_run(ev, args, span, t, b, depth):
-    angle = actions.number(ev, args[4], b, span, "the elbow angle")
+    angle = number(ev, args[4], b, span, "the elbow angle")
     if not -math.pi <= angle <= math.pi:
         raise fail(f"the elbow angle {angle:g} is not within -pi..pi radians", b.deref(args[4]).span or span)
     return _run(ev, "run", args, span, t, b, -angle)

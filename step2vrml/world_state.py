@@ -30,28 +30,16 @@ from __future__ import annotations
 import numpy as np
 
 from . import actions
+from .arguments import checked_position, number, unbound
 from .diagnostics import did_you_mean, fail
 from .motion import quat
 from .step.engine import Bindings
 from .step.library import humanoid_atoms
 from .step.syntax import Atom, Number, Struct, Term, Var, format_term
+from .step.vocabulary import ARM_ARITIES, ARM_QUERIES, WORLD_BUILTINS
 from .timeline import OBJECT_PREFIX, POSITION, Channel
 
 HAND_SIDES = {"l": "l", "left": "l", "r": "r", "right": "r"}
-_WORLD_BUILTINS = {
-    ("getPosition", 4): "get_position", ("getRotation", 5): "get_rotation",
-    ("setPosition", 4): "set_position", ("setRotation", 5): "set_rotation",
-    ("get_joint_center", 3): "joint_center", ("get_joint_position", 3): "joint_position",
-}  # fmt: skip
-# arm queries: name -> (result kind, from joint, to joint); the hand is l/r (left when omitted)
-_ARM_QUERIES = {
-    "get_upperarm_length": ("length", "shoulder", "elbow"), "get_forearm_length": ("length", "elbow", "wrist"),
-    "get_shoulder_center": ("center", "shoulder", "shoulder"), "get_arm_vector": ("unit", "shoulder", "wrist"),
-    "get_upperarm_vector": ("vector", "shoulder", "elbow"), "get_forearm_vector": ("vector", "elbow", "wrist"),
-}  # fmt: skip
-_ARM_ARITIES = {"get_upperarm_length": (2, 3), "get_forearm_length": (2, 3)}
-WORLD_PREDICATES: frozenset[tuple[str, int]] = frozenset(_WORLD_BUILTINS) | {
-    (name, arity) for name in _ARM_QUERIES for arity in _ARM_ARITIES.get(name, (3,))}
 
 
 class World:
@@ -83,7 +71,7 @@ class World:
 
     def _position_fact(self, term, span) -> np.ndarray:
         if isinstance(term, Struct) and term.functor == "position" and len(term.args) == 3:
-            return np.array([actions.number(self.ev, a, Bindings(), span, "the object's position")
+            return np.array([number(self.ev, a, Bindings(), span, "the object's position")
                              for a in term.args])
         raise fail(f"an object is declared as object(Name, position(X, Y, Z)), not with '{format_term(term)}'",
                    term.span or span)
@@ -93,9 +81,9 @@ class World:
             engine.register(name, arity, fn)
 
     def builtins(self) -> dict:
-        out = {key: getattr(self, method) for key, method in _WORLD_BUILTINS.items()}
-        for name in _ARM_QUERIES:
-            out.update({(name, arity): self.arm_query(name) for arity in _ARM_ARITIES.get(name, (3,))})
+        out = {key: getattr(self, method) for key, method in WORLD_BUILTINS.items()}
+        for name in ARM_QUERIES:
+            out.update({(name, arity): self.arm_query(name) for arity in ARM_ARITIES.get(name, (3,))})
         return out
 
     # ------------------------------------------------------------ objects and the body
@@ -104,7 +92,7 @@ class World:
         """The object's name, or '' for the humanoid."""
         term = b.deref(term)
         if isinstance(term, Var):
-            raise fail(actions.unbound(f"{what}: the object", term), term.span or span)
+            raise fail(unbound(f"{what}: the object", term), term.span or span)
         name = term.name if isinstance(term, Atom) else format_term(term)
         if name in self.objects:
             return name
@@ -116,7 +104,7 @@ class World:
                    hint=f"declare it with object({name}, position(X, Y, Z)). or --object {name}=X,Y,Z")
 
     def _numbers(self, args, b, span, what: str) -> list[float]:
-        return [actions.number(self.ev, a, b, span, what) for a in args]
+        return [number(self.ev, a, b, span, what) for a in args]
 
     @staticmethod
     def _unify(b, pairs) -> bool:
@@ -137,7 +125,7 @@ class World:
 
     def set_position(self, engine, args, b, span):
         name = self._which(args[0], b, span, "setPosition")
-        pos = actions.checked_position(np.array(self._numbers(args[1:], b, span, "setPosition's coordinate")), span)
+        pos = checked_position(np.array(self._numbers(args[1:], b, span, "setPosition's coordinate")), span)
         self.ev.timeline.schedule(self._position_channel(name), self.now, self.now, pos, span, "setPosition")
         return True
 
@@ -178,8 +166,8 @@ class World:
         return Struct(functor, tuple(Number(float(v)) for v in xyz))
 
     def arm_query(self, name: str):
-        """The builtin for one of _ARM_QUERIES: (H, [Hand,] Result) from the arm's rest centers."""
-        kind, first, second = _ARM_QUERIES[name]
+        """The builtin for one of ARM_QUERIES: (H, [Hand,] Result) from the arm's rest centers."""
+        kind, first, second = ARM_QUERIES[name]
 
         def builtin(engine, args, b, span):
             self.ev.select_for(args[0], b, span)

@@ -25,7 +25,8 @@ from hypothesis import strategies as st
 from conftest import CORPUS, MODELS, ROOT
 from step2vrml.avatar.loader import load_avatar
 from step2vrml.diagnostics import StepError, format_diagnostic
-from step2vrml.evaluate import OPERATORS, evaluate
+from step2vrml.evaluate import evaluate
+from step2vrml.operators import OPERATORS
 from step2vrml.actions import PRIMITIVES
 from step2vrml.gaits import PRIMITIVES as GAIT_PRIMITIVES
 from step2vrml.motion import quat

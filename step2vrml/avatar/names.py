@@ -200,6 +200,8 @@ def _build_aliases() -> dict[str, str]:
 
 
 ALIASES: dict[str, str] = _build_aliases()
+# The words a script may write for HumanoidRoot in move/4 (and that a variable's name may clash with).
+ROOT_ALIASES = frozenset({"HumanoidRoot", "humanoid_root", "root", "body"})
 
 # Aliases that stand for a region: when the humanoid lacks the target, the nearest
 # present joint of the same chain is used, in this order of preference.

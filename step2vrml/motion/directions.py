@@ -19,6 +19,8 @@ from itertools import combinations, permutations, product
 
 import numpy as np
 
+from ..diagnostics import did_you_mean
+
 WORDS: dict[str, tuple[float, float, float]] = {
     "left": (1.0, 0.0, 0.0),
     "right": (-1.0, 0.0, 0.0),
@@ -123,3 +125,14 @@ def direction(name: str) -> np.ndarray | None:
             return None
         _TABLE[name] = v  # two threads may both compute it: the same vector
     return v.copy()
+
+
+def direction_problem(name: str) -> tuple[str, str | None]:
+    """(message, hint) for a word that is not a direction."""
+    words = name.rstrip("2").split("_")
+    hint = None
+    opposite = [(a, b) for a, b in (("left", "right"), ("front", "back"), ("up", "down")) if a in words and b in words]
+    if opposite:
+        a, b = opposite[0]
+        hint = f"'{a}' and '{b}' point opposite ways: a direction takes at most one word of each pair"
+    return f"unknown direction '{name}'{did_you_mean(name, DIRECTION_NAMES)}", hint

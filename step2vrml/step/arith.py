@@ -31,6 +31,9 @@ Num = int | float
 # Results beyond this many bits are refused: 2 ** 10_000_000 would hang the compiler,
 # and Python prints integers of at most 4,300 digits (14,000 bits is about 4,215).
 MAX_INT_BITS = 14_000
+# The functors that make a primitive's argument (a duration, a count) an expression to evaluate rather than
+# a word: the evaluator (arguments.py) and the checker (check.py) read arguments alike.
+ARITH_FUNCTORS = frozenset({"+", "-", "*", "/", "//", "mod", "**", "min", "max", "abs", "sqrt", "pi"})
 
 
 class _Eval:

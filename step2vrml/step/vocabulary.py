@@ -134,3 +134,24 @@ def signatures(name: str) -> str:
 def indicators() -> list[str]:
     """Every 'name/arity' of the vocabulary, for did-you-mean."""
     return sorted(f.indicator for f in _FORMS)
+
+
+# ---------------------------------------------------------------- names beside the actions
+
+DEFAULT_NAMES = ("h", "humanoid")  # the humanoid; in a cast the first member, unless a member has the name (agents.py)
+# The world built-ins (world_state.py implements them: name/arity -> its World method), which the
+# checker counts as defined predicates.
+WORLD_BUILTINS = {
+    ("getPosition", 4): "get_position", ("getRotation", 5): "get_rotation",
+    ("setPosition", 4): "set_position", ("setRotation", 5): "set_rotation",
+    ("get_joint_center", 3): "joint_center", ("get_joint_position", 3): "joint_position",
+}  # fmt: skip
+# arm queries: name -> (result kind, from joint, to joint); the hand is l/r (left when omitted)
+ARM_QUERIES = {
+    "get_upperarm_length": ("length", "shoulder", "elbow"), "get_forearm_length": ("length", "elbow", "wrist"),
+    "get_shoulder_center": ("center", "shoulder", "shoulder"), "get_arm_vector": ("unit", "shoulder", "wrist"),
+    "get_upperarm_vector": ("vector", "shoulder", "elbow"), "get_forearm_vector": ("vector", "elbow", "wrist"),
+}  # fmt: skip
+ARM_ARITIES = {"get_upperarm_length": (2, 3), "get_forearm_length": (2, 3)}
+WORLD_PREDICATES: frozenset[tuple[str, int]] = frozenset(WORLD_BUILTINS) | {
+    (name, arity) for name in ARM_QUERIES for arity in ARM_ARITIES.get(name, (3,))}
