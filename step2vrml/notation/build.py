@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from lark import Token, Tree
 
 from . import model as m
-from .hamnosys import Tok
+from .symbols import Tok
 
 _HANDCONFIG = {"handshape", "thumb", "bend", "extfidir", "palmor"}
 _LOCATION = {"place", "side", "handpart", "digit", "fingerpart", "contact"}

@@ -18,7 +18,6 @@ on the `Sign` (`Sign.warnings`), never errors.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -27,25 +26,13 @@ from lark.exceptions import UnexpectedInput
 from lark.lexer import Lexer
 
 from ..diagnostics import Span, did_you_mean, fail
+from .build import build_sign
 from .model import Sign
-from .symbols import BY_CHAR, BY_NAME, Symbol
+from .symbols import BY_CHAR, BY_NAME, Tok
 
 MAX_SYMBOLS = 2000  # a sign of the GSL lexicon has at most a few hundred
 MAX_DEPTH = 32  # bracket nesting; the GSL lexicon nests at most 3 deep
 _NAME_RUN = re.compile(r"[^\s,]+")
-
-
-@dataclass(frozen=True)
-class Tok:
-    """One symbol of the input: `index` is its 0-based symbol number, `column` its 1-based character column."""
-
-    sym: Symbol
-    index: int
-    column: int
-
-    @property
-    def label(self) -> str:
-        return f"symbol {self.index} ({self.sym.name})"
 
 
 def _where(gloss: str) -> str:
@@ -136,8 +123,6 @@ def _unclosed(toks: list[Tok]) -> "Tok | None":
 
 def read_hamnosys(text: str, gloss: str = "", source: str = "<hamnosys>") -> Sign:
     """One HamNoSys string as a model `Sign` (warnings on it), or `StepError`."""
-    from .build import build_sign  # build.py needs Tok from here
-
     toks = tokenize(text, gloss, source)
     tree = parse_tree(toks, gloss, source)
     return build_sign(tree, toks, gloss, source)

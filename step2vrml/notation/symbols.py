@@ -12,6 +12,10 @@ The bending symbols are named after their glyphs, not the SiGML values:
 `hamfingerstraightmod` (U+E010, fingers straight but bent at the base
 joint) is SiGML "bent" and `hamfingerbendmod` (U+E011) is "round", as the
 public HamNoSys-to-SiGML transforms (JASigning's h2s) map them.
+
+`Tok` is one symbol as it stands in an input string (hamnosys.py makes
+them, build.py reads them), so the reader and the builder share it without
+importing each other.
 """
 
 from __future__ import annotations
@@ -253,3 +257,16 @@ SYMBOLS: tuple[Symbol, ...] = tuple(
 BY_NAME: dict[str, Symbol] = {s.name: s for s in SYMBOLS}
 BY_CHAR: dict[str, Symbol] = {s.char: s for s in SYMBOLS}
 CLASSES: frozenset[str] = frozenset(s.cls for s in SYMBOLS)
+
+
+@dataclass(frozen=True)
+class Tok:
+    """One symbol of the input: `index` is its 0-based symbol number, `column` its 1-based character column."""
+
+    sym: Symbol
+    index: int
+    column: int
+
+    @property
+    def label(self) -> str:
+        return f"symbol {self.index} ({self.sym.name})"
