@@ -14,8 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from step2vrml.avatar.inline import MAX_INLINED_NODES
-from step2vrml.avatar.vrml_reader import load_vrml
+from step2vrml.avatar.inline import MAX_INLINED_NODES, load_inlined
 from step2vrml.diagnostics import StepError
 
 
@@ -34,7 +33,7 @@ def main() -> None:
             top = chain(Path(tmp), levels)
             started = time.perf_counter()
             try:
-                scene = load_vrml(top, inline=True)
+                scene = load_inlined(top)
                 outcome = f"{sum(1 for _ in scene.nodes())} nodes"
             except StepError as err:
                 outcome = f"refused: {err.diagnostics[0].message}"

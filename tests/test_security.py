@@ -18,7 +18,6 @@ from step2vrml.author.server import running
 from step2vrml.author.worker import Budget
 from step2vrml.avatar import inline
 from step2vrml.avatar.loader import load_avatar
-from step2vrml.avatar.vrml_reader import load_vrml
 from step2vrml.diagnostics import SourceCache, StepError, format_diagnostic
 from step2vrml.emit.x3dom import x3dom_scene_fragment
 from step2vrml.emit.x3dom_safe import filter_element
@@ -114,7 +113,7 @@ def test_inline_reads_each_file_once(tmp_path, monkeypatch):
     reads: list[Path] = []
     real = inline.read_file_bytes
     monkeypatch.setattr(inline, "read_file_bytes", lambda p: reads.append(p) or real(p))
-    scene = load_vrml(_chain(tmp_path, 8, "Shape { geometry Box { } }"), inline=True)
+    scene = inline.load_inlined(_chain(tmp_path, 8, "Shape { geometry Box { } }"))
     assert sorted(p.name for p in reads) == [f"f{i}.wrl" for i in range(1, 9)]
     assert sum(1 for n in scene.nodes() if n.type == "Box") == 2 ** 8
     leaves = [n.def_name for n in scene.nodes() if n.def_name and n.def_name.endswith(("N8",) + tuple(
@@ -126,7 +125,7 @@ def test_inline_expansion_is_bounded(tmp_path, monkeypatch):
     monkeypatch.setattr(inline, "MAX_INLINED_NODES", 2_000)  # the same stop as at 50,000, sooner
     leaf = " ".join(["Shape { geometry Box { } }"] * 100)
     with pytest.raises(StepError) as info:
-        load_vrml(_chain(tmp_path, 30, leaf), inline=True)  # 2**30 leaves unbounded
+        inline.load_inlined(_chain(tmp_path, 30, leaf))  # 2**30 leaves unbounded
     diag = info.value.diagnostics[0]
     assert "more than 2000 nodes" in diag.message and diag.span.file.endswith(".wrl")
 

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import CORPUS, CORPUS_FILES, ROOT
-from step2vrml.avatar.inline import resolve_inlines
+from step2vrml.avatar.inline import load_inlined, resolve_inlines
 from step2vrml.avatar.protos import expand_protos
 from step2vrml.avatar.scene import (
     IS, ExternProto, Import, Node, NodeList, Proto, Route, Scene, Use, Values,
@@ -342,7 +342,7 @@ def test_undefined_node_types_are_left_alone():
 # ------------------------------------------------------------------ Inline
 
 def test_inline_resolution_renames_colliding_defs_and_nests():
-    scene = load_vrml(CASES / "inline_main.wrl", inline=True)
+    scene = load_inlined(CASES / "inline_main.wrl")
     assert not [n for n in scene.nodes() if n.type == "Inline"]
     defs = scene.defs()
     assert {"Skin", "l_thigh_Skin", "Thigh", "Knee", "Pulse"} <= set(defs)
@@ -359,25 +359,25 @@ def test_inline_resolution_renames_colliding_defs_and_nests():
 def test_inline_is_kept_unless_asked():
     scene = load_vrml(CASES / "inline_main.wrl")
     assert [n.type for n in scene.nodes()].count("Inline") == 1
-    assert resolve_inlines(scene, CASES) == load_vrml(CASES / "inline_main.wrl", inline=True)
+    assert resolve_inlines(scene, CASES) == load_inlined(CASES / "inline_main.wrl")
 
 
 def test_inline_import_export_become_def_names():
-    scene = load_vrml(CASES / "classic.x3dv", inline=True)
+    scene = load_inlined(CASES / "classic.x3dv")
     assert [st.keyword for st in scene.statements if isinstance(st, Import)] == ["UNIT", "EXPORT"]
     assert scene.routes()[-1] == Route("Thing", "children_changed", "hanim_root", "set_children")
 
 
 def test_inline_cycle_is_an_error_at_the_inline():
     with pytest.raises(StepError) as info:
-        load_vrml(CASES / "cycle_a.wrl", inline=True)
+        load_inlined(CASES / "cycle_a.wrl")
     diag = info.value.diagnostics[0]
     assert "Inline cycle: cycle_a.wrl -> cycle_b.wrl -> cycle_a.wrl" in diag.message and diag.span.line == 2
     assert Path(diag.span.file).name == "cycle_b.wrl"  # the cycle closes at cycle_b's Inline
 
 
 def test_missing_inline_is_a_located_warning():
-    scene = load_vrml(CASES / "inline_missing.wrl", inline=True)  # X3D browsers skip it and go on
+    scene = load_inlined(CASES / "inline_missing.wrl")  # X3D browsers skip it and go on
     (note,) = scene.warnings
     assert note.severity == "warning" and note.span.line == 4 and Path(note.span.file).name == "inline_missing.wrl"
     assert "'no_such_file.wrl' (no such file)" in note.message and "remote, not fetched" in note.message
@@ -388,7 +388,7 @@ def test_error_inside_an_inlined_file_says_who_inlined_it(tmp_path):
     (tmp_path / "part.wrl").write_text("#VRML V2.0 utf8\nShape { geometry Box { size 1 } \n")
     (tmp_path / "main.wrl").write_text('#VRML V2.0 utf8\nInline { url "part.wrl" }\n')
     with pytest.raises(StepError) as info:
-        load_vrml(tmp_path / "main.wrl", inline=True)
+        load_inlined(tmp_path / "main.wrl")
     diag = info.value.diagnostics[0]
     assert diag.span.file == str(tmp_path / "part.wrl") and "truncated" in diag.message
     assert diag.hint == f"read because of the Inline (inlined at {tmp_path / 'main.wrl'}:2:1)"

@@ -101,6 +101,17 @@ def resolve_url(url: str, base: Path, roots: tuple[Path, ...]) -> tuple[Path | N
     return real, ""
 
 
+def load_inlined(path: str | Path) -> Scene:
+    """A .wrl/.x3dv file read (vrml_reader.load_vrml) with each of its Inlines loaded in (`resolve_inlines`)."""
+    from .vrml_reader import load_vrml  # noqa: PLC0415 - lazy: lark and the grammar
+
+    path = Path(path)
+    scene = load_vrml(path)
+    resolved = resolve_inlines(scene, path.parent)
+    resolved.warnings[:0] = scene.warnings
+    return resolved
+
+
 def resolve_inlines(scene: Scene, base_dir: Path, roots: tuple[Path, ...] | None = None) -> Scene:
     """A new scene with each Inline (nested ones too) replaced by a Group of the file's nodes; warnings in `.warnings`."""
     own = Path(scene.filename)

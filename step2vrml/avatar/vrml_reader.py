@@ -74,18 +74,11 @@ def parse_vrml(text: str, filename: str = "<memory>") -> Scene:
         raise fail("the file nests nodes too deeply to read", Span(filename, 1, 1)) from None
 
 
-def load_vrml(path: str | Path, *, inline: bool = False) -> Scene:
-    """Read a .wrl/.x3dv file (gzip-compressed too); with inline=True, Inline nodes are loaded in."""
+def load_vrml(path: str | Path) -> Scene:
+    """Read a .wrl/.x3dv file (gzip-compressed too); its Inlines stay Inline nodes (inline.py loads them in,
+    through this module: the reader does not import it back)."""
     path = Path(path)
-    text = read_text(path)
-    scene = parse_vrml(text, str(path))
-    if inline:
-        from .inline import resolve_inlines  # inline.py loads files through this module
-
-        resolved = resolve_inlines(scene, path.parent)
-        resolved.warnings[:0] = scene.warnings
-        return resolved
-    return scene
+    return parse_vrml(read_text(path), str(path))
 
 
 def read_text(path: Path) -> str:
