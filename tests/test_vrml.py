@@ -362,6 +362,15 @@ def test_inline_is_kept_unless_asked():
     assert resolve_inlines(scene, CASES) == load_inlined(CASES / "inline_main.wrl")
 
 
+def test_the_files_own_warnings_come_once_after_inlining(tmp_path):
+    """The reader's warnings about the file itself, then the Inlines' (they were listed twice)."""
+    (tmp_path / "part.wrl").write_text("#VRML V2.0 utf8\nShape { geometry Sphere { } }\n")
+    (tmp_path / "main.wrl").write_text('#VRML V2.0 utf8\nShape { geometry Box { size 1 1 1 size 2 2 2 } }\n'
+                                       'Inline { url "part.wrl" }\nInline { url "gone.wrl" }\n')
+    messages = [w.message for w in load_inlined(tmp_path / "main.wrl").warnings]
+    assert len(messages) == 2 and "given twice" in messages[0] and "gone.wrl" in messages[1], messages
+
+
 def test_inline_import_export_become_def_names():
     scene = load_inlined(CASES / "classic.x3dv")
     assert [st.keyword for st in scene.statements if isinstance(st, Import)] == ["UNIT", "EXPORT"]

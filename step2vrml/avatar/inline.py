@@ -106,10 +106,7 @@ def load_inlined(path: str | Path) -> Scene:
     from .vrml_reader import load_vrml  # noqa: PLC0415 - lazy: lark and the grammar
 
     path = Path(path)
-    scene = load_vrml(path)
-    resolved = resolve_inlines(scene, path.parent)
-    resolved.warnings[:0] = scene.warnings
-    return resolved
+    return resolve_inlines(load_vrml(path), path.parent)
 
 
 def resolve_inlines(scene: Scene, base_dir: Path, roots: tuple[Path, ...] | None = None) -> Scene:

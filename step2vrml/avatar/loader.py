@@ -107,9 +107,7 @@ def _load_avatar(path: Path) -> tuple[Scene, list[Humanoid], bool]:
     if inlined:
         from .inline import resolve_inlines  # noqa: PLC0415 - lazy, like the readers it uses
 
-        warnings = scene.warnings
-        scene = resolve_inlines(scene, path.parent)
-        scene.warnings[:0] = warnings  # the reader's warnings about the file itself
+        scene = resolve_inlines(scene, path.parent)  # its warnings: the reader's about the file, then the Inlines'
     humanoids = find_humanoids(scene)
     if not humanoids:
         skipped = f"; {len(scene.warnings)} Inline(s) were skipped, see below" if scene.warnings else ""
