@@ -31,3 +31,14 @@ def default_x3dom_dir() -> Path | None:
         if all((folder / n).is_file() for n in X3DOM_FILES):
             return folder
     return None
+
+
+def package_version() -> str:
+    """step2vrml's installed version ("unknown" in a checkout that was never installed)."""
+    from importlib.metadata import PackageNotFoundError  # noqa: PLC0415 - only the gallery asks
+    from importlib.metadata import version as dist_version  # noqa: PLC0415
+
+    try:
+        return dist_version("step2vrml")
+    except PackageNotFoundError:
+        return "unknown"

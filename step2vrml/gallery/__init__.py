@@ -11,16 +11,7 @@ headless Chromium), build.py (the incremental build).
 
 from __future__ import annotations
 
-
-def version() -> str:
-    """step2vrml's installed version (part of every page and of the rebuild key)."""
-    from importlib.metadata import PackageNotFoundError
-    from importlib.metadata import version as dist_version
-
-    try:
-        return dist_version("step2vrml")
-    except PackageNotFoundError:
-        return "unknown"
+from ..resources import package_version as version  # noqa: F401 - part of every page and of the rebuild key
 
 
 def build_site(*args, **kwargs):

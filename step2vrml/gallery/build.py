@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 from ..diagnostics import StepError, fail, format_diagnostic
 from ..output import write_output
-from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir
+from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir, package_version
 from . import parallel, thumbnails
 from .gzip_size import GzipSizes
 from .i18n import catalogue, page_language, search_key
@@ -444,13 +444,11 @@ def _build_key(x3dom_js: str, thumbnails_on: bool, lang: str | None = None) -> s
     the shipped avatars' names, pygments' version (the highlighting) and the X3DOM mode."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from .. import gallery
-
     try:
         pygments = version("pygments")
     except PackageNotFoundError:
         pygments = "?"
-    h = hashlib.sha256(f"{gallery.version()}\0{pygments}\0{x3dom_js}\0{thumbnails_on}\0{lang}".encode())
+    h = hashlib.sha256(f"{package_version()}\0{pygments}\0{x3dom_js}\0{thumbnails_on}\0{lang}".encode())
     try:
         h.update(repr(sorted(p.name for p in data_dir("hanim_models").iterdir())).encode())
     except FileNotFoundError:

@@ -17,7 +17,7 @@ from pygments import highlight
 from pygments.formatters import HtmlFormatter
 from pygments.lexers import PrologLexer
 
-from ..resources import data_dir
+from ..resources import data_dir, package_version
 from .i18n import catalogue, greek_caps
 from .thumbnails import THUMB_SIZE  # noqa: F401 - CSS px of the thumbnail canvas (the entry page's ?still= view)
 
@@ -36,10 +36,8 @@ def environment() -> jinja2.Environment:
 
 def render(template: str, lang: str = "en", **context) -> str:
     """A template rendered in `lang`: its strings come from that catalogue (`t`, i18n.py)."""
-    from .. import gallery
-
     context["t"] = catalogue(lang)
-    context.setdefault("version", gallery.version())
+    context.setdefault("version", package_version())
     return environment().get_template(template).render(**context)
 
 
