@@ -8,17 +8,24 @@ Cases: one sign (`sign Καλημέρα -a default`, .wrl) and the walk
   files and a warm user cache (as bench/cold_compile.py runs it): wall time
   and the child's CPU (rusage);
 - serve: POST /sign or /compile to a `step2vrml serve` server running in
-  this process (serve.running): wall time at the client, the forked child's
-  CPU (RUSAGE_CHILDREN), and the server side's own CPU per request (this
-  process's CPU: HTTP, fork, pipe; it includes the client's share);
+  this process (serve.running), whose requests go to spares forked and
+  pre-faulted ahead of them (author/spares.py);
 - author: POST /api/compile of the same STEP program to the authoring
-  server (the sign as the program `step2vrml sign --script` writes), which
-  forks its workers from the same warm state (resident.warm).
+  server (the sign as the program `step2vrml sign --script` writes), whose
+  compiles go to its own spares, forked from the same warm state;
+- fork: the serve requests again, each in a child forked for it
+  (resident.serve_request without spares: the design before the spares).
 
-Each line gives the median and the 90th percentile over --runs requests
-(--cold-runs for the cold processes), and the ratio of the medians to the
-cold line. The bytes served are checked against the cold command's. The
-issue-12 goal: a warm answer for one sign in under 50 ms.
+A warm line gives the wall time at the client (median, 90th percentile)
+and the CPU per request (the mean over the runs, every child reaped):
+"child CPU" is everything the request's children spent, the spare's
+preparation included (fork aftermath, pre-faulted pages); "of it before
+the call" is that preparation, done before the request came; "server CPU"
+is this process's (HTTP, pickling, forks; it includes the client's share).
+The ratio is the cold median's over the line's, for the wall time. The
+bytes served are checked against the cold command's; the load average is
+printed, since a shared machine's wall times follow it. The issue-12 goal:
+a warm answer for one sign in under 50 ms.
 
     python bench/resident.py [--runs 30] [--cold-runs 10]
 """
@@ -35,6 +42,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from childenv import installed_env  # bench/childenv.py: python puts this script's folder first on the path
@@ -52,7 +60,7 @@ def stats(values: list[float]) -> tuple[float, float]:
 
 
 def cold(argv: list[str], stdin: Path | None, out: Path, runs: int,
-         env: dict[str, str]) -> tuple[list[float], list[float], bytes]:
+         env: dict[str, str]) -> tuple[list[float], float, bytes]:
     walls, cpus = [], []
     for i in range(runs + 1):  # the first writes the .pyc files and fills the cache
         started = time.perf_counter()
@@ -66,7 +74,7 @@ def cold(argv: list[str], stdin: Path | None, out: Path, runs: int,
         if i:
             walls.append(time.perf_counter() - started)
             cpus.append(usage.ru_utime + usage.ru_stime)
-    return walls, cpus, out.read_bytes()
+    return walls, statistics.mean(cpus), out.read_bytes()
 
 
 def post(address, path: str, body: dict) -> bytes:
@@ -82,27 +90,48 @@ def post(address, path: str, body: dict) -> bytes:
         conn.close()
 
 
-def warm_requests(address, path: str, body: dict, runs: int):
-    """(walls, child CPUs, this process's CPUs) per request, and the last answer."""
-    walls, children, own = [], [], []
-    post(address, path, body)  # the first connection's one-off costs are not a request's
+@dataclass
+class Warm:
+    """One warm line's figures: wall seconds per request, and CPU seconds per request (means)."""
+
+    walls: list[float]
+    child_cpu: float  # every child's CPU, preparation included
+    prepared_cpu: float  # of it, what the spares spent before their call
+    server_cpu: float  # this process's
+    data: bytes  # the last answer
+
+
+def warm_requests(request, pool, runs: int) -> Warm:
+    """`runs` requests (request() answers one), with the children's CPU measured once they are all reaped."""
+    request()  # the first connection's one-off costs are not a request's
+    if pool is not None:
+        pool.reap(wait=True)
+    walls = []
+    c0, p0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.process_time()
+    calls0, prepared0 = (pool.calls, pool.prepared_cpu_s) if pool is not None else (0, 0.0)
     for _ in range(runs):
-        c0, p0, started = resource.getrusage(resource.RUSAGE_CHILDREN), time.process_time(), time.perf_counter()
-        data = post(address, path, body)
+        started = time.perf_counter()
+        data = request()
         walls.append(time.perf_counter() - started)
-        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        children.append(c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime)
-        own.append(time.process_time() - p0)
-    return walls, children, own, data
+    own = time.process_time() - p0
+    if pool is not None:
+        pool.reap(wait=True)  # a spare's exit (and its CPU) is reaped after its answer
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    prepared = (pool.prepared_cpu_s - prepared0) / max(pool.calls - calls0, 1) if pool is not None else 0.0
+    return Warm(walls, (c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime) / runs, prepared, own / runs, data)
 
 
-def line(label: str, walls, cpus, base: float | None, extra: str = "") -> float:
+def line(label: str, walls, cpu: float, base: float | None, extra: str = "") -> float:
     wall_med, wall_p90 = stats(walls)
-    cpu_med, cpu_p90 = stats(cpus)
-    ratio = f"  {base / wall_med:6.1f}x faster (wall)" if base else ""
-    print(f"  {label:<8} wall {wall_med:7.1f} ms median {wall_p90:7.1f} p90   "
-          f"child CPU {cpu_med:7.1f} median {cpu_p90:7.1f} p90{extra}{ratio}")
+    ratio = f"  {base / wall_med:5.1f}x faster (wall)" if base else ""
+    print(f"  {label:<6} wall {wall_med:6.1f} ms median {wall_p90:6.1f} p90   "
+          f"child CPU {cpu * 1000:6.1f}{extra}{ratio}")
     return wall_med
+
+
+def warm_line(label: str, warm: Warm, base: float, extra: str = "") -> None:
+    line(label, warm.walls, warm.child_cpu, base,
+         f" (of it before the call {warm.prepared_cpu * 1000:5.1f})   server CPU {warm.server_cpu * 1000:5.1f}{extra}")
 
 
 def main() -> int:
@@ -113,6 +142,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="step2vrml-bench-") as tmp:
         env = installed_env(Path(tmp) / "pyc", STEP2VRML_CACHE=str(Path(tmp) / "cache"))
         os.environ["STEP2VRML_CACHE"] = env["STEP2VRML_CACHE"]  # the servers here use the same cache
+        from step2vrml import resident
         from step2vrml.author.server import running as author_running
         from step2vrml.serve import running as serve_running
         from step2vrml.sign import sign_text
@@ -126,20 +156,28 @@ def main() -> int:
         }
         started = time.process_time()
         with serve_running() as serve, author_running() as author:
-            print(f"servers warm after {time.process_time() - started:.2f} s CPU in this process")
+            print(f"servers warm after {time.process_time() - started:.2f} s CPU in this process; "
+                  f"{serve.spares.count} spares each; {sum(n for _, n in serve.spares.pages)} pages pre-faulted "
+                  f"by each; load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
             for case, (argv, stdin, path, body, script) in cases.items():
                 print(f"{case}:")
-                walls, cpus, expected = cold(argv, stdin, Path(tmp) / "out.wrl", args.cold_runs, env)
-                base = line("cold", walls, cpus, None)
-                walls, children, own, data = warm_requests(serve.server_address[:2], path, body, args.runs)
-                same = "same bytes" if data == expected else "DIFFERENT BYTES"
-                line("serve", walls, children, base, f"   server CPU {stats(own)[0]:5.1f} median   {same}")
-                walls, children, own, data = warm_requests(author.server_address[:2], "/api/compile",
-                                                           {"script": script, "avatar": "default", "format": "wrl"},
-                                                           args.runs)
-                if not json.loads(data)["ok"]:
-                    raise SystemExit(f"the author server did not compile {case}: {data[:500]!r}")
-                line("author", walls, children, base, f"   server CPU {stats(own)[0]:5.1f} median")
+                walls, cpu, expected = cold(argv, stdin, Path(tmp) / "out.wrl", args.cold_runs, env)
+                base = line("cold", walls, cpu, None)
+                address = serve.server_address[:2]
+                warm = warm_requests(lambda: post(address, path, body), serve.spares, args.runs)
+                same = "   same bytes" if warm.data == expected else "   DIFFERENT BYTES"
+                warm_line("serve", warm, base, same)
+                author_body = {"script": script, "avatar": "default", "format": "wrl"}
+                warm = warm_requests(lambda: post(author.server_address[:2], "/api/compile", author_body),
+                                     author.avatars.spares, args.runs)
+                if not json.loads(warm.data)["ok"]:
+                    raise SystemExit(f"the author server did not compile {case}: {warm.data[:500]!r}")
+                warm_line("author", warm, base)
+                request = resident.request_from_json(body, path.strip("/"))
+                warm = warm_requests(lambda: resident.serve_request(request).output, None, args.runs)
+                warm_line("fork", warm, base, "   same bytes" if warm.data == expected else "   DIFFERENT BYTES")
+            print(f"calls that found no spare: serve {serve.spares.forked_on_demand}, "
+                  f"author {author.avatars.spares.forked_on_demand}; load average {os.getloadavg()[0]:.2f}")
     return 0
 
 

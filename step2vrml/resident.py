@@ -31,6 +31,7 @@ import io
 import sys
 from dataclasses import dataclass, field
 
+from .author.spares import Spares, learn
 from .author.worker import Budget, run as run_in_child
 from .diagnostics import Diagnostic, StepError, fail, format_diagnostic
 
@@ -116,11 +117,14 @@ def argv_of(request: Request, max_steps: int | None = None) -> list[str]:
     return argv + ([] if max_steps is None else [f"--max-steps={max_steps}"]) + ["--", "-"]
 
 
-def serve_request(request: Request, budget: Budget = DEFAULT_BUDGET, max_steps: int | None = None) -> Reply:
-    """The request compiled in a budgeted child of this (warm) process; errors and overruns come back located."""
+def serve_request(request: Request, budget: Budget = DEFAULT_BUDGET, max_steps: int | None = None,
+                  spares: Spares | None = None) -> Reply:
+    """The request compiled in a budgeted child of this (warm) process (one of `spares`, else one forked for it);
+    errors and overruns come back located."""
     try:
         check(request)
-        return run_in_child(run_command, argv_of(request, max_steps), request.text, budget=budget)
+        run = spares.run if spares is not None else run_in_child
+        return run(run_command, argv_of(request, max_steps), request.text, budget=budget)
     except StepError as err:  # a bad request, or the child stopped at its budget
         return Reply(False, diagnostics=[diagnostic_json(d) for d in err.diagnostics])
 
@@ -166,6 +170,13 @@ def diagnostic_json(diag: Diagnostic) -> dict:
 
 
 _WARM = False
+_PAGES: tuple[tuple[int, int], ...] = ()  # what warm() learnt: the pages a request's child copies
+
+
+def spares(count: int | None = None) -> Spares:
+    """A pool of pre-forked children of this warm process, each pre-faulting the pages warm() learnt."""
+    warm()
+    return Spares(count, _PAGES)
 
 
 def warm() -> None:
@@ -179,9 +190,11 @@ def warm() -> None:
     parsed objects, which the warm-up never touched), every library clause
     the warm-up tried runs as generated code (clauses.generate_tried), and gc.freeze() moves
     everything into the permanent generation: the children's collections
-    then never touch (and copy) the zygote's pages.
+    then never touch (and copy) the zygote's pages. Last, a trial child
+    compiles the sign and another the walk, and the pages they copied are
+    kept for the spares to pre-fault (author/spares.py `learn`).
     """
-    global _WARM
+    global _WARM, _PAGES
     if _WARM:
         return
     import gc
@@ -212,4 +225,6 @@ def warm() -> None:
     generate_tried(s.memo for program in stdlib_programs() for s in program.sentences)
     gc.collect()
     gc.freeze()
+    _PAGES = learn([lambda request=request: run_command(argv_of(request), request.text)
+                    for request in (Request("sign", WARM_SIGN), warm_ups[-1])])
     _WARM = True

@@ -13,8 +13,9 @@ file, line, column and compiler-style text. GET /health answers
 {"ok": true} once the engine is warm. Bodies are JSON of at most MAX_BODY
 bytes; like the authoring server, it answers only requests addressed to a
 loopback host name and refuses other sites' Origin. Each request runs in a
-budgeted child of the warm process (resident.serve_request), so one runaway
-request never stalls the others; at most MAX_THREADS are served at once.
+budgeted child of the warm process, one of the spares forked ahead of it
+(author/spares.py), so one runaway request never stalls the others; at
+most MAX_THREADS are served at once.
 """
 
 from __future__ import annotations
@@ -43,11 +44,18 @@ class ResidentServer(BoundedThreadingServer):
 
     max_threads = MAX_THREADS
 
-    def __init__(self, address: tuple[str, int], budget: Budget, max_steps: int | None) -> None:
+    def __init__(self, address: tuple[str, int], budget: Budget, max_steps: int | None,
+                 spares: int | None = None) -> None:
         resident.warm()  # before the socket and any thread: a forked child never waits on an import lock
         super().__init__(address, Handler)
         self.budget = budget
         self.max_steps = max_steps
+        self.spares = resident.spares(spares)  # the children the requests go to, forked ahead
+
+    def server_close(self) -> None:
+        super().server_close()
+        if hasattr(self, "spares"):  # not when binding failed (socketserver closes then)
+            self.spares.close()
 
     def handle_error(self, request, client_address) -> None:
         """A client that hangs up is no error; anything else is one line on stderr, never a traceback."""
@@ -113,7 +121,7 @@ class Handler(http.server.BaseHTTPRequestHandler):
         except StepError as err:
             self._refuse(422, err)
             return
-        reply = resident.serve_request(request, self.server.budget, self.server.max_steps)
+        reply = resident.serve_request(request, self.server.budget, self.server.max_steps, self.server.spares)
         if not reply.ok:
             self._json({"ok": False, "diagnostics": reply.diagnostics, "report": reply.report}, 422)
         elif payload.get("reply") == "json":
@@ -150,15 +158,15 @@ class Handler(http.server.BaseHTTPRequestHandler):
 
 
 def make_server(host: str = "127.0.0.1", port: int = 0, budget: Budget = resident.DEFAULT_BUDGET,
-                max_steps: int | None = None) -> ResidentServer:
-    """A warm, bound (not yet serving) server; port 0 picks a free one."""
-    return ResidentServer((host, port), budget, max_steps)
+                max_steps: int | None = None, spares: int | None = None) -> ResidentServer:
+    """A warm, bound (not yet serving) server; port 0 picks a free one; `spares` children kept forked (one per core)."""
+    return ResidentServer((host, port), budget, max_steps, spares)
 
 
 @contextmanager
 def running(host: str = "127.0.0.1", port: int = 0, budget: Budget = resident.DEFAULT_BUDGET,
-            max_steps: int | None = None) -> Iterator[ResidentServer]:
+            max_steps: int | None = None, spares: int | None = None) -> Iterator[ResidentServer]:
     """A server answering in a background thread for the `with` block (tests, benches, embedding)."""
-    server = make_server(host, port, budget, max_steps)
+    server = make_server(host, port, budget, max_steps, spares)
     with in_background(server, "step2vrml-serve"):
         yield server

@@ -136,11 +136,9 @@ def compile_request(cache: AvatarCache, payload: dict) -> dict:
                             f"(one of {', '.join(FORMATS)})"))
     if len(script) > MAX_SCRIPT_CHARS:
         return failure(fail(f"the script is {len(script)} characters; the page takes at most {MAX_SCRIPT_CHARS}"))
-    from . import worker
-
     started = time.perf_counter()
     try:
-        result = worker.run(_compile_safely, cache.get(key), script, fmt, budget=cache.budget)
+        result = cache.run(_compile_safely, cache.get(key), script, fmt)
     except StepError as err:
         result = failure(err)
     result["compile_ms"] = round((time.perf_counter() - started) * 1000.0, 1)

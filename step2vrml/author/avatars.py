@@ -152,6 +152,23 @@ class AvatarCache:
         self._lock = threading.Lock()
         self.folders = tuple(Path(f).resolve() for f in folders)  # where avatar files may be read
         self.budget = budget or Budget()
+        self.spares = None  # spares.Spares the calls go to (see use_spares), else a child forked per call
+
+    def use_spares(self, pool) -> None:
+        """Send `run` calls to `pool`'s pre-forked children, passing the loaded avatars by reference."""
+        with self._lock:
+            self.spares = pool
+            loaded = list(self._items.values())
+        for avatar in loaded:
+            pool.share(avatar)
+
+    def run(self, fn, *args):
+        """fn(*args) in a budgeted child (worker.run's contract), a spare when the cache has them."""
+        from . import worker
+
+        if self.spares is not None:
+            return self.spares.run(fn, *args, budget=self.budget)
+        return worker.run(fn, *args, budget=self.budget)
 
     def allow(self, folder: Path) -> None:
         self.folders += (Path(folder).resolve(),)
@@ -187,7 +204,10 @@ class AvatarCache:
             self._items[(key, stamp)] = loaded
             while len(self._items) > self._size:
                 self._items.popitem(last=False)
-            return loaded
+            pool = self.spares
+        if pool is not None:
+            pool.share(loaded)  # before any call passes it: the spares forked from now on hold it
+        return loaded
 
 
 def _stamp(key: str) -> float | None:

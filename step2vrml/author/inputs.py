@@ -110,8 +110,6 @@ def url_avatar(cache: AvatarCache, folder: Path, payload: dict, allowed: bool) -
 
 def notation_request(cache: AvatarCache, payload: dict) -> dict:
     """POST /api/notation {text, avatar}: HamNoSys (names or symbols) or SiGML in, the realised STEP out."""
-    from . import worker
-
     text, key = payload.get("text"), payload.get("avatar", "default")
     if not isinstance(text, str) or not isinstance(key, str) or not text.strip():
         return api.failure(fail("the request needs 'text' (a HamNoSys string or SiGML) and 'avatar'"))
@@ -119,7 +117,7 @@ def notation_request(cache: AvatarCache, payload: dict) -> dict:
         return api.failure(fail(f"the notation is {len(text)} characters; the page takes at most "
                                 f"{MAX_NOTATION_CHARS}"))
     try:
-        return worker.run(_realise, cache.get(key), text, budget=cache.budget)
+        return cache.run(_realise, cache.get(key), text)
     except StepError as err:
         return api.failure(err)
 

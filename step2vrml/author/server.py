@@ -15,7 +15,9 @@ so no other web page can drive the API from the user's browser. Avatars are
 read only from the shipped ones and the folders given with --allow-path (and
 the folder of `-a FILE`). Each avatar load and compile runs in a worker
 process killed at its CPU/memory/time budget (`worker.py`), forked from
-this server warmed as the resident compiler (`resident.warm`); at most
+this server warmed as the resident compiler (`resident.warm`); compiles
+and notation go to spares forked ahead of them (`spares.py`), which hold
+the default avatar, loaded at start, and each avatar loaded since; at most
 MAX_THREADS connections are served at once (more wait in the listen queue),
 and a connection idle for IDLE_TIMEOUT_S seconds is closed. Requests are not
 logged.
@@ -34,7 +36,7 @@ from urllib.parse import parse_qs, urlsplit
 
 import jinja2
 
-from ..diagnostics import fail
+from ..diagnostics import StepError, fail
 from ..httpserve import BoundedThreadingServer, host_allowed, in_background, origin_allowed
 from ..resources import data_dir
 from . import api, inputs
@@ -64,6 +66,13 @@ class AuthorServer(BoundedThreadingServer):
         self.avatars.allow(self.uploads)
         if Path(default_avatar).is_file():  # -a FILE: its folder is the user's to read
             self.avatars.allow(Path(default_avatar).resolve().parent)
+        try:  # loaded before the spares are forked, so they hold it; a bad one is the page's to report
+            self.avatars.get(default_avatar)
+        except StepError:
+            pass
+        from .. import resident
+
+        self.avatars.use_spares(resident.spares())  # the compiles go to children forked ahead of them
         self.default_avatar = default_avatar
         self.x3dom_dir = x3dom_dir
         self.static_dir = data_dir("templates") / "static"
@@ -72,6 +81,8 @@ class AuthorServer(BoundedThreadingServer):
     def server_close(self) -> None:
         super().server_close()
         shutil.rmtree(self.uploads, ignore_errors=True)
+        if getattr(self, "avatars", None) is not None and self.avatars.spares is not None:
+            self.avatars.spares.close()
 
 
 

@@ -41,42 +41,65 @@ def run(fn: Callable, *args, budget: Budget = Budget()):
         code = 0
         try:
             # Only the pipe: a child holding the server's sockets would keep closed connections open.
-            os.closerange(3, write_fd)
-            os.closerange(write_fd + 1, _max_fd())
-            _limit(budget)
-            try:
-                payload = (True, fn(*args))
-            except StepError as err:
-                payload = (False, err.diagnostics)
-            except MemoryError:
-                payload = (False, fail(f"the request needed more than {budget.memory_bytes >> 20} MiB "
-                                       "of memory").diagnostics)
-            except RecursionError:
-                payload = (False, fail("the request nests too deeply to compute").diagnostics)
-            data = pickle.dumps(payload)
-            with os.fdopen(write_fd, "wb") as out:
-                out.write(data)
+            close_all_but(write_fd)
+            limit(budget)
+            answer(fn, args, budget, write_fd)
         except BaseException:  # noqa: BLE001 - nothing may escape a forked child
             code = 1
         os._exit(code)
     os.close(write_fd)
+    return collect(read_fd, pid, budget, lambda pid: os.waitpid(pid, 0)[1])
+
+
+def answer(fn: Callable, args: tuple, budget: Budget, write_fd: int) -> None:
+    """The child's side: fn(*args), its StepError or its overrun, pickled down `write_fd` (which is closed)."""
+    try:
+        payload = (True, fn(*args))
+    except StepError as err:
+        payload = (False, err.diagnostics)
+    except MemoryError:
+        payload = (False, fail(f"the request needed more than {budget.memory_bytes >> 20} MiB "
+                               "of memory").diagnostics)
+    except RecursionError:
+        payload = (False, fail("the request nests too deeply to compute").diagnostics)
+    data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
+    with os.fdopen(write_fd, "wb") as out:
+        out.write(data)
+
+
+def collect(read_fd: int, pid: int, budget: Budget, reap: Callable[[int], object]):
+    """The parent's side: the child's result (read_fd is closed), or a StepError saying which budget it overran.
+
+    `reap(pid)` is called once the child has sent its whole result: it may wait for the exit or
+    leave it for later (a child's exit need not hold up its answer)."""
     try:
         data = _read_until(read_fd, pid, budget.cpu_s * WALL_FACTOR)
     finally:
         os.close(read_fd)
-    _, status = os.waitpid(pid, 0)
     if data is None:
+        os.waitpid(pid, 0)
         raise fail(f"the request took more than {budget.cpu_s * WALL_FACTOR:g} s and was stopped",
                    hint="a runaway script or avatar; the server's other requests go on")
     if not data:
+        status = os.waitpid(pid, 0)[1]
         why = "its CPU budget" if os.WIFSIGNALED(status) and os.WTERMSIG(status) in (
             signal.SIGXCPU, signal.SIGKILL) else "its memory budget or failed"
         raise fail(f"the request exceeded {why} ({budget.cpu_s} s of CPU) and was stopped",
                    hint="a runaway script or avatar; the server's other requests go on")
+    reap(pid)
     ok, value = pickle.loads(data)
     if not ok:
         raise StepError(value)
     return value
+
+
+def close_all_but(*keep: int) -> None:
+    """Close every file descriptor from 3 up except `keep`."""
+    low = 3
+    for fd in sorted(keep):
+        os.closerange(low, fd)
+        low = fd + 1
+    os.closerange(low, _max_fd())
 
 
 def _max_fd() -> int:
@@ -84,12 +107,14 @@ def _max_fd() -> int:
     return soft if 0 < soft < 1 << 16 else 1 << 16
 
 
-def _limit(budget: Budget) -> None:
-    resource.setrlimit(resource.RLIMIT_CPU, (budget.cpu_s, budget.cpu_s + 1))
+def limit(budget: Budget, cpu_used_s: int = 0) -> None:
+    """The budget from now on: `cpu_used_s`, the CPU seconds this process has already had, is not the request's."""
+    cpu = cpu_used_s + budget.cpu_s
+    resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 1))
     inherited = _address_space()
     if inherited:
-        limit = inherited + budget.memory_bytes
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+        cap = inherited + budget.memory_bytes
+        resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
 
 
 def _address_space() -> int:
