@@ -5,6 +5,7 @@ from __future__ import annotations
 import http.client
 import json
 import math
+import os
 import re
 import signal
 import subprocess
@@ -226,6 +227,21 @@ def test_compile_returns_a_playable_fragment(server):
 def test_compile_downloads(server, fmt, head):
     out = compile_(server, "turn(h, r_shoulder, right_up, slow).", fmt=fmt)
     assert out["ok"] and out["file"].startswith(head) and out["filename"] == f"script.{fmt}"
+
+
+def test_compiles_go_to_spares_that_hold_the_avatar_and_a_killed_one_is_skipped(server):
+    from test_spares import state, until
+
+    pool = server.avatars.spares
+    script = "turn(h, r_shoulder, right_up, slow)."
+    first = compile_(server, script, fmt="wrl")
+    calls = pool.calls
+    killed = pool.pids()
+    for pid in killed:
+        os.kill(pid, signal.SIGKILL)
+    until(lambda: all(state(pid) in ("Z", "") for pid in killed), "the killed spares to die")
+    again = [compile_(server, script, fmt="wrl") for _ in range(pool.count + 1)]
+    assert all(out["file"] == first["file"] for out in again) and pool.calls == calls + pool.count + 1
 
 
 # (script, line, column, words in the message): syntax, checker and evaluator errors, runaway scripts

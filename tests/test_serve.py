@@ -5,6 +5,7 @@ from __future__ import annotations
 import http.client
 import json
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -15,6 +16,8 @@ import pytest
 from step2vrml import resident
 from step2vrml.author.worker import Budget
 from step2vrml.serve import running
+
+from test_spares import state, until
 
 WAVE = "seq([turn(h, r_shoulder, up, fast), turn(h, r_elbow, left_up, fast)]).\n"
 RUNAWAY = "script(spin(H), A) :- between(1, inf, _), fail.\nspin(h).\n"  # backtracks forever, never nests
@@ -144,3 +147,23 @@ def test_a_text_that_looks_like_an_option_is_only_text(tmp_path):
     assert not reply.ok and "nothing to sign" in reply.diagnostics[0]["message"] and not target.exists()
     reply = resident.serve_request(resident.Request("compile", "x :- true.\nx.\n", entry="--strict"))
     assert not reply.ok and "--strict" in reply.diagnostics[0]["text"]  # an entry, not the --strict option
+
+
+def test_requests_go_to_the_spares_and_a_killed_spare_is_skipped(srv):
+    expected = resident.serve_request(resident.Request("sign", "Καλημέρα")).output  # a child forked for it
+    calls = srv.spares.calls
+    status, _, body = post(srv, "/sign", {"text": "Καλημέρα"})
+    assert status == 200 and body == expected and srv.spares.calls == calls + 1
+    killed = srv.spares.pids()
+    for pid in killed:
+        os.kill(pid, signal.SIGKILL)
+    until(lambda: all(state(pid) in ("Z", "") for pid in killed), "the killed spares to die")
+    for _ in range(3):  # the dead ones skipped, then their replacements
+        status, _, body = post(srv, "/sign", {"text": "Καλημέρα"})
+        assert status == 200 and body == expected
+
+
+def test_no_request_sees_what_an_earlier_one_did_to_the_avatar(srv):
+    # each request relocates the held avatar's urls and fills caches in its child: the answers stay the same
+    answers = {post(srv, "/sign", {"text": "Καλημέρα", "format": "x3d"})[2] for _ in range(srv.spares.count + 2)}
+    assert len(answers) == 1 and answers == {cli("sign", "Καλημέρα", "-a", "default", "--format", "x3d")}

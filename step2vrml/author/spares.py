@@ -51,6 +51,7 @@ from ..diagnostics import fail
 from .worker import WALL_FACTOR, Budget, answer, close_all_but, collect, limit
 
 PAGE = resource.getpagesize()
+READY_WAIT_S = 2.0  # how long a call waits for a spare still pre-faulting before it tries the next
 _READY = struct.Struct("<dq")  # a spare's first words: the CPU seconds and page faults its preparation took
 _PRESENT, _EXCLUSIVE = 1 << 63, 1 << 56  # /proc/PID/pagemap: the page is in memory; mapped only here
 
@@ -100,15 +101,17 @@ class Spares:
         deadline = time.monotonic() + budget.cpu_s * WALL_FACTOR
         for _ in range(self.count + 2):
             spare = self._take()
-            try:  # its preparation's report says it is ready and alive; then the call goes down
-                self._note(_read_exactly(spare.results, _READY.size, deadline))
+            try:  # its report says it is ready; the call goes down; its receipt says it has the call
+                report = _read_exactly(spare.results, _READY.size, min(deadline, time.monotonic() + READY_WAIT_S))
                 _send(spare.calls, data, deadline)
+                _read_exactly(spare.results, 1, deadline)
                 break
             except (BrokenPipeError, TimeoutError, EOFError):  # it died waiting (or hangs): the next one
                 self._retire(spare)
         else:
             raise fail("the server could not start a process for the request")
         os.close(spare.calls)
+        self._note(report)
         self.fill()  # the replacement is forked while this call computes
         return collect(spare.results, spare.pid, budget, self._reap_one)
 
@@ -215,6 +218,7 @@ class Spares:
         data = _receive(calls)
         if data is None:  # the pool closed without a call
             return
+        os.write(results, b"+")  # the receipt: from here a failure is the call's
         fn, args, budget = _Unpickler(io.BytesIO(data), self._shared).load()
         used = resource.getrusage(resource.RUSAGE_SELF)
         limit(budget, math.ceil(used.ru_utime + used.ru_stime))

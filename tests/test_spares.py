@@ -1,0 +1,213 @@
+"""The spares (author/spares.py): one call per pre-forked child, budgets from the call, isolation, dead spares skipped, pages learnt and pre-faulted."""
+
+from __future__ import annotations
+
+import array
+import os
+import resource
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from step2vrml.author import spares as spares_module, worker
+from step2vrml.author.spares import PAGE, Spares, copied_pages, learn, write_pages
+from step2vrml.author.worker import Budget
+from step2vrml.diagnostics import StepError, fail
+
+SEEN: list[int] = []  # what a call leaves behind in its child; the next call must not see it
+
+
+def leave_a_mark(value: int) -> list[int]:
+    SEEN.append(value)
+    return list(SEEN)
+
+
+def spin() -> None:
+    while True:
+        pass
+
+
+def hog() -> int:
+    return len(bytearray(1 << 31))
+
+
+def idle() -> None:
+    while True:  # no CPU: only the wall-clock deadline stops it
+        time.sleep(60)
+
+
+def refuse() -> None:
+    raise fail("no, thanks")
+
+
+def wait_for(path: str) -> int:
+    while not Path(path).exists():
+        time.sleep(0.01)
+    return os.getpid()
+
+
+def until(condition, what: str) -> None:
+    """Wait (without a fixed sleep in the test's logic) until `condition()` holds; fail after a minute."""
+    deadline = time.monotonic() + 60
+    while not condition():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.005)
+
+
+def state(pid: int) -> str:
+    """The process's state letter from /proc (Z for a zombie), '' once it is gone."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return ""
+
+
+@pytest.fixture
+def pool():
+    pool = Spares(2)
+    yield pool
+    pool.close()
+
+
+def test_each_call_starts_from_the_state_the_spare_was_forked_with(pool):
+    answers = [pool.run(leave_a_mark, i) for i in range(5)]  # the two spares, then their replacements
+    assert answers == [[i] for i in range(5)]
+    assert SEEN == [] and pool.calls == 5 and pool.forked_on_demand == 0 and len(pool.pids()) == 2
+
+
+def test_a_calls_error_comes_back_as_its_diagnostics(pool):
+    with pytest.raises(StepError, match="no, thanks"):
+        pool.run(refuse)
+    assert pool.run(leave_a_mark, 7) == [7]
+
+
+def test_a_cpu_runaway_is_stopped_at_its_budget_and_the_next_call_is_answered(pool):
+    with pytest.raises(StepError, match="was stopped"):
+        pool.run(spin, budget=Budget(cpu_s=1))
+    assert pool.run(leave_a_mark, 1) == [1]
+
+
+def test_a_call_over_its_memory_budget_is_stopped(pool):
+    with pytest.raises(StepError, match="more than 64 MiB of memory|memory budget"):
+        pool.run(hog, budget=Budget(cpu_s=5, memory_bytes=64 << 20))
+    assert pool.run(leave_a_mark, 2) == [2]
+
+
+def test_a_call_that_only_waits_is_killed_at_the_wall_clock_deadline(pool, monkeypatch):
+    monkeypatch.setattr(worker, "WALL_FACTOR", 0.25)
+    monkeypatch.setattr(spares_module, "WALL_FACTOR", 0.25)
+    with pytest.raises(StepError, match="took more than 0.25 s"):
+        pool.run(idle, budget=Budget(cpu_s=1))
+    assert pool.run(leave_a_mark, 3) == [3]
+
+
+def cpu_limit() -> int:
+    return resource.getrlimit(resource.RLIMIT_CPU)[0]
+
+
+def test_the_cpu_budget_counts_from_the_call_not_from_the_spares_preparation(pool):
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # a process that has had 5 s of CPU gets 3 more, not 3 in all
+        worker.limit(Budget(cpu_s=3), 5)
+        os.write(write, bytes(resource.getrlimit(resource.RLIMIT_CPU)))
+        os._exit(0)
+    os.close(write)
+    answer = os.read(read, 2)
+    os.waitpid(pid, 0)
+    os.close(read)
+    assert answer == bytes([8, 9])
+    assert pool.run(cpu_limit, budget=Budget(cpu_s=3)) >= 3
+
+
+@pytest.mark.parametrize("wait", [True, False])
+def test_killed_spares_are_skipped_and_the_call_still_answered(pool, wait):
+    for pid in pool.pids():
+        os.kill(pid, signal.SIGKILL)
+        if wait:  # dead for sure before the call (else the call may race its death: the receipt decides)
+            until(lambda: state(pid) in ("Z", ""), f"spare {pid} to die")
+    assert pool.run(leave_a_mark, 5) == [5]
+    assert pool.run(leave_a_mark, 6) == [6]
+    if wait:
+        assert pool.forked_on_demand == 1  # both spares dead: the call forked its own child
+
+
+def test_concurrent_calls_each_get_their_own_child(tmp_path):
+    pool = Spares(1)
+    go, results, errors = tmp_path / "go", [], []
+
+    def call() -> None:
+        try:
+            results.append(pool.run(wait_for, str(go)))
+        except Exception as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=call) for _ in range(3)]
+    try:
+        for thread in threads:
+            thread.start()
+        until(lambda: pool.calls == 3, "the three calls to be handed out")
+        go.touch()
+        for thread in threads:
+            thread.join(timeout=60)
+        assert not errors and len(set(results)) == 3 and os.getpid() not in results
+        assert pool.run(leave_a_mark, 8) == [8]
+    finally:
+        go.touch()
+        pool.close()
+
+
+class Unpicklable:
+    def __init__(self) -> None:
+        self.items: list[int] = []
+        self.cannot_pickle = lambda: None
+
+
+def append_to(box: Unpicklable, value: int) -> list[int]:
+    box.items.append(value)
+    return list(box.items)
+
+
+def test_a_shared_object_goes_by_reference_and_its_changes_stay_in_the_call(pool):
+    box = Unpicklable()
+    old = pool.pids()
+    pool.share(box)
+    assert not set(old) & set(pool.pids())  # forked before the share: they lack the object, retired
+    assert [pool.run(append_to, box, i) for i in range(3)] == [[0], [1], [2]]
+    assert box.items == []
+    with pytest.raises(Exception):
+        pool.run(append_to, Unpicklable(), 1)  # not shared: it must pickle, and cannot
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc/self/pagemap")
+def test_learn_finds_the_pages_a_trial_writes_and_a_spare_prefaults_them():
+    pages = 32
+    buffer = array.array("B", bytes(pages * PAGE))
+    start = -(-buffer.buffer_info()[0] // PAGE) * PAGE  # the first whole page in it
+    wanted = {start + i * PAGE for i in range(pages - 1)}
+
+    def trial() -> None:
+        for address in wanted:
+            buffer[address - buffer.buffer_info()[0]] = 1
+
+    runs = learn([trial])
+    learnt = {s + i * PAGE for s, n in runs for i in range(n)}
+    if not learnt:
+        pytest.skip("this kernel's pagemap has no exclusive-mapping flag")
+    assert wanted <= learnt
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child copies the pages by writing them, and no byte changes
+        before = bytes(buffer)
+        write_pages(runs)
+        os.write(write, bytes([wanted <= copied_pages(), bytes(buffer) == before]))
+        os._exit(0)
+    os.close(write)
+    answer = os.read(read, 2)
+    os.waitpid(pid, 0)
+    os.close(read)
+    assert answer == b"\x01\x01"
