@@ -73,10 +73,16 @@ def pool():
     pool.close()
 
 
+def full(pool: Spares) -> Spares:
+    """The pool once its filler has replaced every spare taken."""
+    until(lambda: len(pool.pids()) == pool.count, "the spares to be replaced")
+    return pool
+
+
 def test_each_call_starts_from_the_state_the_spare_was_forked_with(pool):
-    answers = [pool.run(leave_a_mark, i) for i in range(5)]  # the two spares, then their replacements
+    answers = [full(pool).run(leave_a_mark, i) for i in range(5)]  # the two spares, then their replacements
     assert answers == [[i] for i in range(5)]
-    assert SEEN == [] and pool.calls == 5 and pool.forked_on_demand == 0 and len(pool.pids()) == 2
+    assert SEEN == [] and pool.calls == 5 and pool.forked_on_demand == 0 and len(full(pool).pids()) == 2
 
 
 def test_a_calls_error_comes_back_as_its_diagnostics(pool):
@@ -131,9 +137,9 @@ def test_killed_spares_are_skipped_and_the_call_still_answered(pool, wait):
         if wait:  # dead for sure before the call (else the call may race its death: the receipt decides)
             until(lambda: state(pid) in ("Z", ""), f"spare {pid} to die")
     assert pool.run(leave_a_mark, 5) == [5]
-    assert pool.run(leave_a_mark, 6) == [6]
     if wait:
         assert pool.forked_on_demand == 1  # both spares dead: the call forked its own child
+    assert full(pool).run(leave_a_mark, 6) == [6]
 
 
 def test_concurrent_calls_each_get_their_own_child(tmp_path):

@@ -145,6 +145,22 @@ def compile_request(cache: AvatarCache, payload: dict) -> dict:
     return result
 
 
+WARM_SCRIPT = "turn(h, r_shoulder, right_up, slow)."
+
+
+def warm(av: LoadedAvatar) -> None:
+    """Compile a small script onto `av` once per format in this (the server's) process, so the emit memo
+    holds the avatar's written part (emit/avatar_text.py) for every worker forked from it afterwards."""
+    from ..emit import avatar_text
+
+    avatar_text.EAGER = True
+    try:
+        for fmt in FORMATS:
+            _compile(av, WARM_SCRIPT, fmt)
+    finally:
+        avatar_text.EAGER = False
+
+
 def _compile_safely(av: LoadedAvatar, script: str, fmt: str) -> dict:
     """_compile in the worker process: its errors as the page's JSON (formatted where the sources are)."""
     try:

@@ -66,9 +66,9 @@ class AuthorServer(BoundedThreadingServer):
         self.avatars.allow(self.uploads)
         if Path(default_avatar).is_file():  # -a FILE: its folder is the user's to read
             self.avatars.allow(Path(default_avatar).resolve().parent)
-        try:  # loaded before the spares are forked, so they hold it; a bad one is the page's to report
-            self.avatars.get(default_avatar)
-        except StepError:
+        try:  # loaded (and its written part memoised) before the spares are forked, so they hold it
+            api.warm(self.avatars.get(default_avatar))
+        except StepError:  # a bad avatar is the page's to report
             pass
         from .. import resident
 
@@ -292,6 +292,7 @@ def _preload() -> None:
     from ..notation.sigml import read_sigml_text  # noqa: F401
     from .collide import body_passes  # noqa: F401
 
+    import numpy.ma  # noqa: F401 - np.unique (body_passes) imports it on first use: ~65 ms in every worker
     resident.warm()
 
 

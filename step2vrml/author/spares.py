@@ -11,8 +11,9 @@ to write (`learn`: the pages a trial child of this process copied, read
 from /proc/self/pagemap), so those faults are taken before the call, and
 then blocks on its pipe. A call goes to the oldest spare (the function and
 arguments pickled; an object `share`d before the spare was forked goes as
-a reference to the spare's own inherited copy), and a replacement is
-forked while it computes.
+a reference to the spare's own inherited copy); once it has answered, a
+thread of the pool forks the replacement (not while the call computes: on
+a busy or one-core machine the replacement's pre-fault would slow it).
 
 Isolation is kept: each spare answers one call and exits, so every call
 starts from the state the warm process had when it forked that spare, and
@@ -24,10 +25,10 @@ plus the call's budget, RLIMIT_AS its address space then plus the call's
 memory, and the parent kills it at the wall-clock deadline. A spare that
 died while waiting is skipped; when none is left (more calls at once than
 spares) the call forks its own child, without the pre-fault. The price:
-the pre-fault writes some pages a given call would not have written, a
-waiting spare holds its copied pages (~17 MB), and its preparation runs
-beside the call it replaces. bench/resident.py prints the wall latency
-and, beside it, the CPU per request that includes the spare's preparation.
+the pre-fault writes some pages a given call would not have written, and
+a waiting spare holds its copied pages (~19 MB); the count is one per core
+by default. bench/resident.py prints the wall latency and, beside it, the
+CPU per request including the spare's preparation.
 """
 
 from __future__ import annotations
@@ -81,6 +82,8 @@ class Spares:
         self.prepared_cpu_s = 0.0  # CPU seconds (fork's aftermath, the pre-fault)
         self.prepared_faults = 0  # page faults
         self.fill()
+        self._wanted = threading.Event()  # a call has taken a spare: the filler forks its replacement
+        threading.Thread(target=self._filler, name="step2vrml-spares", daemon=True).start()
 
     # ------------------------------------------------------------ the parent's side
 
@@ -112,8 +115,10 @@ class Spares:
             raise fail("the server could not start a process for the request")
         os.close(spare.calls)
         self._note(report)
-        self.fill()  # the replacement is forked while this call computes
-        return collect(spare.results, spare.pid, budget, self._reap_one)
+        try:
+            return collect(spare.results, spare.pid, budget, self._reap_one)
+        finally:  # the replacement is made after the call, not beside it: on a busy (or one-core)
+            self._wanted.set()  # machine its pre-fault would slow the call down
 
     def _note(self, report: bytes) -> None:
         cpu_s, faults = _READY.unpack(report)
@@ -127,6 +132,12 @@ class Spares:
         with self._lock:
             while not self._closed and len(self._spares) < self.count:
                 self._spares.append(self._fork(prefault=True))
+
+    def _filler(self) -> None:
+        while not self._closed:
+            self._wanted.wait()
+            self._wanted.clear()
+            self.fill()
 
     def reap(self, wait: bool = False) -> None:
         """Collect the exit of children that have sent their results (all of them, waiting, with `wait`)."""
@@ -142,6 +153,7 @@ class Spares:
         with self._lock:
             self._closed = True
             old, self._spares = self._spares, []
+        self._wanted.set()  # the filler sees the pool closed and ends
         for spare in old:
             self._retire(spare)
         self.reap(wait=True)
