@@ -1,27 +1,35 @@
-"""A compile request (a STEP script or a Greek text, an avatar, a format) in; the bytes the command line would write, or its located diagnostics, out, from a warm process that forks one budgeted child per request.
+"""A compile request (a STEP script or a Greek text, an avatar, a format) in; the bytes the command line would write, or its located diagnostics, out, from a warm process that hands each request to a budgeted child of its own.
 
 Decision (issue 12, the resident compiler): the warm process is a zygote.
 `warm()` imports every stage, parses the standard library and holds the
 shipped avatars (avatar/loader.py `hold_avatar`), then compiles one sign
 and the walk so every lazy import and per-process cache is filled. Each
-request then runs in a child made by os.fork() (author/worker.py, the
-authoring server's budgeted worker): the child inherits all of that for
-free (copy-on-write), sets RLIMIT_CPU and RLIMIT_AS, runs the evaluator
-under its step limit (`--max-steps`), and sends its result over a pipe;
-the parent kills it at the wall-clock deadline. So a runaway request
-costs only its own budget and cannot stall the others, and whatever a
-request does to its objects (relocating an avatar's urls, filling caches)
-dies with its child: every request starts from the same warm state.
+request then runs in a child of it, which inherits all of that for free
+(copy-on-write), sets RLIMIT_CPU and RLIMIT_AS, runs the evaluator under
+its step limit (`--max-steps`), and sends its result over a pipe; the
+parent kills it at the wall-clock deadline. So a runaway request costs
+only its own budget and cannot stall the others, and whatever a request
+does to its objects (relocating an avatar's urls, filling caches) dies
+with its child: every request starts from the same warm state.
+
+The child is a spare (author/spares.py) when the caller passes a pool:
+forked before the request came, it has already taken the copy-on-write
+faults a request takes (the pages warm()'s trial children copied, learnt
+from /proc/self/pagemap), so a one-sign request no longer pays for the
+fork, ~4,600 page copies and the child's exit; it still answers exactly
+one request. Without a pool the child is forked for the request
+(author/worker.py `run`). bench/resident.py prints both, with the CPU the
+spares spent before their requests.
 
 The child runs the very command the CLI runs (`step2vrml compile - -a
 AVATAR --format F ...` with the script on standard input, or `step2vrml
 sign TEXT -a AVATAR ...`), through the same argument parser and `run`
 functions, with its standard streams in memory: the output is
 byte-identical to the command line's by construction. A fresh interpreter
-per request would cost a cold start (~0.8 s); a fork of the warm one
-costs a few milliseconds. The author server (author/server.py) warms
-itself with `warm()` too and compiles its script box through the same
-worker, and `step2vrml serve` (serve.py) puts this engine behind a small
+per request would cost a cold start (~0.8 s); a warm child costs a few
+milliseconds more than the compile. The author server (author/server.py)
+warms itself with `warm()` too and compiles its script box through its own
+spares, and `step2vrml serve` (serve.py) puts this engine behind a small
 HTTP JSON API.
 """
 

@@ -1,9 +1,10 @@
-"""`step2vrml serve [--port N] [--host H] [--cpu-seconds S] [--max-steps N]`: options in; the resident compiler answering HTTP JSON compile requests on 127.0.0.1 until Ctrl-C out (exit 0).
+"""`step2vrml serve [--port N] [--host H] [--cpu-seconds S] [--max-steps N] [--spares N]`: options in; the resident compiler answering HTTP JSON compile requests on 127.0.0.1 until Ctrl-C out (exit 0).
 
 POST /compile {"script", "avatar", "format"} or POST /sign {"text",
 "avatar", "format"} answers with the same bytes `step2vrml compile` or
 `step2vrml sign` would write, from a warm process (serve.py, resident.py):
-a fifth of a cold command's CPU for one sign (bench/resident.py).
+a fifth of a cold command's CPU for one sign, its latency cut further by
+children forked ahead of the requests (bench/resident.py).
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="memory each request may add to the warm process (default 1536 MiB)")
     parser.add_argument("--max-steps", type=_positive_int, default=None, metavar="N",
                         help="inference steps plus actions one compile may take (default: the command line's)")
+    parser.add_argument("--spares", type=_positive_int, default=None, metavar="N",
+                        help="children kept forked and pre-faulted for the next requests (default: one per core)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -38,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
         raise fail(f"--port {args.port}: a port is a number from 0 to 65535")
     budget = Budget(cpu_s=args.cpu_seconds, memory_bytes=args.memory_mib << 20)
     try:
-        server = make_server(args.host, args.port, budget, args.max_steps)
+        server = make_server(args.host, args.port, budget, args.max_steps, args.spares)
     except OSError as exc:
         raise fail(f"cannot listen on {args.host}:{args.port}: {exc.strerror or exc}",
                    hint="another program may be using the port; try --port 0") from None
