@@ -207,10 +207,10 @@ def test_learn_finds_the_pages_a_trial_writes_and_a_spare_prefaults_them():
     assert wanted <= learnt
     read, write = os.pipe()
     pid = os.fork()
-    if pid == 0:  # the child copies the pages by writing them, and no byte changes
+    if pid == 0:  # the child copies the pages (or says the kernel cannot), and no byte changes
         before = bytes(buffer)
-        write_pages(runs)
-        os.write(write, bytes([wanted <= copied_pages(), bytes(buffer) == before]))
+        done = write_pages(runs)
+        os.write(write, bytes([not done or wanted <= copied_pages(), bytes(buffer) == before]))
         os._exit(0)
     os.close(write)
     answer = os.read(read, 2)

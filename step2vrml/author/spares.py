@@ -6,10 +6,11 @@ request: the fork (copying the page tables of a ~200 MB process) and the
 copy-on-write faults of its first milliseconds, ~4,600 for one sign
 (every object a compile reads has its reference count written, so every
 page it reads is copied). A `Spares` pool forks its children before the
-calls come. Each spare, while it waits, writes the pages a call is known
-to write (`learn`: the pages a trial child of this process copied, read
-from /proc/self/pagemap), so those faults are taken before the call, and
-then blocks on its pipe. A call goes to the oldest spare (the function and
+calls come. Each spare, while it waits, takes the write faults of the
+pages a call is known to write (`learn`: the pages a trial child of this
+process copied, read from /proc/self/pagemap; `write_pages`: madvise
+MADV_POPULATE_WRITE, which leaves the bytes alone), so those copies are
+made before the call, and then blocks on its pipe. A call goes to the oldest spare (the function and
 arguments pickled; an object `share`d before the spare was forked goes as
 a reference to the spare's own inherited copy); once it has answered, a
 thread of the pool forks the replacement (not while the call computes: on
@@ -25,15 +26,19 @@ plus the call's budget, RLIMIT_AS its address space then plus the call's
 memory, and the parent kills it at the wall-clock deadline. A spare that
 died while waiting is skipped; when none is left (more calls at once than
 spares) the call forks its own child, without the pre-fault. The price:
-the pre-fault writes some pages a given call would not have written, and
+the pre-fault copies some pages a given call would not have written, and
 a waiting spare holds its copied pages (~19 MB); the count is one per core
-by default. bench/resident.py prints the wall latency and, beside it, the
-CPU per request including the spare's preparation.
+by default; a spare forked while a call is computing does not pre-fault
+(under a stream of concurrent calls the pre-fault's CPU, ~20 % more than
+the faults it saves, would slow them down; such a spare saves the fork and
+the exit only). bench/resident.py prints the wall latency and, beside it,
+the CPU per request including the spare's preparation.
 """
 
 from __future__ import annotations
 
 import bisect
+import errno
 import io
 import math
 import os
@@ -55,6 +60,7 @@ PAGE = resource.getpagesize()
 READY_WAIT_S = 2.0  # how long a call waits for a spare still pre-faulting before it tries the next
 _READY = struct.Struct("<dq")  # a spare's first words: the CPU seconds and page faults its preparation took
 _PRESENT, _EXCLUSIVE = 1 << 63, 1 << 56  # /proc/PID/pagemap: the page is in memory; mapped only here
+_POPULATE_WRITE = 23  # madvise(2) MADV_POPULATE_WRITE (Linux 5.14)
 
 
 @dataclass
@@ -71,6 +77,7 @@ class Spares:
     def __init__(self, count: int | None = None, pages: tuple[tuple[int, int], ...] = ()) -> None:
         self.count = max(1, len(os.sched_getaffinity(0)) if count is None else count)
         self.pages = pages  # (start address, page count) runs each spare writes while it waits
+        self._in_flight = 0  # calls computing now: a spare forked meanwhile does not pre-fault
         self._lock = threading.Lock()
         self._spares: list[_Spare] = []  # oldest first
         self._shared: weakref.WeakValueDictionary = weakref.WeakValueDictionary()  # id -> object
@@ -118,20 +125,23 @@ class Spares:
         try:
             return collect(spare.results, spare.pid, budget, self._reap_one)
         finally:  # the replacement is made after the call, not beside it: on a busy (or one-core)
-            self._wanted.set()  # machine its pre-fault would slow the call down
+            with self._lock:  # machine its pre-fault would slow the call down
+                self._in_flight -= 1
+            self._wanted.set()
 
     def _note(self, report: bytes) -> None:
         cpu_s, faults = _READY.unpack(report)
         with self._lock:
+            self._in_flight += 1
             self.calls += 1
             self.prepared_cpu_s += cpu_s
             self.prepared_faults += faults
 
     def fill(self) -> None:
-        """Fork spares until there are `count`."""
+        """Fork spares until there are `count`; they pre-fault unless a call is computing (its CPU comes first)."""
         with self._lock:
             while not self._closed and len(self._spares) < self.count:
-                self._spares.append(self._fork(prefault=True))
+                self._spares.append(self._fork(prefault=self._in_flight == 0))
 
     def _filler(self) -> None:
         while not self._closed:
@@ -377,13 +387,20 @@ def _inside(ranges: list[tuple[int, int]], starts: list[int], low: int, high: in
     return at >= 0 and ranges[at][0] <= low and high <= ranges[at][1]
 
 
-def write_pages(runs: tuple[tuple[int, int], ...]) -> None:
-    """Write each run's pages with the bytes they hold (a copy-on-write fault each), where they are still writable."""
+def write_pages(runs: tuple[tuple[int, int], ...]) -> bool:
+    """Take each run's write (copy-on-write) faults now, where the pages are still writable; False when the kernel cannot.
+
+    madvise(MADV_POPULATE_WRITE) faults the pages in as a write would, without reading or writing
+    a byte, so it is safe on any page, a live thread stack's too. A kernel older than Linux 5.14
+    refuses it: the spare then saves the call only the fork."""
     import ctypes
 
+    madvise = ctypes.CDLL(None, use_errno=True).madvise
+    madvise.argtypes, madvise.restype = (ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int), ctypes.c_int
     ranges = writable_ranges()
     starts = [low for low, _ in ranges]
     for start, count in runs:
-        if _inside(ranges, starts, start, start + count * PAGE):
-            view = memoryview((ctypes.c_char * (count * PAGE)).from_address(start)).cast("B")
-            view[::PAGE] = bytes(view[::PAGE])
+        if _inside(ranges, starts, start, start + count * PAGE) and madvise(start, count * PAGE, _POPULATE_WRITE):
+            if ctypes.get_errno() == errno.EINVAL:
+                return False
+    return True
