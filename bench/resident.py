@@ -14,7 +14,12 @@ Cases: one sign (`sign Καλημέρα -a default`, .wrl) and the walk
   server (the sign as the program `step2vrml sign --script` writes), whose
   compiles go to its own spares, forked from the same warm state;
 - fork: the serve requests again, each in a child forked for it
-  (resident.serve_request without spares: the design before the spares).
+  (resident.serve_request without spares: the design before the spares;
+  no HTTP, so its server CPU is smaller).
+
+Warm requests come --gap-ms apart (default 100, a user's pace: the pool
+replaces the spare a request took before the next; 0 sends them back to
+back, when a replacement's preparation runs beside the next request).
 
 A warm line gives the wall time at the client (median, 90th percentile)
 and the CPU per request (the mean over the runs, every child reaped):
@@ -101,8 +106,8 @@ class Warm:
     data: bytes  # the last answer
 
 
-def warm_requests(request, pool, runs: int) -> Warm:
-    """`runs` requests (request() answers one), with the children's CPU measured once they are all reaped."""
+def warm_requests(request, pool, runs: int, gap_s: float) -> Warm:
+    """`runs` requests (request() answers one) `gap_s` apart, with the children's CPU measured once they are all reaped."""
     request()  # the first connection's one-off costs are not a request's
     if pool is not None:
         pool.reap(wait=True)
@@ -110,6 +115,7 @@ def warm_requests(request, pool, runs: int) -> Warm:
     c0, p0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.process_time()
     calls0, prepared0 = (pool.calls, pool.prepared_cpu_s) if pool is not None else (0, 0.0)
     for _ in range(runs):
+        time.sleep(gap_s)  # a user's pace: the spare taken is replaced before the next request
         started = time.perf_counter()
         data = request()
         walls.append(time.perf_counter() - started)
@@ -138,7 +144,10 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=30)
     ap.add_argument("--cold-runs", type=int, default=10)
+    ap.add_argument("--gap-ms", type=float, default=100.0,
+                    help="pause before each warm request, as between a user's requests (0: back to back)")
     args = ap.parse_args()
+    gap = args.gap_ms / 1000
     with tempfile.TemporaryDirectory(prefix="step2vrml-bench-") as tmp:
         env = installed_env(Path(tmp) / "pyc", STEP2VRML_CACHE=str(Path(tmp) / "cache"))
         os.environ["STEP2VRML_CACHE"] = env["STEP2VRML_CACHE"]  # the servers here use the same cache
@@ -158,23 +167,24 @@ def main() -> int:
         with serve_running() as serve, author_running() as author:
             print(f"servers warm after {time.process_time() - started:.2f} s CPU in this process; "
                   f"{serve.spares.count} spares each; {sum(n for _, n in serve.spares.pages)} pages pre-faulted "
-                  f"by each; load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
+                  f"by each; requests {args.gap_ms:g} ms apart; load average {os.getloadavg()[0]:.2f} "
+                  f"on {os.cpu_count()} CPUs")
             for case, (argv, stdin, path, body, script) in cases.items():
                 print(f"{case}:")
                 walls, cpu, expected = cold(argv, stdin, Path(tmp) / "out.wrl", args.cold_runs, env)
                 base = line("cold", walls, cpu, None)
                 address = serve.server_address[:2]
-                warm = warm_requests(lambda: post(address, path, body), serve.spares, args.runs)
+                warm = warm_requests(lambda: post(address, path, body), serve.spares, args.runs, gap)
                 same = "   same bytes" if warm.data == expected else "   DIFFERENT BYTES"
                 warm_line("serve", warm, base, same)
                 author_body = {"script": script, "avatar": "default", "format": "wrl"}
                 warm = warm_requests(lambda: post(author.server_address[:2], "/api/compile", author_body),
-                                     author.avatars.spares, args.runs)
+                                     author.avatars.spares, args.runs, gap)
                 if not json.loads(warm.data)["ok"]:
                     raise SystemExit(f"the author server did not compile {case}: {warm.data[:500]!r}")
                 warm_line("author", warm, base)
                 request = resident.request_from_json(body, path.strip("/"))
-                warm = warm_requests(lambda: resident.serve_request(request).output, None, args.runs)
+                warm = warm_requests(lambda: resident.serve_request(request).output, None, args.runs, gap)
                 warm_line("fork", warm, base, "   same bytes" if warm.data == expected else "   DIFFERENT BYTES")
             print(f"calls that found no spare: serve {serve.spares.forked_on_demand}, "
                   f"author {author.avatars.spares.forked_on_demand}; load average {os.getloadavg()[0]:.2f}")
