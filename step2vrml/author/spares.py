@@ -2,37 +2,39 @@
 
 Decision (issue 12, the resident compiler's latency): a child forked per
 call (worker.run) spends much of a small request on what is not the
-request: the fork (copying the page tables of a ~200 MB process) and the
-copy-on-write faults of its first milliseconds, ~4,600 for one sign
-(every object a compile reads has its reference count written, so every
-page it reads is copied). A `Spares` pool forks its children before the
-calls come. Each spare, while it waits, takes the write faults of the
-pages a call is known to write (`learn`: the pages a trial child of this
-process copied, read from /proc/self/pagemap; `write_pages`: madvise
-MADV_POPULATE_WRITE, which leaves the bytes alone), so those copies are
-made before the call, and then blocks on its pipe. A call goes to the oldest spare (the function and
-arguments pickled; an object `share`d before the spare was forked goes as
-a reference to the spare's own inherited copy); once it has answered, a
-thread of the pool forks the replacement (not while the call computes: on
-a busy or one-core machine the replacement's pre-fault would slow it).
+request: the fork, the child's exit, and the copy-on-write faults of its
+first milliseconds, ~4,600 for one sign (every object a compile reads has
+its reference count written, so every page it reads is copied). A
+`Spares` pool forks its children before the calls come. Each spare, while
+it waits, takes the write faults of the pages a call is known to write
+(`learn`: the pages a trial child of this process copied, read from
+/proc/self/pagemap; `write_pages`: madvise MADV_POPULATE_WRITE, which
+leaves the bytes alone), then blocks on its pipe. A call goes to the
+oldest ready spare (the function and arguments pickled; an object `share`d
+before the spare was forked goes as a reference to the spare's own
+inherited copy). Once it has answered, a thread of the pool forks the
+replacement: not while the call computes, where on a busy or one-core
+machine the replacement's pre-fault would slow it; and a spare forked
+while some call is computing does not pre-fault (under a stream of
+concurrent calls its CPU, ~20 % more than the faults it saves, would slow
+them down; such a spare saves the fork and the exit only).
 
 Isolation is kept: each spare answers one call and exits, so every call
 starts from the state the warm process had when it forked that spare, and
 nothing a call does reaches another. The warm process must not change
 what its spares inherit: a shared object is not mutated after `share`
 (sharing retires the spares forked before it). Budgets are worker.py's,
-counted from the call: RLIMIT_CPU is the CPU the spare has already had
-plus the call's budget, RLIMIT_AS its address space then plus the call's
-memory, and the parent kills it at the wall-clock deadline. A spare that
-died while waiting is skipped; when none is left (more calls at once than
-spares) the call forks its own child, without the pre-fault. The price:
-the pre-fault copies some pages a given call would not have written, and
-a waiting spare holds its copied pages (~19 MB); the count is one per core
-by default; a spare forked while a call is computing does not pre-fault
-(under a stream of concurrent calls the pre-fault's CPU, ~20 % more than
-the faults it saves, would slow them down; such a spare saves the fork and
-the exit only). bench/resident.py prints the wall latency and, beside it,
-the CPU per request including the spare's preparation.
+counted from the call: RLIMIT_CPU is the whole seconds of CPU the spare
+has already had (none: its preparation takes milliseconds) plus the
+call's budget, RLIMIT_AS its address space then plus the call's memory,
+and the parent kills it at the wall-clock deadline. A spare that died
+while waiting is skipped (its receipt for the call never comes); when
+none is left (more calls at once than spares) the call forks its own
+child. The price: the pre-fault copies some pages a given call would not
+have written, and a waiting spare holds its copied pages (~19 MB); the
+count is one per core by default. bench/resident.py prints the wall
+latency and, beside it, the CPU per request including the spare's
+preparation.
 """
 
 from __future__ import annotations
@@ -40,7 +42,6 @@ from __future__ import annotations
 import bisect
 import errno
 import io
-import math
 import os
 import pickle
 import resource
@@ -75,7 +76,7 @@ class Spares:
     """`count` children of this process kept forked and pre-faulted, each answering one `run` call."""
 
     def __init__(self, count: int | None = None, pages: tuple[tuple[int, int], ...] = ()) -> None:
-        self.count = max(1, len(os.sched_getaffinity(0)) if count is None else count)
+        self.count = max(1, _cores() if count is None else count)
         self.pages = pages  # (start address, page count) runs each spare writes while it waits
         self._in_flight = 0  # calls computing now: a spare forked meanwhile does not pre-fault
         self._lock = threading.Lock()
@@ -242,9 +243,14 @@ class Spares:
             return
         os.write(results, b"+")  # the receipt: from here a failure is the call's
         fn, args, budget = _Unpickler(io.BytesIO(data), self._shared).load()
-        used = resource.getrusage(resource.RUSAGE_SELF)
-        limit(budget, math.ceil(used.ru_utime + used.ru_stime))
+        used = resource.getrusage(resource.RUSAGE_SELF)  # the preparation's (well under a second): the call
+        limit(budget, int(used.ru_utime + used.ru_stime))  # gets the budget less that, as a forked child did
         answer(fn, args, budget, results)
+
+
+def _cores() -> int:
+    """The CPUs this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 class _Pickler(pickle.Pickler):
