@@ -13,9 +13,8 @@ Cases: one sign (`sign Καλημέρα -a default`, .wrl) and the walk
 - author: POST /api/compile of the same STEP program to the authoring
   server (the sign as the program `step2vrml sign --script` writes), whose
   compiles go to its own spares, forked from the same warm state;
-- fork: the serve requests again, each in a child forked for it
-  (resident.serve_request without spares: the design before the spares;
-  no HTTP, so its server CPU is smaller).
+- fork: the serve requests again, to a server that forks a child for each
+  request (`step2vrml serve --spares 0`: the design before the spares).
 
 Warm requests come --gap-ms apart (default 100, a user's pace: the pool
 replaces the spare a request took before the next; 0 sends them back to
@@ -151,7 +150,6 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="step2vrml-bench-") as tmp:
         env = installed_env(Path(tmp) / "pyc", STEP2VRML_CACHE=str(Path(tmp) / "cache"))
         os.environ["STEP2VRML_CACHE"] = env["STEP2VRML_CACHE"]  # the servers here use the same cache
-        from step2vrml import resident
         from step2vrml.author.server import running as author_running
         from step2vrml.serve import running as serve_running
         from step2vrml.sign import sign_text
@@ -164,7 +162,7 @@ def main() -> int:
                      WALK.read_text(encoding="utf-8")),
         }
         started = time.process_time()
-        with serve_running() as serve, author_running() as author:
+        with serve_running() as serve, author_running() as author, serve_running(spares=0) as forking:
             print(f"servers warm after {time.process_time() - started:.2f} s CPU in this process; "
                   f"{serve.spares.count} spares each; {sum(n for _, n in serve.spares.pages)} pages pre-faulted "
                   f"by each; requests {args.gap_ms:g} ms apart; load average {os.getloadavg()[0]:.2f} "
@@ -183,8 +181,8 @@ def main() -> int:
                 if not json.loads(warm.data)["ok"]:
                     raise SystemExit(f"the author server did not compile {case}: {warm.data[:500]!r}")
                 warm_line("author", warm, base)
-                request = resident.request_from_json(body, path.strip("/"))
-                warm = warm_requests(lambda: resident.serve_request(request).output, None, args.runs, gap)
+                address = forking.server_address[:2]
+                warm = warm_requests(lambda: post(address, path, body), None, args.runs, gap)
                 warm_line("fork", warm, base, "   same bytes" if warm.data == expected else "   DIFFERENT BYTES")
             print(f"calls that found no spare: serve {serve.spares.forked_on_demand}, "
                   f"author {author.avatars.spares.forked_on_demand}; load average {os.getloadavg()[0]:.2f}")

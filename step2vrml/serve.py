@@ -50,11 +50,12 @@ class ResidentServer(BoundedThreadingServer):
         super().__init__(address, Handler)
         self.budget = budget
         self.max_steps = max_steps
-        self.spares = resident.spares(spares)  # the children the requests go to, forked ahead
+        # the children the requests go to, forked ahead (0: none, a child is forked for each request)
+        self.spares = resident.spares(spares) if spares != 0 else None
 
     def server_close(self) -> None:
         super().server_close()
-        if hasattr(self, "spares"):  # not when binding failed (socketserver closes then)
+        if getattr(self, "spares", None) is not None:  # not when binding failed (socketserver closes then)
             self.spares.close()
 
     def handle_error(self, request, client_address) -> None:
@@ -159,7 +160,8 @@ class Handler(http.server.BaseHTTPRequestHandler):
 
 def make_server(host: str = "127.0.0.1", port: int = 0, budget: Budget = resident.DEFAULT_BUDGET,
                 max_steps: int | None = None, spares: int | None = None) -> ResidentServer:
-    """A warm, bound (not yet serving) server; port 0 picks a free one; `spares` children kept forked (one per core)."""
+    """A warm, bound (not yet serving) server; port 0 picks a free one; `spares` children kept forked
+    (None: one per core; 0: a child forked for each request)."""
     return ResidentServer((host, port), budget, max_steps, spares)
 
 

@@ -167,3 +167,10 @@ def test_no_request_sees_what_an_earlier_one_did_to_the_avatar(srv):
     # each request relocates the held avatar's urls and fills caches in its child: the answers stay the same
     answers = {post(srv, "/sign", {"text": "Καλημέρα", "format": "x3d"})[2] for _ in range(srv.spares.count + 2)}
     assert len(answers) == 1 and answers == {cli("sign", "Καλημέρα", "-a", "default", "--format", "x3d")}
+
+
+def test_without_spares_each_request_gets_a_child_forked_for_it():
+    with running(spares=0) as server:
+        assert server.spares is None
+        status, _, body = post(server, "/sign", {"text": "Καλημέρα"})
+    assert status == 200 and body == resident.serve_request(resident.Request("sign", "Καλημέρα")).output

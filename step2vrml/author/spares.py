@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import bisect
 import errno
+import fcntl
 import io
 import os
 import pickle
@@ -58,6 +59,7 @@ from ..diagnostics import fail
 from .worker import WALL_FACTOR, Budget, answer, close_all_but, collect, limit
 
 PAGE = resource.getpagesize()
+RESULT_PIPE_BYTES = 1 << 20  # the result pipe's buffer (Linux's default pipe-max-size)
 READY_WAIT_S = 2.0  # how long a call waits for a spare still pre-faulting before it tries the next
 _READY = struct.Struct("<dq")  # a spare's first words: the CPU seconds and page faults its preparation took
 _PRESENT, _EXCLUSIVE = 1 << 63, 1 << 56  # /proc/PID/pagemap: the page is in memory; mapped only here
@@ -219,6 +221,10 @@ class Spares:
     def _fork(self, prefault: bool) -> _Spare:
         calls_r, calls_w = os.pipe()
         results_r, results_w = os.pipe()
+        try:  # one sign's .wrl (~260 kB) goes up in one write, not in 64 kB turns of the two processes
+            fcntl.fcntl(results_w, fcntl.F_SETPIPE_SZ, RESULT_PIPE_BYTES)
+        except (AttributeError, OSError):  # not Linux, or above /proc/sys/fs/pipe-max-size
+            pass
         pid = os.fork()
         if pid == 0:
             code = 0

@@ -29,8 +29,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="memory each request may add to the warm process (default 1536 MiB)")
     parser.add_argument("--max-steps", type=_positive_int, default=None, metavar="N",
                         help="inference steps plus actions one compile may take (default: the command line's)")
-    parser.add_argument("--spares", type=_positive_int, default=None, metavar="N",
-                        help="children kept forked and pre-faulted for the next requests (default: one per core)")
+    parser.add_argument("--spares", type=_count, default=None, metavar="N",
+                        help="children kept forked and pre-faulted for the next requests (default: one per core; "
+                             "0 forks a child when each request comes)")
+
+
+def _count(text: str) -> int:
+    """0 or a positive integer, for --spares."""
+    if text.strip() == "0":
+        return 0
+    try:
+        return _positive_int(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected 0 or a positive integer, not '{text}'") from None
 
 
 def run(args: argparse.Namespace) -> int:
