@@ -217,3 +217,34 @@ def test_learn_finds_the_pages_a_trial_writes_and_a_spare_prefaults_them():
     os.waitpid(pid, 0)
     os.close(read)
     assert answer == b"\x01\x01"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc/self/pagemap")
+def test_a_spare_forked_while_a_call_computes_does_not_prefault(tmp_path):
+    pages = 512
+    buffer = array.array("B", bytes(pages * PAGE))
+    runs = learn([lambda: [buffer.__setitem__(i, 1) for i in range(0, pages * PAGE, PAGE)]])
+    if sum(n for _, n in runs) < pages - 1:
+        pytest.skip("this kernel's pagemap has no exclusive-mapping flag")
+    pool = Spares(1, runs)
+    go = tmp_path / "go"
+
+    def faults_of_next_call() -> int:
+        before = pool.prepared_faults
+        assert full(pool).run(leave_a_mark, 0) == [0]
+        return pool.prepared_faults - before
+
+    try:
+        waiting = threading.Thread(target=pool.run, args=(wait_for, str(go)))
+        waiting.start()  # takes the pre-faulted spare and keeps computing
+        until(lambda: pool.calls == 1, "the waiting call to be handed out")
+        assert pool.run(leave_a_mark, 1) == [1]  # no spare left: forked for it; then a replacement, mid-call
+        while_computing = faults_of_next_call()
+        go.touch()
+        waiting.join(timeout=60)
+        faults_of_next_call()  # takes the spare forked while the waiting call computed
+        when_idle = faults_of_next_call()
+        assert while_computing < pages - 1 <= when_idle, (while_computing, when_idle)
+    finally:
+        go.touch()
+        pool.close()
