@@ -9,6 +9,8 @@ it with SIGKILL when the wall-clock budget (CPU budget x WALL_FACTOR, for a
 machine whose cores are shared) runs out. The child inherits the parent's
 memory by fork, so the loaded avatars cost nothing to hand over; the result
 comes back pickled. A budget overrun is a StepError, never a hang.
+spares.py runs its children, forked ahead of their calls, through the same
+two halves (`answer` in the child, `collect` in the parent) and `limit`.
 """
 
 from __future__ import annotations
