@@ -138,7 +138,8 @@ def compile_request(cache: AvatarCache, payload: dict) -> dict:
         return failure(fail(f"the script is {len(script)} characters; the page takes at most {MAX_SCRIPT_CHARS}"))
     started = time.perf_counter()
     try:
-        result = cache.run(_compile_safely, cache.get(key), script, fmt)
+        # LIMITS goes with the call: a spare was forked before the call came, and has the limits of then
+        result = cache.run(_compile_safely, cache.get(key), script, fmt, LIMITS)
     except StepError as err:
         result = failure(err)
     result["compile_ms"] = round((time.perf_counter() - started) * 1000.0, 1)
@@ -161,17 +162,17 @@ def warm(av: LoadedAvatar) -> None:
         avatar_text.EAGER = False
 
 
-def _compile_safely(av: LoadedAvatar, script: str, fmt: str) -> dict:
+def _compile_safely(av: LoadedAvatar, script: str, fmt: str, limits: Limits = LIMITS) -> dict:
     """_compile in the worker process: its errors as the page's JSON (formatted where the sources are)."""
     try:
-        return _compile(av, script, fmt)
+        return _compile(av, script, fmt, limits)
     except StepError as err:
         return failure(err)
     except RecursionError:  # the bounds normally stop a runaway first; never a traceback on the page
         return failure(fail("the script nests too deeply to compile", hint="the limit is Limits.max_depth"))
 
 
-def _compile(av: LoadedAvatar, script: str, fmt: str) -> dict:
+def _compile(av: LoadedAvatar, script: str, fmt: str, limits: Limits = LIMITS) -> dict:
     from ..check import check
     from ..emit import EmitOptions, emit
     from ..emit.x3dom import x3dom_scene_fragment
@@ -185,7 +186,7 @@ def _compile(av: LoadedAvatar, script: str, fmt: str) -> dict:
     found = check(program, av.humanoid, library=library)
     if any(d.severity == "error" for d in found):
         raise StepError(found)
-    animation = evaluate(program, av.humanoid, library=library, limits=LIMITS, name=CLIP_NAME)
+    animation = evaluate(program, av.humanoid, library=library, limits=limits, name=CLIP_NAME)
     from .collide import body_passes
 
     warnings = list(av.notes) + list(animation.warnings) + body_passes(av.humanoid, animation)
