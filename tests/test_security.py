@@ -236,7 +236,8 @@ def test_author_refuses_cross_origin_requests(srv, origin, status):
 
 
 def test_author_runaway_is_killed_at_its_budget_while_others_are_answered(srv, monkeypatch):
-    # No evaluator bound in the way: only the worker's CPU budget can stop this script.
+    # No evaluator bound in the way: only the worker's CPU budget can stop this script, which
+    # backtracks forever without nesting (a nesting one may reach any max_depth on a fast machine).
     monkeypatch.setattr(api, "LIMITS", api.LIMITS.__class__(max_depth=10**6, max_steps=10**12,
                                                             max_iterations=10**9, max_duration_s=1e12,
                                                             max_keys=10**9))
@@ -245,7 +246,7 @@ def test_author_runaway_is_killed_at_its_budget_while_others_are_answered(srv, m
 
     def runaway():
         result["runaway"] = request(srv, "POST", "/api/compile", {
-            "script": "loop(X) :- loop(X).\nscript(go(H), A) :- loop(1), A = wait(1).\ngo(h).", "avatar": "loa1"})[1]
+            "script": "script(go(H), A) :- between(1, inf, _), fail.\ngo(h).", "avatar": "loa1"})[1]
         order.append("runaway")
 
     thread = threading.Thread(target=runaway)

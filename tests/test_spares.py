@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import array
+import gc
 import os
 import resource
 import signal
@@ -221,11 +222,12 @@ def test_learn_finds_the_pages_a_trial_writes_and_a_spare_prefaults_them():
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc/self/pagemap")
 def test_a_spare_forked_while_a_call_computes_does_not_prefault(tmp_path):
-    pages = 512
+    pages = 2048
     buffer = array.array("B", bytes(pages * PAGE))
     runs = learn([lambda: [buffer.__setitem__(i, 1) for i in range(0, pages * PAGE, PAGE)]])
     if sum(n for _, n in runs) < pages - 1:
         pytest.skip("this kernel's pagemap has no exclusive-mapping flag")
+    gc.disable()  # a collection in a spare of this big test process would copy pages of its own
     pool = Spares(1, runs)
     go = tmp_path / "go"
 
@@ -244,7 +246,8 @@ def test_a_spare_forked_while_a_call_computes_does_not_prefault(tmp_path):
         waiting.join(timeout=60)
         faults_of_next_call()  # takes the spare forked while the waiting call computed
         when_idle = faults_of_next_call()
-        assert while_computing < pages - 1 <= when_idle, (while_computing, when_idle)
+        assert while_computing < pages // 2 and when_idle >= pages - 1, (while_computing, when_idle)
     finally:
         go.touch()
         pool.close()
+        gc.enable()
