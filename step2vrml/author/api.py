@@ -143,28 +143,44 @@ def compile_request(cache: AvatarCache, payload: dict) -> dict:
                             hint=f"one of {', '.join(CLOCK_MODES)}, or leave it out for the default"))
     if len(script) > MAX_SCRIPT_CHARS:
         return failure(fail(f"the script is {len(script)} characters; the page takes at most {MAX_SCRIPT_CHARS}"))
-    from . import worker
-
     started = time.perf_counter()
     try:
-        result = worker.run(_compile_safely, cache.get(key), script, fmt, clocks, budget=cache.budget)
+        # LIMITS goes with the call: a spare was forked before the call came, and has the limits of then
+        result = cache.run(_compile_safely, cache.get(key), script, fmt, clocks, LIMITS)
     except StepError as err:
         result = failure(err)
     result["compile_ms"] = round((time.perf_counter() - started) * 1000.0, 1)
     return result
 
 
-def _compile_safely(av: LoadedAvatar, script: str, fmt: str, clocks: str) -> dict:
+WARM_SCRIPT = "turn(h, r_shoulder, right_up, slow)."
+
+
+def warm(av: LoadedAvatar) -> None:
+    """Compile a small script onto `av` once per format in this (the server's) process, so the emit memo
+    holds the avatar's written part (emit/avatar_text.py) for every worker forked from it afterwards."""
+    from ..emit import avatar_text
+
+    avatar_text.EAGER = True
+    try:
+        for fmt in FORMATS:
+            _compile(av, WARM_SCRIPT, fmt)
+    finally:
+        avatar_text.EAGER = False
+
+
+def _compile_safely(av: LoadedAvatar, script: str, fmt: str, clocks: str, limits: Limits = LIMITS) -> dict:
     """_compile in the worker process: its errors as the page's JSON (formatted where the sources are)."""
     try:
-        return _compile(av, script, fmt, clocks)
+        return _compile(av, script, fmt, clocks, limits)
     except StepError as err:
         return failure(err)
     except RecursionError:  # the bounds normally stop a runaway first; never a traceback on the page
         return failure(fail("the script nests too deeply to compile", hint="the limit is Limits.max_depth"))
 
 
-def _compile(av: LoadedAvatar, script: str, fmt: str, clocks: str) -> dict:
+def _compile(av: LoadedAvatar, script: str, fmt: str, clocks: str = DEFAULT_CLOCKS["compile"],
+             limits: Limits = LIMITS) -> dict:
     from ..check import check
     from ..emit import EmitOptions, emit
     from ..emit.x3dom import x3dom_scene_fragment
@@ -179,7 +195,7 @@ def _compile(av: LoadedAvatar, script: str, fmt: str, clocks: str) -> dict:
     found = check(program, av.humanoid, library=library)
     if any(d.severity == "error" for d in found):
         raise StepError(found)
-    animation = evaluate(program, av.humanoid, library=library, limits=LIMITS, name=CLIP_NAME,
+    animation = evaluate(program, av.humanoid, library=library, limits=limits, name=CLIP_NAME,
                          reduction=Reduction(clocks=clocks))
     from .collide import body_passes
 
