@@ -23,6 +23,7 @@ import numpy as np
 
 from ..diagnostics import SOURCES, Diagnostic, StepError, did_you_mean, fail, format_diagnostic
 from ..motion import quat
+from ..motion.clockmodes import CLOCK_MODES, DEFAULT_CLOCKS
 from ..motion.directions import BASE_DIRECTIONS, DIRECTION_NAMES, canonical_direction, direction
 from ..resources import data_dir
 from ..step.engine import Limits
@@ -131,7 +132,6 @@ def _parse_rotation(text: str) -> np.ndarray:
 def compile_request(cache: AvatarCache, payload: dict) -> dict:
     """POST /api/compile: {script, avatar, format[, clocks]} -> {ok, fragment|file, timer, duration, warnings} or
     diagnostics; `clocks` is `--clocks` ("none" or "shared"; left out: `step2vrml compile`'s default)."""
-    from ..motion.clockmodes import CLOCK_MODES, DEFAULT_CLOCKS
 
     script, key, fmt = payload.get("script"), payload.get("avatar", "default"), payload.get("format", "x3dom")
     clocks = payload.get("clocks", DEFAULT_CLOCKS["compile"])
