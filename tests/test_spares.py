@@ -231,22 +231,25 @@ def test_a_spare_forked_while_a_call_computes_does_not_prefault(tmp_path):
     pool = Spares(1, runs)
     go = tmp_path / "go"
 
-    def faults_of_next_call() -> int:
-        before = pool.prepared_faults
+    def next_call() -> tuple[bool, int]:
+        """Whether the next call's child had pre-faulted, and the page faults its preparation took."""
+        before = pool.prepared_faults, pool.prefaulted_calls
         assert full(pool).run(leave_a_mark, 0) == [0]
-        return pool.prepared_faults - before
+        return pool.prefaulted_calls - before[1] == 1, pool.prepared_faults - before[0]
 
     try:
         waiting = threading.Thread(target=pool.run, args=(wait_for, str(go)))
         waiting.start()  # takes the pre-faulted spare and keeps computing
         until(lambda: pool.calls == 1, "the waiting call to be handed out")
         assert pool.run(leave_a_mark, 1) == [1]  # no spare left: forked for it; then a replacement, mid-call
-        while_computing = faults_of_next_call()
+        while_computing, _ = next_call()
         go.touch()
         waiting.join(timeout=60)
-        faults_of_next_call()  # takes the spare forked while the waiting call computed
-        when_idle = faults_of_next_call()
-        assert while_computing < pages // 2 and when_idle >= pages - 1, (while_computing, when_idle)
+        next_call()  # takes the spare forked while the waiting call computed
+        when_idle, faults = next_call()
+        # The decision is read from the pool; the faults say the pre-fault really wrote the pages (a
+        # child's other faults, from the fork's aftermath in a big test process, vary with the process).
+        assert not while_computing and when_idle and faults >= pages - 1, (while_computing, when_idle, faults)
     finally:
         go.touch()
         pool.close()

@@ -72,6 +72,7 @@ class _Spare:
     calls: int  # write end of the pipe the call goes down
     results: int  # read end of the pipe the result comes up
     generation: int  # the pool's share generation when it was forked
+    prefaulted: bool  # it writes the learnt pages before it says it is ready
 
 
 class Spares:
@@ -91,6 +92,7 @@ class Spares:
         self.calls = 0  # calls handed to a child, and what those children spent before their call:
         self.prepared_cpu_s = 0.0  # CPU seconds (fork's aftermath, the pre-fault)
         self.prepared_faults = 0  # page faults
+        self.prefaulted_calls = 0  # calls whose child had pre-faulted
         self.fill()
         self._wanted = threading.Event()  # a call has taken a spare: the filler forks its replacement
         threading.Thread(target=self._filler, name="step2vrml-spares", daemon=True).start()
@@ -124,7 +126,7 @@ class Spares:
         else:
             raise fail("the server could not start a process for the request")
         os.close(spare.calls)
-        self._note(report)
+        self._note(report, spare.prefaulted)
         try:
             return collect(spare.results, spare.pid, budget, self._reap_one)
         finally:  # the replacement is made after the call, not beside it: on a busy (or one-core)
@@ -132,11 +134,12 @@ class Spares:
                 self._in_flight -= 1
             self._wanted.set()
 
-    def _note(self, report: bytes) -> None:
+    def _note(self, report: bytes, prefaulted: bool) -> None:
         cpu_s, faults = _READY.unpack(report)
         with self._lock:
             self._in_flight += 1
             self.calls += 1
+            self.prefaulted_calls += prefaulted
             self.prepared_cpu_s += cpu_s
             self.prepared_faults += faults
 
@@ -237,7 +240,7 @@ class Spares:
         os.close(calls_r)
         os.close(results_w)
         os.set_blocking(calls_w, False)  # _send keeps the deadline even when the spare stops reading
-        return _Spare(pid, calls_w, results_r, self._generation)
+        return _Spare(pid, calls_w, results_r, self._generation, prefault)
 
     def _serve_one(self, calls: int, results: int, prefault: bool) -> None:
         if prefault:
