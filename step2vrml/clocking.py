@@ -84,7 +84,7 @@ def _pieces(ch, runs) -> tuple[list[tuple[str, tuple | None, tuple[float, float]
     pieces, timings = [], {}
     for first, last in runs:
         seg = ch.segments[first]
-        cut = ch._cut(last)
+        cut = ch.cut(last)
         if not seg.linear and cut - seg.start > EPS_T:
             key = _key(ch, first, last)
             timings[key] = (seg.start, cut, seg.end, seg.part)
@@ -96,7 +96,7 @@ def _pieces(ch, runs) -> tuple[list[tuple[str, tuple | None, tuple[float, float]
 
 def _key(ch, first: int, last: int) -> tuple:
     seg = ch.segments[first]
-    return (round(seg.start, 9), round(ch._cut(last), 9), round(seg.end, 9), seg.part)
+    return (round(seg.start, 9), round(ch.cut(last), 9), round(seg.end, 9), seg.part)
 
 
 def _progress(s: float, c: float, e: float, part) -> tuple[np.ndarray, np.ndarray]:
@@ -144,8 +144,8 @@ def share(channels, reducer, duration: float) -> Shared:
 
 def _tolerance(ch, first: int, reducer) -> float:
     """The progress error the channel's move over piece `first` allows (inf when it does not turn)."""
-    cut = ch._cut(first)
-    theta = quat.angle_between(ch._froms[first], ch._curve(first, cut))
+    cut = ch.cut(first)
+    theta = quat.angle_between(ch.start_value(first), ch.curve(first, cut))
     if theta <= 0.0:
         return np.inf
     reach = reducer.reaches.get(ch.target)

@@ -146,14 +146,25 @@ class Channel:
         for seg in reversed(segs):
             self.remove(seg)
 
-    def _cut(self, i: int) -> float:
-        """Where segment i stops playing: its end, or the next segment's start if that is earlier."""
+    def cut(self, i: int) -> float:
+        """Seconds: where segment i stops playing: its end, or the next segment's start if that is earlier."""
         seg = self.segments[i]
         if i + 1 < len(self.segments):
             return min(seg.end, self.segments[i + 1].start)
         return seg.end
 
-    def _curve(self, i: int, t: float) -> np.ndarray:
+    def start_value(self, i: int) -> np.ndarray:
+        """Segment i's start value (what the segments before it leave at its start), resolved."""
+        self._resolve(i)
+        return self._froms[i]
+
+    def curve(self, i: int, t: float) -> np.ndarray:
+        """Segment i's value at t seconds (its eased or linear path from `start_value(i)` to its target;
+        the target from its end on), whatever segment plays at t."""
+        self._resolve(i)
+        return self._curve(i, t)
+
+    def _curve(self, i: int, t: float) -> np.ndarray:  # curve() with segment i's start value resolved
         seg = self.segments[i]
         if t >= seg.end or seg.end - seg.start <= _EPS_T:
             return seg.target
@@ -167,7 +178,7 @@ class Channel:
                 froms[0] = self.initial
                 continue
             prev = segs[i - 1]
-            cut = min(prev.end, segs[i].start)  # _cut(i - 1), written out: a gait has hundreds of segments
+            cut = min(prev.end, segs[i].start)  # cut(i - 1), written out: a gait has hundreds of segments
             # _curve's first case (the previous one played to its end: a gait's keys) without the call
             froms[i] = prev.target if cut >= prev.end or prev.end - prev.start <= _EPS_T else self._curve(i - 1, cut)
         self._valid = max(self._valid, upto + 1)
@@ -196,7 +207,7 @@ class Channel:
         else:
             sampler = sample_eased_rotation if self.kind == ROTATION else sample_eased_position
             ts, vs = sampler(self._froms[i], seg.target, seg.start, seg.end, SAMPLES_PER_SECOND, seg.part)
-        cut = self._cut(i)
+        cut = self.cut(i)
         if cut < seg.end - _EPS_T:
             keep = ts < cut - _EPS_T
             ts = np.append(ts[keep], cut)
@@ -209,7 +220,7 @@ class Channel:
         out: list[tuple[int, int]] = []
         prev = None
         for i, seg in enumerate(self.segments):
-            # joined end to start, the earlier one not cut (min(...) is _cut(i - 1), written out: a gait has
+            # joined end to start, the earlier one not cut (min(...) is cut(i - 1), written out: a gait has
             # hundreds of these)
             if prev is not None and prev.linear and seg.linear and abs(seg.start - prev.end) <= _EPS_T \
                     and min(prev.end, seg.start) >= prev.end - _EPS_T:
@@ -222,7 +233,7 @@ class Channel:
     def run_samples(self, first: int, last: int) -> tuple[np.ndarray, np.ndarray]:
         """The dense samples of segments first..last (`runs`): each segment's piece, the shared joins once."""
         segs = self.segments[first:last + 1]
-        if segs[0].linear and self._cut(last) >= segs[-1].end - _EPS_T:
+        if segs[0].linear and self.cut(last) >= segs[-1].end - _EPS_T:
             # a run of uncut linear segments: its pieces are the ends, so the samples are the keys themselves
             return (np.array([segs[0].start] + [s.end for s in segs]),
                     np.array([self._froms[first]] + [s.target for s in segs]))  # rows: vstack's values, faster
@@ -317,7 +328,7 @@ class Reducer:
             ts, vs = self._samples(ch, first, last)
             return (ch.kind, "run", (ts - seg.start).tobytes(), vs.tobytes(), self._lever(ch))
         return (ch.kind, ch._froms[first].tobytes(), seg.target.tobytes(), round(seg.end - seg.start, 9),
-                round(ch._cut(first) - seg.start, 9), seg.part, self._lever(ch))
+                round(ch.cut(first) - seg.start, 9), seg.part, self._lever(ch))
 
     def _samples(self, ch: Channel, first: int, last: int) -> tuple[np.ndarray, np.ndarray]:
         """ch.run_samples(first, last), worked out once per build (a linear run's key and its reduction both need them)."""

@@ -196,3 +196,19 @@ def test_compile_and_notation_take_clocks_too(tmp_path, capsys):
     plain = tmp_path / "plain.wrl"
     assert main([str(script), "default", "-o", str(plain)]) == 0
     assert "ScalarInterpolator" not in plain.read_text(encoding="utf-8")
+
+
+def test_a_channel_tells_where_each_segment_stops_and_what_it_plays():
+    from step2vrml.timeline import ROTATION, Channel, Segment
+
+    ch = Channel(ROTATION, quat.identity(), "r_elbow")
+    a, b = quat.from_axis_angle((1, 0, 0), 1.0), quat.from_axis_angle((0, 1, 0), 0.5)
+    ch.insert(Segment(0.0, 1.0, a, None, "a", 0))
+    ch.insert(Segment(0.6, 1.2, b, None, "b", 1))  # starts before the first ends: cuts it
+    assert (ch.cut(0), ch.cut(1)) == (0.6, 1.2)
+    assert np.allclose(ch.start_value(0), quat.identity())
+    mid = ch.curve(0, 0.6)
+    assert 0.0 < math.degrees(quat.angle_between(quat.identity(), mid)) < math.degrees(1.0)
+    assert np.allclose(ch.start_value(1), mid)  # the second starts where the first was cut
+    assert np.allclose(ch.curve(1, 1.2), b) and np.allclose(ch.curve(0, 5.0), a)
+    assert np.allclose(ch.value_at(0.9), ch.curve(1, 0.9))
