@@ -36,15 +36,19 @@ piece's tolerance first (at most half of it).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .motion import quat
 from .motion.reduce import SAME_INSTANT_S as EPS_T
-from .motion.reduce import SAMPLES_PER_SECOND, reduce_position_tracks, sample_times
+from .motion.reduce import SAMPLES_PER_SECOND, sample_times
 from .motion.timing import eased_part
-from .motion.tracks import CLOCK_RESOLUTION_S
+from .motion.tracks import CLOCK_DECIMALS, CLOCK_RESOLUTION_S
+from .motion.tube import tube_fit
+
+GRID_S = 0.01  # seconds: a clock key inside a piece goes on this grid when it can (two decimals to write)
 
 
 @dataclass
@@ -110,10 +114,10 @@ def _progress(s: float, c: float, e: float, part) -> tuple[np.ndarray, np.ndarra
 
 @dataclass
 class Shared:
-    """What `share` makes: the clocks and, per channel target put on one, its keys in warped seconds."""
+    """What `share` makes: the clocks and, per channel target put on one, its keys in the clock's tau."""
 
-    clocks: dict[str, tuple[np.ndarray, np.ndarray, int]]  # name -> (times (n,) s, tau (n,) s, tracks)
-    tracks: dict[str, tuple[np.ndarray, np.ndarray, str]]  # target -> (tau times (m,), quats (m, 4), clock)
+    clocks: dict[str, tuple[np.ndarray, np.ndarray, int]]  # name -> (times (n,) s, tau (n,), tracks)
+    tracks: dict[str, tuple[np.ndarray, np.ndarray, str]]  # target -> (tau (m,), quats (m, 4), clock)
 
 
 def share(channels, reducer, duration: float) -> Shared:
@@ -128,18 +132,24 @@ def share(channels, reducer, duration: float) -> Shared:
             group = _Group()
             groups.append(group)
         group.join(ch, pieces, timings)
-    groups = [g for g in groups if len(g.members) > 1]
-    curves = _clock_curves(groups, reducer)
     clocks, tracks = {}, {}
-    for i, (group, (ts, tau)) in enumerate(zip(groups, curves), 1):
+    for i, group in enumerate([g for g in groups if len(g.members) > 1], 1):
         name = f"Clock{i}"
-        times, values = _joined(ts, tau, duration)
+        times, values = _clock_keys(group, _tolerances(group, reducer), duration)
         clocks[name] = (times, values, len(group.members))
         on = _OnClock(reducer, group.warped)
         for ch in group.members:
             t, v, _ = ch.keys(duration, on)
-            tracks[ch.target] = (t, v, name)
+            tracks[ch.target] = (*_on_tau(np.interp(t, times, values), v), name)
     return Shared(clocks, tracks)
+
+
+def _on_tau(tau: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A track's keys moved to the clock's tau: a key at the tau of the one before with its value goes
+    (the two ends of a hold where the clock stands still)."""
+    same = (np.diff(tau) <= EPS_T) & np.all(np.abs(np.diff(values, axis=0)) <= 1e-12, axis=1)
+    keep = np.concatenate([[True], ~same])
+    return tau[keep], values[keep]
 
 
 def _tolerance(ch, first: int, reducer) -> float:
@@ -154,43 +164,66 @@ def _tolerance(ch, first: int, reducer) -> float:
     return np.radians(reducer.reduction.fallback_deg()) / theta
 
 
-def _clock_curves(groups, reducer) -> list[tuple[list[np.ndarray], list[np.ndarray]]]:
-    """Per group: the kept (times, tau) of each of its warped pieces, all reduced in one batch."""
-    todo = []  # (group index, times, tau, P scaled by its tolerance)
-    for gi, group in enumerate(groups):
-        tol = {key: np.inf for key in group.warped}
-        for ch in group.members:
-            for first, last in reducer.runs(ch):
-                key = _key(ch, first, last)
-                if not ch.segments[first].linear and key in tol:
-                    tol[key] = min(tol[key], _tolerance(ch, first, reducer))
-        for key, (s, c, e, part) in sorted(group.warped.items(), key=lambda kv: kv[1][0]):
-            ts, p = _progress(s, c, e, part)
-            tau = s + (c - s) * p
-            tau[0], tau[-1] = s, c
-            room = max(0.5 * tol[key], tol[key] - CLOCK_RESOLUTION_S / (c - s))  # inf stays inf
-            scaled = np.zeros_like(p) if np.isinf(room) else p / room
-            todo.append((gi, ts, tau, np.column_stack([scaled, np.zeros((len(p), 2))])))
-    kept = reduce_position_tracks([(ts, v) for _, ts, _, v in todo], 1.0)
-    out = [([], []) for _ in groups]
-    for (gi, ts, tau, _), keep in zip(todo, kept):
-        out[gi][0].append(ts[keep])
-        out[gi][1].append(tau[keep])
-    return out
+def _tolerances(group: _Group, reducer) -> dict[tuple, float]:
+    """Warped piece key -> the smallest progress error its moves allow, over the group's channels."""
+    tol = {key: np.inf for key in group.warped}
+    for ch in group.members:
+        for first, last in reducer.runs(ch):
+            key = _key(ch, first, last)
+            if not ch.segments[first].linear and key in tol:
+                tol[key] = min(tol[key], _tolerance(ch, first, reducer))
+    return tol
 
 
-def _joined(ts: list[np.ndarray], tau: list[np.ndarray], duration: float) -> tuple[np.ndarray, np.ndarray]:
-    """One clock's keys: (0, 0), its pieces' keys in time order, (duration, duration); a key within
-    EPS_T of the one before goes (two pieces that touch share their join, where tau = t)."""
-    times = np.concatenate([[0.0], *ts])
-    values = np.concatenate([[0.0], *tau])
-    order = np.argsort(times, kind="stable")
-    out_t, out_v = [0.0], [0.0]
-    for t, v in zip(times[order][1:], values[order][1:]):
-        if t > out_t[-1] + EPS_T and t < duration - EPS_T:
-            out_t.append(float(t))
-            out_v.append(max(out_v[-1], min(float(v), duration)))
-    return np.array(out_t + [duration]), np.array(out_v + [duration])
+def _decimals(tol: float) -> int:
+    """The fewest decimals (2..CLOCK_DECIMALS) whose rounding takes at most a quarter of the tolerance."""
+    return next((d for d in range(2, CLOCK_DECIMALS) if 0.5 * 10.0 ** -d <= 0.25 * tol), CLOCK_DECIMALS)
+
+
+def _fitted(s: float, c: float, e: float, part, tol: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """(times (k,) s, P (k,), decimals) of a warped piece's clock keys: P within `tol` of the eased
+    progress at the segment's 30 Hz samples (as the tracks' keys are), after the keys are written."""
+    ts, p = _progress(s, c, e, part)
+    if np.isinf(tol):
+        return ts[[0, -1]], p[[0, -1]], 0
+    decimals = _decimals(tol)
+    slope = float(np.max(np.diff(p) / np.diff(ts))) * (c - s)  # the steepest dP/du: a key time's rounding
+    rounding = 0.5 * 10.0 ** -decimals + slope * CLOCK_RESOLUTION_S / (c - s)
+    room = max(0.5 * tol, tol - rounding)
+    grid = GRID_S * np.arange(math.floor(s / GRID_S) + 1, math.ceil(c / GRID_S))
+    grid = grid[(grid > s + GRID_S / 4) & (grid < c - GRID_S / 4)]  # not a hair from either end
+    xs = np.union1d(ts, grid)
+    kt, kp = tube_fit(xs, np.interp(xs, ts, p), room, rising=True, prefer=np.isin(xs, grid))
+    return np.round(kt, CLOCK_DECIMALS), kp, decimals
+
+
+def _busy(a: float, b: float, identity) -> bool:
+    """Whether some channel of the clock keeps its own keys between a and b (the clock must run there)."""
+    return any(x <= b + EPS_T and y >= a - EPS_T for x, y in identity)
+
+
+def _clock_keys(group: _Group, tol: dict[tuple, float], duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """The clock's (times (n,) s, tau (n,)): tau 0 at 0; each warped piece plays its ease over one unit of
+    tau; a gap between pieces where some channel keeps its own keys runs one unit, linearly; any other gap
+    (every channel holds) stands still."""
+    out_t, out_v, now, done = [0.0], [0.0], 0.0, 0.0
+    for key, (s, c, e, part) in sorted(group.warped.items(), key=lambda kv: kv[1][0]):
+        if s > done + EPS_T:
+            now += 1.0 if _busy(done, s, group.identity) else 0.0
+            out_t.append(s)
+            out_v.append(now)
+        kt, kp, decimals = _fitted(s, c, e, part, tol[key])
+        out_t.extend(kt[1:-1])
+        out_v.extend(np.round(now + kp[1:-1], decimals))
+        now += 1.0
+        out_t.append(c)
+        out_v.append(now)
+        done = c
+    if duration > done + EPS_T:
+        out_t.append(duration)
+        out_v.append(now + (1.0 if _busy(done, duration, group.identity) else 0.0))
+    out_t[-1] = duration
+    return np.array(out_t), np.maximum.accumulate(np.array(out_v))
 
 
 class _OnClock:

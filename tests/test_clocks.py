@@ -163,7 +163,8 @@ def test_the_default_is_no_clocks_and_glb_bvh_json_bake_them(tmp_path):
 
 def test_a_clock_checks_its_invariants():
     Clock("c", [0.0, 0.5, 1.0], [0.0, 0.2, 1.0])
-    for times, values in (([0.0, 1.0, 0.5], [0.0, 0.5, 1.0]), ([0.0, 1.0], [0.0, 0.9]),
+    Clock("c", [0.0, 0.5, 0.7, 1.0], [0.0, 1.0, 1.0, 2.0])  # tau in units, standing still for a while
+    for times, values in (([0.0, 1.0, 0.5], [0.0, 0.5, 1.0]), ([0.0, 1.0], [0.1, 0.9]),
                           ([0.0, 0.5, 1.0], [0.0, 0.6, 0.5]), ([0.0], [0.0])):
         with pytest.raises(ValueError):
             Clock("c", times, values)
@@ -171,6 +172,9 @@ def test_a_clock_checks_its_invariants():
                           clock="Clock9")
     with pytest.raises(ValueError, match="Clock9"):
         Animation(1.0, {"r_elbow": track})
+    with pytest.raises(ValueError, match="past the end of its clock"):
+        Animation(1.0, {"r_elbow": dataclasses.replace(track, times=np.array([0.0, 2.5]))},
+                  clocks={"Clock9": Clock("Clock9", [0.0, 1.0], [0.0, 2.0])})
 
 
 @pytest.mark.parametrize("fmt", ["x3d", "html"])

@@ -109,8 +109,8 @@ class Clock:
             raise ValueError(f"clock {self.name}: times and values must be finite")
         if np.any(np.diff(times) <= 0) or np.any(np.diff(values) < 0):
             raise ValueError(f"clock {self.name}: times must increase and values must not decrease")
-        if times[0] != 0.0 or values[0] != 0.0 or abs(values[-1] - times[-1]) > 1e-9:
-            raise ValueError(f"clock {self.name}: must start at (0, 0) and end where tau = t")
+        if times[0] != 0.0 or values[0] != 0.0:
+            raise ValueError(f"clock {self.name}: must start at (0, 0)")
 
     @property
     def duration(self) -> float:
@@ -184,7 +184,7 @@ class Animation:
             for name, track in tracks.items():
                 if track.target != name:
                     raise ValueError(f"{what} {name!r} is keyed under another name ({track.target!r})")
-                if track.times[-1] > self.duration + 1e-6:
+                if getattr(track, "clock", None) is None and track.times[-1] > self.duration + 1e-6:
                     raise ValueError(f"{what} {name!r} runs past the clip's end")
         for name, clock in self.clocks.items():
             if clock.name != name or abs(clock.duration - self.duration) > 1e-9:
@@ -192,6 +192,8 @@ class Animation:
         for name, track in self.tracks.items():
             if track.clock is not None and track.clock not in self.clocks:
                 raise ValueError(f"track {name!r} follows the clock {track.clock!r}, which the clip lacks")
+            if track.clock is not None and track.times[-1] > self.clocks[track.clock].values[-1] + 1e-6:
+                raise ValueError(f"track {name!r} runs past the end of its clock {track.clock!r}")
 
     def baked(self) -> "Animation":
         """This clip with every track in the clip's own seconds (for formats that cannot route a clock):
