@@ -146,9 +146,12 @@ def share(channels, reducer, duration: float) -> Shared:
 
 def _on_tau(tau: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A track's keys moved to the clock's tau: a key at the tau of the one before with its value goes
-    (the two ends of a hold where the clock stands still)."""
-    same = (np.diff(tau) <= EPS_T) & np.all(np.abs(np.diff(values, axis=0)) <= 1e-12, axis=1)
-    keep = np.concatenate([[True], ~same])
+    (the two ends of a hold where the clock stands still), and so do the keys that only hold its last
+    value to the end (an interpolator holds its last key)."""
+    held = np.all(np.abs(np.diff(values, axis=0)) <= 1e-12, axis=1)
+    keep = np.concatenate([[True], ~(held & (np.diff(tau) <= EPS_T))])
+    end = len(held) - int(np.argmin(held[::-1])) if not held.all() else 0  # past the last move: held anyway
+    keep[end + 1:] = False
     return tau[keep], values[keep]
 
 
@@ -204,7 +207,7 @@ def _busy(a: float, b: float, identity) -> bool:
 
 def _clock_keys(group: _Group, tol: dict[tuple, float], duration: float) -> tuple[np.ndarray, np.ndarray]:
     """The clock's (times (n,) s, tau (n,)): tau 0 at 0; each warped piece plays its ease over one unit of
-    tau; a gap between pieces where some channel keeps its own keys runs one unit, linearly; any other gap
+    tau (none when a jump from its start to its end value is within every track's tolerance); a gap between pieces where some channel keeps its own keys runs one unit, linearly; any other gap
     (every channel holds) stands still."""
     out_t, out_v, now, done = [0.0], [0.0], 0.0, 0.0
     for key, (s, c, e, part) in sorted(group.warped.items(), key=lambda kv: kv[1][0]):
@@ -212,10 +215,11 @@ def _clock_keys(group: _Group, tol: dict[tuple, float], duration: float) -> tupl
             now += 1.0 if _busy(done, s, group.identity) else 0.0
             out_t.append(s)
             out_v.append(now)
-        kt, kp, decimals = _fitted(s, c, e, part, tol[key])
-        out_t.extend(kt[1:-1])
-        out_v.extend(np.round(now + kp[1:-1], decimals))
-        now += 1.0
+        if tol[key] < 1.0:  # else no track turns far enough on it to show: it takes no tau, a jump
+            kt, kp, decimals = _fitted(s, c, e, part, tol[key])
+            out_t.extend(kt[1:-1])
+            out_v.extend(np.round(now + kp[1:-1], decimals))
+            now += 1.0
         out_t.append(c)
         out_v.append(now)
         done = c
@@ -223,7 +227,10 @@ def _clock_keys(group: _Group, tol: dict[tuple, float], duration: float) -> tupl
         out_t.append(duration)
         out_v.append(now + (1.0 if _busy(done, duration, group.identity) else 0.0))
     out_t[-1] = duration
-    return np.array(out_t), np.maximum.accumulate(np.array(out_v))
+    times, values = np.array(out_t), np.maximum.accumulate(np.array(out_v))
+    level = np.diff(values) == 0.0
+    inner = np.concatenate([[False], level[:-1] & level[1:], [False]])  # inside a stand-still: no key
+    return times[~inner], values[~inner]
 
 
 class _OnClock:
