@@ -5,33 +5,42 @@ every joint moving in the same segment repeats the same easing in its own
 keys. A clock (`motion.tracks.Clock`, a ScalarInterpolator between the
 TimeSensor and the interpolators) plays the warped time tau(t) instead.
 
-The warp. Outside its pieces a clock is the identity, tau = t. Over a
-*warped piece* (an eased segment's start s, cut c, end e and path part)
-tau(t) = s + (c - s) P(t), where P = eased_part(u) / eased_part(u_c) is the
-segment's eased progress scaled to reach 1 at the cut: tau is continuous,
-non-decreasing, and each piece spans its own duration in tau. A track whose
-segment has exactly those s, c, e, part plays slerp(from, value at cut, P),
-which is linear in tau: two keys, its ends, and no error of its own.
+The warp, in units of tau (not seconds). Over a *warped piece* (an eased
+segment's start s, cut c, end e and path part) tau(t) = T + P(t), where T is
+the tau the piece starts at and P = eased_part(u) / eased_part(u_c) is the
+segment's eased progress scaled to reach 1 at the cut: each eased move is
+one unit of tau. A track whose segment has exactly those s, c, e, part plays
+slerp(from, value at cut, P), which is linear in tau: two keys, its ends, at
+whole numbers, and no error of its own. Between pieces the clock is linear:
+at the clip's pace (a second of tau a second) over a gap where some channel
+keeps its own keys (a linear run, an instant change: they play as in real
+time, their key times as precise as before), standing still over a gap
+where every channel holds (the clock stands still, and the two keys of each
+hold, at one tau, become one). A piece on which no track turns by more than
+its tolerance (a jump is within it) takes no tau either. tau starts at 0 and
+never falls; its end is the clip's count of units.
 
 Grouping (greedy, in channel order): a channel with at least one eased piece
 joins the first clock on which each of its eased pieces is either one of the
 clock's warped pieces or overlaps none of them nor any of the clock's
 identity spans, and each of its other pieces (a run of linear gait keys, an
 instant change) overlaps no warped piece (those keep their own keys, which
-need tau = t); else it starts a new clock. A clock left with one channel is
-dropped (it would cost about what it saves) and the channel keeps its
-real-time keys; so do channels with no eased piece.
+need a linear clock); else it starts a new clock. A clock left with one
+channel is dropped (it would cost about what it saves) and the channel
+keeps its real-time keys; so do channels with no eased piece.
 
-The clock's keys: each warped piece's tau sampled at the segment's own
-30 Hz samples and reduced by Douglas-Peucker on P. A progress error dP
-turns a joint whose move on that piece is the angle theta by theta dP
-(slerp has constant angular speed), so the piece's tolerance in P is the
-smallest, over its tracks, of the track's interpolation tolerance (metres at
-its chain reach, or radians with no lever, as `Reduction` gives) over its
-lever (reach x theta, or theta): every track stays within its tolerance.
-The written clock values may be CLOCK_RESOLUTION_S off (`Clock.decimals`),
-a progress error of that over the piece's length: it comes off the
-piece's tolerance first (at most half of it).
+The clock's keys: each warped piece's P at the segment's own 30 Hz samples
+(the polyline the tracks' keys are held to), fitted in a tolerance tube
+(`motion/tube.py`: the key values free within it, so the chords cross the
+curve; keys on a GRID_S grid when they can, two decimals to write). A
+progress error dP turns a joint whose move on that piece is the angle theta
+by theta dP (slerp has constant angular speed), so the piece's tolerance in
+P is the smallest, over its tracks, of the track's interpolation tolerance
+(metres at its chain reach, or radians with no lever, as `Reduction` gives)
+over its lever (reach x theta, or theta): every track stays within its
+tolerance. The values are written with the fewest decimals whose rounding
+takes at most a quarter of it (`_decimals`), the times to CLOCK_DECIMALS;
+both roundings come off the tolerance first (at most half of it).
 """
 
 from __future__ import annotations
@@ -207,12 +216,12 @@ def _busy(a: float, b: float, identity) -> bool:
 
 def _clock_keys(group: _Group, tol: dict[tuple, float], duration: float) -> tuple[np.ndarray, np.ndarray]:
     """The clock's (times (n,) s, tau (n,)): tau 0 at 0; each warped piece plays its ease over one unit of
-    tau (none when a jump from its start to its end value is within every track's tolerance); a gap between pieces where some channel keeps its own keys runs one unit, linearly; any other gap
-    (every channel holds) stands still."""
+    tau (none when a jump is within every track's tolerance); a gap between pieces where some channel keeps
+    its own keys runs at the clip's pace; any other gap (every channel holds) stands still."""
     out_t, out_v, now, done = [0.0], [0.0], 0.0, 0.0
     for key, (s, c, e, part) in sorted(group.warped.items(), key=lambda kv: kv[1][0]):
         if s > done + EPS_T:
-            now += 1.0 if _busy(done, s, group.identity) else 0.0
+            now += s - done if _busy(done, s, group.identity) else 0.0
             out_t.append(s)
             out_v.append(now)
         if tol[key] < 1.0:  # else no track turns far enough on it to show: it takes no tau, a jump
@@ -225,7 +234,7 @@ def _clock_keys(group: _Group, tol: dict[tuple, float], duration: float) -> tupl
         done = c
     if duration > done + EPS_T:
         out_t.append(duration)
-        out_v.append(now + (1.0 if _busy(done, duration, group.identity) else 0.0))
+        out_v.append(now + (duration - done if _busy(done, duration, group.identity) else 0.0))
     out_t[-1] = duration
     times, values = np.array(out_t), np.maximum.accumulate(np.array(out_v))
     level = np.diff(values) == 0.0

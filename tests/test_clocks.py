@@ -216,3 +216,46 @@ def test_a_channel_tells_where_each_segment_stops_and_what_it_plays():
     assert np.allclose(ch.start_value(1), mid)  # the second starts where the first was cut
     assert np.allclose(ch.curve(1, 1.2), b) and np.allclose(ch.curve(0, 5.0), a)
     assert np.allclose(ch.value_at(0.9), ch.curve(1, 0.9))
+
+
+def _channels():
+    """Two elbow-like channels turning together (eased), one of them with a linear run of its own keys
+    between, then both still for a while, then both turning back; and the clip's length."""
+    from step2vrml.timeline import ROTATION, Channel, Segment
+
+    a, b = Channel(ROTATION, quat.identity(), "r_elbow"), Channel(ROTATION, quat.identity(), "l_elbow")
+    up, side = quat.from_axis_angle((1, 0, 0), 1.2), quat.from_axis_angle((0, 1, 0), 0.7)
+    order = iter(range(100))
+    for ch in (a, b):
+        ch.insert(Segment(0.0, 0.6, up, None, "up", next(order)))
+    for t0, t1, angle in ((1.0, 1.4, 0.5), (1.4, 2.0, 0.9)):  # linear: played as the player interpolates
+        a.insert(Segment(t0, t1, quat.from_axis_angle((1, 0, 0), angle), None, "run", next(order), linear=True))
+    for ch in (a, b):
+        ch.insert(Segment(3.2, 3.9, side, None, "side", next(order)))
+    return [a, b], 4.5
+
+
+def test_a_clock_counts_a_move_as_one_unit_runs_through_own_keys_and_stands_still_in_holds():
+    from step2vrml.clocking import share
+    from step2vrml.timeline import Reducer
+
+    channels, duration = _channels()
+    reducer = Reducer(Reduction(), {"r_elbow": 0.6, "l_elbow": 0.6})
+    reducer.prepare(channels)
+    shared = share(channels, reducer, duration)
+    (name, (times, tau, count)), = shared.clocks.items()
+    clock = Clock(name, times, tau, count)
+    assert count == 2
+    # the first move is tau 0..1; the run 1.0..2.0 s is inside a gap at the clip's pace (0.6..3.2 s: 2.6 units);
+    # the hold after the second move stands still
+    assert clock.warp([0.0, 0.6, 3.2, 3.9, 4.5]) == pytest.approx([0.0, 1.0, 3.6, 4.6, 4.6])
+    t_b, _, _ = shared.tracks["l_elbow"]
+    assert list(t_b) == pytest.approx([0.0, 1.0, 3.6, 4.6])  # whole units at its moves' ends, one key a hold
+    dense = Reducer(Reduction("angle", 1e-6))  # the reference: every 30 Hz sample, as the rule holds keys to
+    dense.prepare(channels)
+    at = np.linspace(0.0, duration, 1801)
+    for ch in channels:
+        t, v, _ = shared.tracks[ch.target]
+        got = sample_rotations(t, v, clock.warp(at))
+        want = sample_rotations(*ch.keys(duration, dense)[:2], at)
+        assert chain_mm({ch.target: 0.6}, ch.target, got, want) <= TOL_MM, ch.target
