@@ -19,6 +19,12 @@ and at 120 Hz:
   in the body (forward kinematics: the parents' errors add up);
 - `foot mm` (the walk): the largest displacement of the ankles and toes.
 
+Then, for the last mode, where the gzip bytes go: the animation part's lines
+by what they are (clock keys and keyValues, joint keys and keyValues, the
+interpolators' DEF lines, ROUTEs, caption nodes, the rest), each with its
+characters, its gzip bytes alone, and its *marginal* bytes (the whole part's
+gzip size minus that without those lines: what they cost beside the rest).
+
     python bench/bitrate.py [MODE[/shared] ...]    (default: angle:0.5 mm:2 mm:2/shared; e.g. mm:4 mm:8)
 """
 
@@ -149,6 +155,43 @@ def _errors(written, reference, humanoid, reaches) -> tuple[float, float, float,
     return chain, deg, max(moved.values()), max(feet, default=0.0)
 
 
+def _kinds(text: str) -> list[tuple[str, str]]:
+    """(kind, line) of each line of a VRML animation part (the module docstring's kinds)."""
+    out, node, field = [], "other", None
+    for line in text.splitlines(keepends=True):
+        s = line.strip()
+        header = re.match(r"DEF (\S+) (\w+) \{", s)
+        if s.startswith("ROUTE"):
+            kind = "ROUTEs"
+        elif header:
+            name, type_ = header.groups()
+            node = ("caption" if "_Caption" in name else "clock" if type_ == "ScalarInterpolator" and "_Clock" in name
+                    else "joint" if type_ == "OrientationInterpolator" else "other")
+            kind, field = ("caption nodes" if node == "caption" else "DEF lines"), None
+        else:
+            opened = re.match(r"(key|keyValue) \[", s)
+            field = opened.group(1) if opened else field
+            kind = (f"{node} {field}s" if field and node in ("clock", "joint")
+                    else "caption nodes" if node == "caption" else "other")
+            if field and s.endswith("]"):
+                field = None
+        out.append((kind, line))
+    return out
+
+
+def _breakdown(text: str) -> None:
+    """Print where the gzip bytes of an animation part go (module docstring)."""
+    gz = lambda t: len(gzip.compress(t.encode("utf-8"), 9, mtime=0))  # noqa: E731
+    lines, total = _kinds(text), gz(text)
+    print(f"  {'bytes by kind':22} {'chars':>7} {'alone':>7} {'marginal':>8} {'share':>6}")
+    rows = []
+    for kind in {k for k, _ in lines}:
+        mine = "".join(line for k, line in lines if k == kind)
+        rows.append((total - gz("".join(line for k, line in lines if k != kind)), kind, len(mine), gz(mine)))
+    for marginal, kind, chars, alone in sorted(rows, reverse=True):
+        print(f"  {kind:22} {chars:7d} {alone:7d} {marginal:8d} {marginal / total:6.0%}")
+
+
 def _emitted(animation, scene, humanoid) -> str:
     text = emit("wrl", scene, humanoid, [animation], EmitOptions(loop=True, start="load", title="bitrate"), [])
     return animation_part(text, "wrl")
@@ -178,7 +221,7 @@ def main(modes: tuple[str, ...] = MODES) -> None:
           f"{'chain mm':>8} {'deg':>6} {'world mm':>8} {'foot mm':>7}")
     for label, run in _clips(humanoid, lexicon):
         reference = run(Reduction.parse(REFERENCE))
-        rates = []
+        rates, text = [], ""
         for mode in modes:
             rule, _, clocks = mode.partition("/")
             anim = run(dataclasses.replace(Reduction.parse(rule), clocks=clocks or "none"))
@@ -196,6 +239,7 @@ def main(modes: tuple[str, ...] = MODES) -> None:
         if len(rates) > 2:
             print(f"{label:20} {'ratio':12} {'':6} {'':6} {'':7} {rates[-1] / rates[-2]:6.2f}  "
                   f"({modes[-1]} / {modes[-2]})")
+        _breakdown(text)
 
 
 if __name__ == "__main__":

@@ -196,8 +196,6 @@ def _fitted(s: float, c: float, e: float, part, tol: float) -> tuple[np.ndarray,
     """(times (k,) s, P (k,), decimals) of a warped piece's clock keys: P within `tol` of the eased
     progress at the segment's 30 Hz samples (as the tracks' keys are), after the keys are written."""
     ts, p = _progress(s, c, e, part)
-    if np.isinf(tol):
-        return ts[[0, -1]], p[[0, -1]], 0
     decimals = _decimals(tol)
     slope = float(np.max(np.diff(p) / np.diff(ts))) * (c - s)  # the steepest dP/du: a key time's rounding
     rounding = 0.5 * 10.0 ** -decimals + slope * CLOCK_RESOLUTION_S / (c - s)

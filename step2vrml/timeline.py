@@ -405,8 +405,8 @@ class Built:
     keys_after: int  # kept keys over all tracks
     warnings: list[Diagnostic] = field(default_factory=list)
     resolutions: dict[str, float] = field(default_factory=dict)  # channel target -> radians a written key may be off
-    # --clocks shared: clock name -> (times (n,) s, tau (n,) warped s, tracks it drives), and channel target ->
-    # its clock's name (its rotations' times are then in that clock's warped seconds)
+    # --clocks shared: clock name -> (times (n,) s, tau (n,), tracks it drives), and channel target ->
+    # its clock's name (its rotations' times are then in that clock's tau)
     clocks: dict[str, tuple[np.ndarray, np.ndarray, int]] = field(default_factory=dict)
     on_clock: dict[str, str] = field(default_factory=dict)
 

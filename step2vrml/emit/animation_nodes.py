@@ -12,10 +12,10 @@ writers spell them in VRML97, ClassicVRML or XML. Per clip:
   `clocking.py`) is driven by its `step2vrml_<clip>_Clock<i>`
   ScalarInterpolator, itself driven by `step2vrml_<clip>_Seconds` (the
   Timer's fraction times the clip's length): a clock's keys are the clip's
-  seconds and its values warped seconds, as are the keys of the tracks it
-  drives, all to CLOCK_DECIMALS (the same rounding of a piece's ends on both
-  sides, so a join stays exact; and 30 Hz keys such as 1.3333 1.3667 1.4
-  compress better than fractions of an arbitrary clip length); `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
+  seconds (better to compress than fractions of an arbitrary clip length)
+  and its values tau, as are the keys of the tracks it drives (whole numbers
+  at the ends of eased moves), to at most CLOCK_DECIMALS (the same rounding
+  of a piece's ends on both sides, so a join stays exact); `..._Body_Pos` / `..._Body_Rot` -> the Humanoid
   node (travel and turns in the scene), `..._Root_Pos` -> HumanoidRoot
   (motion within the body's frame);
 - per caption a Transform (`..._Caption<i>`) holding a screen-aligned
@@ -186,13 +186,13 @@ def _drive_humanoid(animation: Animation, targets: Targets, prefix: str, duratio
 
 
 def _clock(def_name: str, clock: Clock) -> Node:
-    """The clock's ScalarInterpolator: the clip's seconds in, warped seconds out."""
+    """The clock's ScalarInterpolator: the clip's seconds in, tau out."""
     return node("ScalarInterpolator", def_name, key=vals(numbers(clock.times, CLOCK_DECIMALS), True),
                 keyValue=vals(numbers(clock.values, CLOCK_DECIMALS), True))
 
 
 def _orientation(def_name: str, track: RotationTrack, duration: float) -> Node:
-    """The track's interpolator: keys are clip fractions, or a clock's warped seconds."""
+    """The track's interpolator: keys are clip fractions, or a clock's tau."""
     keys = key_items(track.times, duration) if track.clock is None else numbers(track.times, CLOCK_DECIMALS)
     return node("OrientationInterpolator", def_name,
                 key=vals(keys, True),

@@ -8,9 +8,10 @@ it is built, so a broken track fails where it is made, not in a player.
 Conversion to VRML axis-angle happens only in the emitters.
 
 Shared clocks (`--clocks shared`, `clocking.py`): a `Clock` warps the clip's
-time, and a track with `clock` set has its times in that clock's warped
-seconds, so an eased move is two keys (its ends) and the easing lives once
-in the clock. Emitters that route (VRML97, X3D, X3DOM) write the clock as a
+time into tau (one unit per eased move, standing still where its tracks
+all hold: `clocking.py`), and a track with `clock` set has its times in that
+clock's tau, so an eased move is two keys (its ends, whole numbers) and the
+easing lives once in the clock. Emitters that route (VRML97, X3D, X3DOM) write the clock as a
 ScalarInterpolator between the TimeSensor and the track's interpolator; the
 others play `Animation.baked()`, the same motion in real time.
 """
@@ -27,7 +28,7 @@ from . import quat
 from .sample import sample_rotations
 
 MAX_KEYS_PER_TRACK = 100_000
-CLOCK_DECIMALS = 4  # a clock's keys and values, and its tracks' keys, are written in seconds to 4 decimals...
+CLOCK_DECIMALS = 4  # a clock's keys (seconds) and values (tau), and its tracks' keys (tau), written to 4 decimals...
 CLOCK_RESOLUTION_S = 0.5 * 10.0 ** -CLOCK_DECIMALS  # ...so each is within this of its time
 
 
@@ -52,7 +53,7 @@ class RotationTrack:
     times: np.ndarray  # (n,) float seconds, non-decreasing
     rotations: np.ndarray  # (n, 4) float, w x y z, unit, neighbours in one hemisphere
     resolution: float | None = None  # radians: the rounding error a written key may have; None: the emitters' own
-    clock: str | None = None  # None: times are the clip's seconds; else a Clock's name: its warped seconds
+    clock: str | None = None  # None: times are the clip's seconds; else a Clock's name: its tau
 
     def __post_init__(self) -> None:
         times = np.asarray(self.times, dtype=float)
@@ -90,12 +91,13 @@ class PositionTrack:
 @dataclass(frozen=True, eq=False)
 class Clock:
     """A warp of the clip's time, tau(t): piecewise linear between its keys, continuous, non-decreasing,
-    tau(0) = 0 and tau(duration) = duration (the Animation checks the end); played as a ScalarInterpolator
-    from the clip's seconds (key = times, keyValue = values, CLOCK_DECIMALS each)."""
+    tau(0) = 0 (the Animation checks that it spans the clip, and that its tracks end within its tau);
+    played as a ScalarInterpolator from the clip's seconds (key = times, keyValue = values, each to at most
+    CLOCK_DECIMALS)."""
 
     name: str  # [A-Za-z0-9_], unique within the Animation
     times: np.ndarray  # (n,) float seconds of the clip, n >= 2, strictly increasing, times[0] = 0
-    values: np.ndarray  # (n,) float warped seconds tau(times), non-decreasing, values[0] = 0
+    values: np.ndarray  # (n,) float tau(times) (units: `clocking.py`), non-decreasing, values[0] = 0
     tracks: int = 0  # how many tracks it drives, for the figures
 
     def __post_init__(self) -> None:
@@ -117,7 +119,7 @@ class Clock:
         return float(self.times[-1])
 
     def warp(self, t) -> np.ndarray:
-        """(m,) warped seconds at the (m,) clip times t (held after the end)."""
+        """(m,) tau at the (m,) clip times t (held after the end)."""
         return np.interp(np.asarray(t, dtype=float), self.times, self.values)
 
     def unwarp(self, tau) -> np.ndarray:
@@ -174,7 +176,7 @@ class Animation:
     # coordinates) and nothing else, as one Animation each; this Animation's own tracks are then empty
     # and it keeps what the clip shares: duration, name, captions, objects, warnings.
     cast: dict[str, "Animation"] = field(default_factory=dict)
-    # Shared clocks: name -> Clock; a track whose `clock` names one has its times in its warped seconds.
+    # Shared clocks: name -> Clock; a track whose `clock` names one has its times in its tau.
     clocks: dict[str, Clock] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
