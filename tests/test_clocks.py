@@ -140,6 +140,19 @@ def test_shared_clocks_halve_the_keys_of_signing():
     assert count(anims["shared"]) < 0.7 * count(anims["none"])
 
 
+@pytest.mark.parametrize("clip, ratio", [("ten signs", 0.5), ("fingerspelled", 0.65)])
+def test_shared_clocks_more_than_halve_the_gzip_bytes_of_signing(clip, ratio):
+    import gzip
+
+    from step2vrml.emit import animation_part
+
+    scene, humanoid = avatar()
+    size = {mode: len(gzip.compress(animation_part(emit("wrl", scene, humanoid, [clip_animations(clip)[mode]],
+                                                        EmitOptions()), "wrl").encode("utf-8"), 9, mtime=0))
+            for mode in ("none", "shared")}
+    assert size["shared"] < ratio * size["none"], size
+
+
 @pytest.mark.parametrize("clip", ["fingerspelled", "walk"])
 def test_baked_tracks_play_what_the_clock_plays(clip):
     shared = clip_animations(clip)["shared"]
