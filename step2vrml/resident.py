@@ -1,27 +1,35 @@
-"""A compile request (a STEP script or a Greek text, an avatar, a format) in; the bytes the command line would write, or its located diagnostics, out, from a warm process that forks one budgeted child per request.
+"""A compile request (a STEP script or a Greek text, an avatar, a format) in; the bytes the command line would write, or its located diagnostics, out, from a warm process that hands each request to a budgeted child of its own.
 
 Decision (issue 12, the resident compiler): the warm process is a zygote.
 `warm()` imports every stage, parses the standard library and holds the
 shipped avatars (avatar/loader.py `hold_avatar`), then compiles one sign
 and the walk so every lazy import and per-process cache is filled. Each
-request then runs in a child made by os.fork() (author/worker.py, the
-authoring server's budgeted worker): the child inherits all of that for
-free (copy-on-write), sets RLIMIT_CPU and RLIMIT_AS, runs the evaluator
-under its step limit (`--max-steps`), and sends its result over a pipe;
-the parent kills it at the wall-clock deadline. So a runaway request
-costs only its own budget and cannot stall the others, and whatever a
-request does to its objects (relocating an avatar's urls, filling caches)
-dies with its child: every request starts from the same warm state.
+request then runs in a child of it, which inherits all of that for free
+(copy-on-write), sets RLIMIT_CPU and RLIMIT_AS, runs the evaluator under
+its step limit (`--max-steps`), and sends its result over a pipe; the
+parent kills it at the wall-clock deadline. So a runaway request costs
+only its own budget and cannot stall the others, and whatever a request
+does to its objects (relocating an avatar's urls, filling caches) dies
+with its child: every request starts from the same warm state.
+
+The child is a spare (author/spares.py) when the caller passes a pool:
+forked before the request came, it has already taken the copy-on-write
+faults a request takes (the pages warm()'s trial children copied, learnt
+from /proc/self/pagemap), so a one-sign request no longer pays for the
+fork, ~4,600 page copies and the child's exit; it still answers exactly
+one request. Without a pool the child is forked for the request
+(author/worker.py `run`). bench/resident.py prints both, with the CPU the
+spares spent before their requests.
 
 The child runs the very command the CLI runs (`step2vrml compile - -a
 AVATAR --format F ...` with the script on standard input, or `step2vrml
 sign TEXT -a AVATAR ...`), through the same argument parser and `run`
 functions, with its standard streams in memory: the output is
 byte-identical to the command line's by construction. A fresh interpreter
-per request would cost a cold start (~0.8 s); a fork of the warm one
-costs a few milliseconds. The author server (author/server.py) warms
-itself with `warm()` too and compiles its script box through the same
-worker, and `step2vrml serve` (serve.py) puts this engine behind a small
+per request would cost a cold start (~0.8 s); a warm child costs a few
+milliseconds more than the compile. The author server (author/server.py)
+warms itself with `warm()` too and compiles its script box through its own
+spares, and `step2vrml serve` (serve.py) puts this engine behind a small
 HTTP JSON API.
 """
 
@@ -31,6 +39,7 @@ import io
 import sys
 from dataclasses import dataclass, field
 
+from .author.spares import Spares, learn
 from .author.worker import Budget, run as run_in_child
 from .diagnostics import Diagnostic, StepError, fail, format_diagnostic
 
@@ -55,6 +64,7 @@ class Request:
     seed: int = 0  # compile: choice()'s seed
     entry: str | None = None  # compile: the action to compile instead of the top level
     speed: float = 1.0  # sign: the utterance's speed factor
+    clocks: str | None = None  # --clocks: a motion.clockmodes.CLOCK_MODES value; None: the command's default
 
 
 @dataclass
@@ -76,7 +86,7 @@ def request_from_json(payload: dict, kind: str) -> Request:
         raise fail(f"the request's text is {len(text)} characters; at most {MAX_TEXT_CHARS} are taken")
     request = Request(kind, text, payload.get("avatar", "default"), payload.get("format", "wrl"),
                       payload.get("loop", True), payload.get("seed", 0), payload.get("entry"),
-                      payload.get("speed", 1.0))
+                      payload.get("speed", 1.0), payload.get("clocks"))
     check(request)
     return request
 
@@ -85,6 +95,7 @@ def check(request: Request) -> None:
     """A StepError unless every field has its type and an allowed value."""
     from .avatar.loader import shipped_avatars
     from .diagnostics import did_you_mean
+    from .motion.clockmodes import CLOCK_MODES
 
     shipped = shipped_avatars()
     if request.kind not in KINDS:
@@ -101,6 +112,9 @@ def check(request: Request) -> None:
         raise fail("'entry' is an action name (a string) of a compile request")
     if isinstance(request.speed, bool) or not isinstance(request.speed, (int, float)) or not request.speed > 0:
         raise fail("'speed' must be a positive number")
+    if request.clocks is not None and request.clocks not in CLOCK_MODES:
+        raise fail(f"unknown clocks '{request.clocks}'{did_you_mean(str(request.clocks), CLOCK_MODES)}",
+                   hint=f"one of {', '.join(CLOCK_MODES)}, or leave it out for the command's default")
 
 
 def argv_of(request: Request, max_steps: int | None = None) -> list[str]:
@@ -108,6 +122,7 @@ def argv_of(request: Request, max_steps: int | None = None) -> list[str]:
     # Values ride in `--option=value` and the text after `--`: a text or an entry that starts with
     # '-' is never taken for an option (a sign text '--script=FILE' must not write FILE).
     common = [f"--avatar={request.avatar}", f"--format={request.format}"] + ([] if request.loop else ["--no-loop"])
+    common += [] if request.clocks is None else [f"--clocks={request.clocks}"]
     if request.kind == "sign":
         return ["sign", *common, f"--speed={float(request.speed)!r}", "--", request.text]
     argv = ["compile", *common, f"--seed={request.seed}"]
@@ -116,11 +131,14 @@ def argv_of(request: Request, max_steps: int | None = None) -> list[str]:
     return argv + ([] if max_steps is None else [f"--max-steps={max_steps}"]) + ["--", "-"]
 
 
-def serve_request(request: Request, budget: Budget = DEFAULT_BUDGET, max_steps: int | None = None) -> Reply:
-    """The request compiled in a budgeted child of this (warm) process; errors and overruns come back located."""
+def serve_request(request: Request, budget: Budget = DEFAULT_BUDGET, max_steps: int | None = None,
+                  spares: Spares | None = None) -> Reply:
+    """The request compiled in a budgeted child of this (warm) process (one of `spares`, else one forked for it);
+    errors and overruns come back located."""
     try:
         check(request)
-        return run_in_child(run_command, argv_of(request, max_steps), request.text, budget=budget)
+        run = spares.run if spares is not None else run_in_child
+        return run(run_command, argv_of(request, max_steps), request.text, budget=budget)
     except StepError as err:  # a bad request, or the child stopped at its budget
         return Reply(False, diagnostics=[diagnostic_json(d) for d in err.diagnostics])
 
@@ -166,6 +184,13 @@ def diagnostic_json(diag: Diagnostic) -> dict:
 
 
 _WARM = False
+_PAGES: tuple[tuple[int, int], ...] = ()  # what warm() learnt: the pages a request's child copies
+
+
+def spares(count: int | None = None) -> Spares:
+    """A pool of pre-forked children of this warm process, each pre-faulting the pages warm() learnt."""
+    warm()
+    return Spares(count, _PAGES)
 
 
 def warm() -> None:
@@ -179,9 +204,11 @@ def warm() -> None:
     parsed objects, which the warm-up never touched), every library clause
     the warm-up tried runs as generated code (clauses.generate_tried), and gc.freeze() moves
     everything into the permanent generation: the children's collections
-    then never touch (and copy) the zygote's pages.
+    then never touch (and copy) the zygote's pages. Last, a trial child
+    compiles the sign and another the walk, and the pages they copied are
+    kept for the spares to pre-fault (author/spares.py `learn`).
     """
-    global _WARM
+    global _WARM, _PAGES
     if _WARM:
         return
     import gc
@@ -212,4 +239,6 @@ def warm() -> None:
     generate_tried(s.memo for program in stdlib_programs() for s in program.sentences)
     gc.collect()
     gc.freeze()
+    _PAGES = learn([lambda request=request: run_command(argv_of(request), request.text)
+                    for request in (Request("sign", WARM_SIGN), warm_ups[-1])])
     _WARM = True

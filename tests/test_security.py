@@ -18,7 +18,6 @@ from step2vrml.author.server import running
 from step2vrml.author.worker import Budget
 from step2vrml.avatar import inline
 from step2vrml.avatar.loader import load_avatar
-from step2vrml.avatar.vrml_reader import load_vrml
 from step2vrml.diagnostics import SourceCache, StepError, format_diagnostic
 from step2vrml.emit.x3dom import x3dom_scene_fragment
 from step2vrml.emit.x3dom_safe import filter_element
@@ -114,7 +113,7 @@ def test_inline_reads_each_file_once(tmp_path, monkeypatch):
     reads: list[Path] = []
     real = inline.read_file_bytes
     monkeypatch.setattr(inline, "read_file_bytes", lambda p: reads.append(p) or real(p))
-    scene = load_vrml(_chain(tmp_path, 8, "Shape { geometry Box { } }"), inline=True)
+    scene = inline.load_inlined(_chain(tmp_path, 8, "Shape { geometry Box { } }"))
     assert sorted(p.name for p in reads) == [f"f{i}.wrl" for i in range(1, 9)]
     assert sum(1 for n in scene.nodes() if n.type == "Box") == 2 ** 8
     leaves = [n.def_name for n in scene.nodes() if n.def_name and n.def_name.endswith(("N8",) + tuple(
@@ -126,7 +125,7 @@ def test_inline_expansion_is_bounded(tmp_path, monkeypatch):
     monkeypatch.setattr(inline, "MAX_INLINED_NODES", 2_000)  # the same stop as at 50,000, sooner
     leaf = " ".join(["Shape { geometry Box { } }"] * 100)
     with pytest.raises(StepError) as info:
-        load_vrml(_chain(tmp_path, 30, leaf), inline=True)  # 2**30 leaves unbounded
+        inline.load_inlined(_chain(tmp_path, 30, leaf))  # 2**30 leaves unbounded
     diag = info.value.diagnostics[0]
     assert "more than 2000 nodes" in diag.message and diag.span.file.endswith(".wrl")
 
@@ -236,7 +235,8 @@ def test_author_refuses_cross_origin_requests(srv, origin, status):
 
 
 def test_author_runaway_is_killed_at_its_budget_while_others_are_answered(srv, monkeypatch):
-    # No evaluator bound in the way: only the worker's CPU budget can stop this script.
+    # No evaluator bound in the way: only the worker's CPU budget can stop this script, which
+    # backtracks forever without nesting (a nesting one may reach any max_depth on a fast machine).
     monkeypatch.setattr(api, "LIMITS", api.LIMITS.__class__(max_depth=10**6, max_steps=10**12,
                                                             max_iterations=10**9, max_duration_s=1e12,
                                                             max_keys=10**9))
@@ -245,7 +245,7 @@ def test_author_runaway_is_killed_at_its_budget_while_others_are_answered(srv, m
 
     def runaway():
         result["runaway"] = request(srv, "POST", "/api/compile", {
-            "script": "loop(X) :- loop(X).\nscript(go(H), A) :- loop(1), A = wait(1).\ngo(h).", "avatar": "loa1"})[1]
+            "script": "script(go(H), A) :- between(1, inf, _), fail.\ngo(h).", "avatar": "loa1"})[1]
         order.append("runaway")
 
     thread = threading.Thread(target=runaway)

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..diagnostics import SOURCES, Diagnostic, StepError, did_you_mean, fail, format_diagnostic
 from ..motion import quat
+from ..motion.clockmodes import CLOCK_MODES, DEFAULT_CLOCKS
 from ..motion.directions import BASE_DIRECTIONS, DIRECTION_NAMES, canonical_direction, direction
 from ..resources import data_dir
 from ..step.engine import Limits
@@ -129,39 +130,62 @@ def _parse_rotation(text: str) -> np.ndarray:
 
 
 def compile_request(cache: AvatarCache, payload: dict) -> dict:
-    """POST /api/compile: {script, avatar, format} -> {ok, fragment|file, timer, duration, warnings} or diagnostics."""
+    """POST /api/compile: {script, avatar, format[, clocks]} -> {ok, fragment|file, timer, duration, warnings} or
+    diagnostics; `clocks` is `--clocks` ("none" or "shared"; left out: `step2vrml compile`'s default)."""
+
     script, key, fmt = payload.get("script"), payload.get("avatar", "default"), payload.get("format", "x3dom")
+    clocks = payload.get("clocks", DEFAULT_CLOCKS["compile"])
     if not isinstance(script, str) or not isinstance(key, str) or fmt not in FORMATS:
         return failure(fail("the request needs 'script' (text), 'avatar' (a name or path) and 'format' "
                             f"(one of {', '.join(FORMATS)})"))
+    if clocks not in CLOCK_MODES:
+        return failure(fail(f"unknown clocks '{clocks}'{did_you_mean(str(clocks), CLOCK_MODES)}",
+                            hint=f"one of {', '.join(CLOCK_MODES)}, or leave it out for the default"))
     if len(script) > MAX_SCRIPT_CHARS:
         return failure(fail(f"the script is {len(script)} characters; the page takes at most {MAX_SCRIPT_CHARS}"))
-    from . import worker
-
     started = time.perf_counter()
     try:
-        result = worker.run(_compile_safely, cache.get(key), script, fmt, budget=cache.budget)
+        # LIMITS goes with the call: a spare was forked before the call came, and has the limits of then
+        result = cache.run(_compile_safely, cache.get(key), script, fmt, clocks, LIMITS)
     except StepError as err:
         result = failure(err)
     result["compile_ms"] = round((time.perf_counter() - started) * 1000.0, 1)
     return result
 
 
-def _compile_safely(av: LoadedAvatar, script: str, fmt: str) -> dict:
+WARM_SCRIPT = "turn(h, r_shoulder, right_up, slow)."
+
+
+def warm(av: LoadedAvatar) -> None:
+    """Compile a small script onto `av` once per format in this (the server's) process, so the emit memo
+    holds the avatar's written part (emit/avatar_text.py) for every worker forked from it afterwards."""
+    from ..emit import avatar_text
+
+    avatar_text.EAGER = True
+    try:
+        for fmt in FORMATS:
+            _compile(av, WARM_SCRIPT, fmt)
+    finally:
+        avatar_text.EAGER = False
+
+
+def _compile_safely(av: LoadedAvatar, script: str, fmt: str, clocks: str, limits: Limits = LIMITS) -> dict:
     """_compile in the worker process: its errors as the page's JSON (formatted where the sources are)."""
     try:
-        return _compile(av, script, fmt)
+        return _compile(av, script, fmt, clocks, limits)
     except StepError as err:
         return failure(err)
     except RecursionError:  # the bounds normally stop a runaway first; never a traceback on the page
         return failure(fail("the script nests too deeply to compile", hint="the limit is Limits.max_depth"))
 
 
-def _compile(av: LoadedAvatar, script: str, fmt: str) -> dict:
+def _compile(av: LoadedAvatar, script: str, fmt: str, clocks: str = DEFAULT_CLOCKS["compile"],
+             limits: Limits = LIMITS) -> dict:
     from ..check import check
     from ..emit import EmitOptions, emit
     from ..emit.x3dom import x3dom_scene_fragment
     from ..evaluate import evaluate
+    from ..motion.reduce import Reduction
     from ..step.library import stdlib_programs
     from ..step.parser import parse
 
@@ -171,7 +195,8 @@ def _compile(av: LoadedAvatar, script: str, fmt: str) -> dict:
     found = check(program, av.humanoid, library=library)
     if any(d.severity == "error" for d in found):
         raise StepError(found)
-    animation = evaluate(program, av.humanoid, library=library, limits=LIMITS, name=CLIP_NAME)
+    animation = evaluate(program, av.humanoid, library=library, limits=limits, name=CLIP_NAME,
+                         reduction=Reduction(clocks=clocks))
     from .collide import body_passes
 
     warnings = list(av.notes) + list(animation.warnings) + body_passes(av.humanoid, animation)

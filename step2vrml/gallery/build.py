@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 from ..diagnostics import StepError, fail, format_diagnostic
 from ..output import write_output
-from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir
+from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir, package_version
 from . import parallel, thumbnails
 from .gzip_size import GzipSizes
 from .i18n import catalogue, page_language, search_key
@@ -444,13 +444,11 @@ def _build_key(x3dom_js: str, thumbnails_on: bool, lang: str | None = None) -> s
     the shipped avatars' names, pygments' version (the highlighting) and the X3DOM mode."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from .. import gallery
-
     try:
         pygments = version("pygments")
     except PackageNotFoundError:
         pygments = "?"
-    h = hashlib.sha256(f"{gallery.version()}\0{pygments}\0{x3dom_js}\0{thumbnails_on}\0{lang}".encode())
+    h = hashlib.sha256(f"{package_version()}\0{pygments}\0{x3dom_js}\0{thumbnails_on}\0{lang}".encode())
     try:
         h.update(repr(sorted(p.name for p in data_dir("hanim_models").iterdir())).encode())
     except FileNotFoundError:
@@ -464,14 +462,14 @@ def _build_key(x3dom_js: str, thumbnails_on: bool, lang: str | None = None) -> s
 
 
 def _entry_key(entry: Entry, build_key: str, digests: dict | None = None) -> str:
-    """Hash of one entry's inputs: its manifest table, script, libraries and avatar files.
+    """Hash of one entry's inputs: its manifest table (and its file's `clocks`), script, libraries and avatar files.
 
     `digests` (path -> sha256 of its bytes, shared by one build's entries) reads each avatar
     or library file once per build, not once per entry; the key is the same either way."""
     digests = {} if digests is None else digests
     h = hashlib.sha256(build_key.encode())
     h.update(json.dumps(entry.raw, sort_keys=True, default=str).encode())
-    h.update(json.dumps([entry.id, entry.avatars, entry.problem is None]).encode())
+    h.update(json.dumps([entry.id, entry.avatars, entry.problem is None, entry.clocks]).encode())  # clocks: also a file's
     files = [entry.script] if entry.script else []
     if entry.scene is not None:  # a cast: its scene file (the avatars it names are read by their name)
         files.append(entry.scene)

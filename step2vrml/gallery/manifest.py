@@ -16,6 +16,7 @@ from pathlib import Path
 
 from ..diagnostics import SOURCES, Diagnostic, Span, did_you_mean, fail
 from ..inputs import read_text
+from ..motion.clockmodes import CLOCK_MODES
 
 # category key -> heading on the index, in index order
 CATEGORIES: dict[str, str] = {
@@ -37,8 +38,9 @@ DEFAULT_VIEWPOINTS: dict[str, str] = {"signs": "Best_view", "phrases": "Best_vie
 KINDS = ("step", "sign")  # a lexicon's entries (gallery --lexicon) are kind "notation"
 KEYS = {"id", "title", "category", "description", "script", "kind", "avatars", "repeat", "entry",
         "tempo", "include", "certainty", "viewpoint", "greek", "english", "handshape",
-        "scene"}
+        "scene", "clocks"}
 REQUIRED = ("title", "category", "description", "script")
+FILE_KEYS = ("include", "clocks")  # top-level keys of a manifest file: they apply to each of its entries
 FIRST_MANIFEST = "manifest.toml"
 _ID = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
 
@@ -67,6 +69,7 @@ class Entry:
     notation: object | None = None  # kind "notation": the notation lexicon's LexEntry (lexicon_entries.py)
     credit: str = ""  # kind "notation": the lexicon's name as the page credits it
     scene: Path | None = None  # a cast scene file (several humanoids, avatar/cast.py) instead of `avatars`
+    clocks: str | None = None  # a CLOCK_MODES value (--clocks); None: its command's (motion/clockmodes.py)
     raw: dict = field(default_factory=dict)  # the manifest table itself (hashed for rebuilds)
     problem: Diagnostic | None = None  # why this entry cannot be built, if it cannot
 
@@ -104,12 +107,12 @@ def load_manifest(path: Path) -> list[Entry]:
     if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
         line = next((i for i, ln in enumerate(text.splitlines(), 1) if ln.lstrip().startswith("entry")), 1)
         raise fail("'entry' must be an array of tables: write each as [[entry]]", Span(str(path), line, 1))
-    shared = data.get("include", [])
+    shared = {key: data[key] for key in FILE_KEYS if key in data}
     return [_entry(path, table, Span(str(path), lines[i] if i < len(lines) else 1, 1), shared)
             for i, table in enumerate(tables)]
 
 
-def _entry(path: Path, table: dict, span: Span, shared_include) -> Entry:
+def _entry(path: Path, table: dict, span: Span, shared: dict) -> Entry:
     """One [[entry]] table as an Entry (with `problem` set when it is not buildable)."""
     script = table.get("script")
     entry = Entry(id=str(table.get("id") or (Path(str(script)).stem if script else "entry")),
@@ -130,13 +133,16 @@ def _entry(path: Path, table: dict, span: Span, shared_include) -> Entry:
         if not _ID.match(entry.id):
             raise fail(f"entry id '{entry.id}' must be lower-case letters, digits, '_' or '-'", span)
         entry.script = resolve_path(path, str(script), "script", span)
+        clocks = table.get("clocks", None if table.get("scene") is not None else shared.get("clocks"))
+        if clocks is not None:
+            entry.clocks = _choice(clocks, CLOCK_MODES, "clocks", span)
         if table.get("scene") is not None:
-            if "avatars" in table or entry.kind != "step":
-                raise fail("an entry with a scene (several humanoids) takes no 'avatars' and is kind = \"step\"",
-                           span)
+            if "avatars" in table or "clocks" in table or entry.kind != "step":
+                raise fail("an entry with a scene (several humanoids) takes no 'avatars' nor 'clocks' (a cast "
+                           "has no shared clocks) and is kind = \"step\"", span)
             entry.scene = resolve_path(path, str(table["scene"]), "scene", span)
             entry.avatars = [str(entry.scene)]
-        includes = _string_list(shared_include, "include", span) + _string_list(
+        includes = _string_list(shared.get("include", []), "include", span) + _string_list(
             table.get("include", []), "include", span)
         entry.include = [resolve_path(path, inc, "include", span) for inc in includes]
     except Exception as exc:  # noqa: BLE001 - any bad value makes this entry (only) fail
