@@ -5,46 +5,59 @@ every joint moving in the same segment repeats the same easing in its own
 keys. A clock (`motion.tracks.Clock`, a ScalarInterpolator between the
 TimeSensor and the interpolators) plays the warped time tau(t) instead.
 
-The warp. Outside its pieces a clock is the identity, tau = t. Over a
-*warped piece* (an eased segment's start s, cut c, end e and path part)
-tau(t) = s + (c - s) P(t), where P = eased_part(u) / eased_part(u_c) is the
-segment's eased progress scaled to reach 1 at the cut: tau is continuous,
-non-decreasing, and each piece spans its own duration in tau. A track whose
-segment has exactly those s, c, e, part plays slerp(from, value at cut, P),
-which is linear in tau: two keys, its ends, and no error of its own.
+The warp, in units of tau (not seconds). Over a *warped piece* (an eased
+segment's start s, cut c, end e and path part) tau(t) = T + P(t), where T is
+the tau the piece starts at and P = eased_part(u) / eased_part(u_c) is the
+segment's eased progress scaled to reach 1 at the cut: each eased move is
+one unit of tau. A track whose segment has exactly those s, c, e, part plays
+slerp(from, value at cut, P), which is linear in tau: two keys, its ends, at
+whole numbers, and no error of its own. Between pieces the clock is linear:
+at the clip's pace (a second of tau a second) over a gap where some channel
+keeps its own keys (a linear run, an instant change: they play as in real
+time, their key times as precise as before), standing still over a gap
+where every channel holds (the clock stands still, and the two keys of each
+hold, at one tau, become one). A piece on which no track turns by more than
+its tolerance (a jump is within it) takes no tau either. tau starts at 0 and
+never falls; its end is the clip's count of units.
 
 Grouping (greedy, in channel order): a channel with at least one eased piece
 joins the first clock on which each of its eased pieces is either one of the
 clock's warped pieces or overlaps none of them nor any of the clock's
 identity spans, and each of its other pieces (a run of linear gait keys, an
 instant change) overlaps no warped piece (those keep their own keys, which
-need tau = t); else it starts a new clock. A clock left with one channel is
-dropped (it would cost about what it saves) and the channel keeps its
-real-time keys; so do channels with no eased piece.
+need a linear clock); else it starts a new clock. A clock left with one
+channel is dropped (it would cost about what it saves) and the channel
+keeps its real-time keys; so do channels with no eased piece.
 
-The clock's keys: each warped piece's tau sampled at the segment's own
-30 Hz samples and reduced by Douglas-Peucker on P. A progress error dP
-turns a joint whose move on that piece is the angle theta by theta dP
-(slerp has constant angular speed), so the piece's tolerance in P is the
-smallest, over its tracks, of the track's interpolation tolerance (metres at
-its chain reach, or radians with no lever, as `Reduction` gives) over its
-lever (reach x theta, or theta): every track stays within its tolerance.
-The written clock values may be CLOCK_RESOLUTION_S off (`Clock.decimals`),
-a progress error of that over the piece's length: it comes off the
-piece's tolerance first (at most half of it).
+The clock's keys: each warped piece's P at the segment's own 30 Hz samples
+(the polyline the tracks' keys are held to), fitted in a tolerance tube
+(`motion/tube.py`: the key values free within it, so the chords cross the
+curve; keys on a GRID_S grid when they can, two decimals to write). A
+progress error dP turns a joint whose move on that piece is the angle theta
+by theta dP (slerp has constant angular speed), so the piece's tolerance in
+P is the smallest, over its tracks, of the track's interpolation tolerance
+(metres at its chain reach, or radians with no lever, as `Reduction` gives)
+over its lever (reach x theta, or theta): every track stays within its
+tolerance. The values are written with the fewest decimals whose rounding
+takes at most a quarter of it (`_decimals`), the times to CLOCK_DECIMALS;
+both roundings come off the tolerance first (at most half of it).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .motion import quat
 from .motion.reduce import SAME_INSTANT_S as EPS_T
-from .motion.reduce import SAMPLES_PER_SECOND, reduce_position_tracks, sample_times
+from .motion.reduce import SAMPLES_PER_SECOND, sample_times
 from .motion.timing import eased_part
-from .motion.tracks import CLOCK_RESOLUTION_S
+from .motion.tracks import CLOCK_DECIMALS, CLOCK_RESOLUTION_S
+from .motion.tube import tube_fit
+
+GRID_S = 0.01  # seconds: a clock key inside a piece goes on this grid when it can (two decimals to write)
 
 
 @dataclass
@@ -84,7 +97,7 @@ def _pieces(ch, runs) -> tuple[list[tuple[str, tuple | None, tuple[float, float]
     pieces, timings = [], {}
     for first, last in runs:
         seg = ch.segments[first]
-        cut = ch._cut(last)
+        cut = ch.cut(last)
         if not seg.linear and cut - seg.start > EPS_T:
             key = _key(ch, first, last)
             timings[key] = (seg.start, cut, seg.end, seg.part)
@@ -96,7 +109,7 @@ def _pieces(ch, runs) -> tuple[list[tuple[str, tuple | None, tuple[float, float]
 
 def _key(ch, first: int, last: int) -> tuple:
     seg = ch.segments[first]
-    return (round(seg.start, 9), round(ch._cut(last), 9), round(seg.end, 9), seg.part)
+    return (round(seg.start, 9), round(ch.cut(last), 9), round(seg.end, 9), seg.part)
 
 
 def _progress(s: float, c: float, e: float, part) -> tuple[np.ndarray, np.ndarray]:
@@ -110,10 +123,10 @@ def _progress(s: float, c: float, e: float, part) -> tuple[np.ndarray, np.ndarra
 
 @dataclass
 class Shared:
-    """What `share` makes: the clocks and, per channel target put on one, its keys in warped seconds."""
+    """What `share` makes: the clocks and, per channel target put on one, its keys in the clock's tau."""
 
-    clocks: dict[str, tuple[np.ndarray, np.ndarray, int]]  # name -> (times (n,) s, tau (n,) s, tracks)
-    tracks: dict[str, tuple[np.ndarray, np.ndarray, str]]  # target -> (tau times (m,), quats (m, 4), clock)
+    clocks: dict[str, tuple[np.ndarray, np.ndarray, int]]  # name -> (times (n,) s, tau (n,), tracks)
+    tracks: dict[str, tuple[np.ndarray, np.ndarray, str]]  # target -> (tau (m,), quats (m, 4), clock)
 
 
 def share(channels, reducer, duration: float) -> Shared:
@@ -128,24 +141,33 @@ def share(channels, reducer, duration: float) -> Shared:
             group = _Group()
             groups.append(group)
         group.join(ch, pieces, timings)
-    groups = [g for g in groups if len(g.members) > 1]
-    curves = _clock_curves(groups, reducer)
     clocks, tracks = {}, {}
-    for i, (group, (ts, tau)) in enumerate(zip(groups, curves), 1):
+    for i, group in enumerate([g for g in groups if len(g.members) > 1], 1):
         name = f"Clock{i}"
-        times, values = _joined(ts, tau, duration)
+        times, values = _clock_keys(group, _tolerances(group, reducer), duration)
         clocks[name] = (times, values, len(group.members))
         on = _OnClock(reducer, group.warped)
         for ch in group.members:
             t, v, _ = ch.keys(duration, on)
-            tracks[ch.target] = (t, v, name)
+            tracks[ch.target] = (*_on_tau(np.interp(t, times, values), v), name)
     return Shared(clocks, tracks)
+
+
+def _on_tau(tau: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A track's keys moved to the clock's tau: a key at the tau of the one before with its value goes
+    (the two ends of a hold where the clock stands still), and so do the keys that only hold its last
+    value to the end (an interpolator holds its last key)."""
+    held = np.all(np.abs(np.diff(values, axis=0)) <= 1e-12, axis=1)
+    keep = np.concatenate([[True], ~(held & (np.diff(tau) <= EPS_T))])
+    end = len(held) - int(np.argmin(held[::-1])) if not held.all() else 0  # past the last move: held anyway
+    keep[end + 1:] = False
+    return tau[keep], values[keep]
 
 
 def _tolerance(ch, first: int, reducer) -> float:
     """The progress error the channel's move over piece `first` allows (inf when it does not turn)."""
-    cut = ch._cut(first)
-    theta = quat.angle_between(ch._froms[first], ch._curve(first, cut))
+    cut = ch.cut(first)
+    theta = quat.angle_between(ch.start_value(first), ch.curve(first, cut))
     if theta <= 0.0:
         return np.inf
     reach = reducer.reaches.get(ch.target)
@@ -154,43 +176,68 @@ def _tolerance(ch, first: int, reducer) -> float:
     return np.radians(reducer.reduction.fallback_deg()) / theta
 
 
-def _clock_curves(groups, reducer) -> list[tuple[list[np.ndarray], list[np.ndarray]]]:
-    """Per group: the kept (times, tau) of each of its warped pieces, all reduced in one batch."""
-    todo = []  # (group index, times, tau, P scaled by its tolerance)
-    for gi, group in enumerate(groups):
-        tol = {key: np.inf for key in group.warped}
-        for ch in group.members:
-            for first, last in reducer.runs(ch):
-                key = _key(ch, first, last)
-                if not ch.segments[first].linear and key in tol:
-                    tol[key] = min(tol[key], _tolerance(ch, first, reducer))
-        for key, (s, c, e, part) in sorted(group.warped.items(), key=lambda kv: kv[1][0]):
-            ts, p = _progress(s, c, e, part)
-            tau = s + (c - s) * p
-            tau[0], tau[-1] = s, c
-            room = max(0.5 * tol[key], tol[key] - CLOCK_RESOLUTION_S / (c - s))  # inf stays inf
-            scaled = np.zeros_like(p) if np.isinf(room) else p / room
-            todo.append((gi, ts, tau, np.column_stack([scaled, np.zeros((len(p), 2))])))
-    kept = reduce_position_tracks([(ts, v) for _, ts, _, v in todo], 1.0)
-    out = [([], []) for _ in groups]
-    for (gi, ts, tau, _), keep in zip(todo, kept):
-        out[gi][0].append(ts[keep])
-        out[gi][1].append(tau[keep])
-    return out
+def _tolerances(group: _Group, reducer) -> dict[tuple, float]:
+    """Warped piece key -> the smallest progress error its moves allow, over the group's channels."""
+    tol = {key: np.inf for key in group.warped}
+    for ch in group.members:
+        for first, last in reducer.runs(ch):
+            key = _key(ch, first, last)
+            if not ch.segments[first].linear and key in tol:
+                tol[key] = min(tol[key], _tolerance(ch, first, reducer))
+    return tol
 
 
-def _joined(ts: list[np.ndarray], tau: list[np.ndarray], duration: float) -> tuple[np.ndarray, np.ndarray]:
-    """One clock's keys: (0, 0), its pieces' keys in time order, (duration, duration); a key within
-    EPS_T of the one before goes (two pieces that touch share their join, where tau = t)."""
-    times = np.concatenate([[0.0], *ts])
-    values = np.concatenate([[0.0], *tau])
-    order = np.argsort(times, kind="stable")
-    out_t, out_v = [0.0], [0.0]
-    for t, v in zip(times[order][1:], values[order][1:]):
-        if t > out_t[-1] + EPS_T and t < duration - EPS_T:
-            out_t.append(float(t))
-            out_v.append(max(out_v[-1], min(float(v), duration)))
-    return np.array(out_t + [duration]), np.array(out_v + [duration])
+def _decimals(tol: float) -> int:
+    """The fewest decimals (2..CLOCK_DECIMALS) whose rounding takes at most a quarter of the tolerance."""
+    return next((d for d in range(2, CLOCK_DECIMALS) if 0.5 * 10.0 ** -d <= 0.25 * tol), CLOCK_DECIMALS)
+
+
+def _fitted(s: float, c: float, e: float, part, tol: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """(times (k,) s, P (k,), decimals) of a warped piece's clock keys: P within `tol` of the eased
+    progress at the segment's 30 Hz samples (as the tracks' keys are), after the keys are written."""
+    ts, p = _progress(s, c, e, part)
+    decimals = _decimals(tol)
+    slope = float(np.max(np.diff(p) / np.diff(ts))) * (c - s)  # the steepest dP/du: a key time's rounding
+    rounding = 0.5 * 10.0 ** -decimals + slope * CLOCK_RESOLUTION_S / (c - s)
+    room = max(0.5 * tol, tol - rounding)
+    grid = GRID_S * np.arange(math.floor(s / GRID_S) + 1, math.ceil(c / GRID_S))
+    grid = grid[(grid > s + GRID_S / 4) & (grid < c - GRID_S / 4)]  # not a hair from either end
+    xs = np.union1d(ts, grid)
+    kt, kp = tube_fit(xs, np.interp(xs, ts, p), room, rising=True, prefer=np.isin(xs, grid))
+    return np.round(kt, CLOCK_DECIMALS), kp, decimals
+
+
+def _busy(a: float, b: float, identity) -> bool:
+    """Whether some channel of the clock keeps its own keys between a and b (the clock must run there)."""
+    return any(x <= b + EPS_T and y >= a - EPS_T for x, y in identity)
+
+
+def _clock_keys(group: _Group, tol: dict[tuple, float], duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """The clock's (times (n,) s, tau (n,)): tau 0 at 0; each warped piece plays its ease over one unit of
+    tau (none when a jump is within every track's tolerance); a gap between pieces where some channel keeps
+    its own keys runs at the clip's pace; any other gap (every channel holds) stands still."""
+    out_t, out_v, now, done = [0.0], [0.0], 0.0, 0.0
+    for key, (s, c, e, part) in sorted(group.warped.items(), key=lambda kv: kv[1][0]):
+        if s > done + EPS_T:
+            now += s - done if _busy(done, s, group.identity) else 0.0
+            out_t.append(s)
+            out_v.append(now)
+        if tol[key] < 1.0:  # else no track turns far enough on it to show: it takes no tau, a jump
+            kt, kp, decimals = _fitted(s, c, e, part, tol[key])
+            out_t.extend(kt[1:-1])
+            out_v.extend(np.round(now + kp[1:-1], decimals))
+            now += 1.0
+        out_t.append(c)
+        out_v.append(now)
+        done = c
+    if duration > done + EPS_T:
+        out_t.append(duration)
+        out_v.append(now + (duration - done if _busy(done, duration, group.identity) else 0.0))
+    out_t[-1] = duration
+    times, values = np.array(out_t), np.maximum.accumulate(np.array(out_v))
+    level = np.diff(values) == 0.0
+    inner = np.concatenate([[False], level[:-1] & level[1:], [False]])  # inside a stand-still: no key
+    return times[~inner], values[~inner]
 
 
 class _OnClock:

@@ -140,6 +140,19 @@ def test_shared_clocks_halve_the_keys_of_signing():
     assert count(anims["shared"]) < 0.7 * count(anims["none"])
 
 
+@pytest.mark.parametrize("clip, ratio", [("ten signs", 0.5), ("fingerspelled", 0.65)])
+def test_shared_clocks_more_than_halve_the_gzip_bytes_of_signing(clip, ratio):
+    import gzip
+
+    from step2vrml.emit import animation_part
+
+    scene, humanoid = avatar()
+    size = {mode: len(gzip.compress(animation_part(emit("wrl", scene, humanoid, [clip_animations(clip)[mode]],
+                                                        EmitOptions()), "wrl").encode("utf-8"), 9, mtime=0))
+            for mode in ("none", "shared")}
+    assert size["shared"] < ratio * size["none"], size
+
+
 @pytest.mark.parametrize("clip", ["fingerspelled", "walk"])
 def test_baked_tracks_play_what_the_clock_plays(clip):
     shared = clip_animations(clip)["shared"]
@@ -163,7 +176,8 @@ def test_the_default_is_no_clocks_and_glb_bvh_json_bake_them(tmp_path):
 
 def test_a_clock_checks_its_invariants():
     Clock("c", [0.0, 0.5, 1.0], [0.0, 0.2, 1.0])
-    for times, values in (([0.0, 1.0, 0.5], [0.0, 0.5, 1.0]), ([0.0, 1.0], [0.0, 0.9]),
+    Clock("c", [0.0, 0.5, 0.7, 1.0], [0.0, 1.0, 1.0, 2.0])  # tau in units, standing still for a while
+    for times, values in (([0.0, 1.0, 0.5], [0.0, 0.5, 1.0]), ([0.0, 1.0], [0.1, 0.9]),
                           ([0.0, 0.5, 1.0], [0.0, 0.6, 0.5]), ([0.0], [0.0])):
         with pytest.raises(ValueError):
             Clock("c", times, values)
@@ -171,6 +185,9 @@ def test_a_clock_checks_its_invariants():
                           clock="Clock9")
     with pytest.raises(ValueError, match="Clock9"):
         Animation(1.0, {"r_elbow": track})
+    with pytest.raises(ValueError, match="past the end of its clock"):
+        Animation(1.0, {"r_elbow": dataclasses.replace(track, times=np.array([0.0, 2.5]))},
+                  clocks={"Clock9": Clock("Clock9", [0.0, 1.0], [0.0, 2.0])})
 
 
 @pytest.mark.parametrize("fmt", ["x3d", "html"])
@@ -196,3 +213,62 @@ def test_compile_and_notation_take_clocks_too(tmp_path, capsys):
     plain = tmp_path / "plain.wrl"
     assert main([str(script), "default", "-o", str(plain)]) == 0
     assert "ScalarInterpolator" not in plain.read_text(encoding="utf-8")
+
+
+def test_a_channel_tells_where_each_segment_stops_and_what_it_plays():
+    from step2vrml.timeline import ROTATION, Channel, Segment
+
+    ch = Channel(ROTATION, quat.identity(), "r_elbow")
+    a, b = quat.from_axis_angle((1, 0, 0), 1.0), quat.from_axis_angle((0, 1, 0), 0.5)
+    ch.insert(Segment(0.0, 1.0, a, None, "a", 0))
+    ch.insert(Segment(0.6, 1.2, b, None, "b", 1))  # starts before the first ends: cuts it
+    assert (ch.cut(0), ch.cut(1)) == (0.6, 1.2)
+    assert np.allclose(ch.start_value(0), quat.identity())
+    mid = ch.curve(0, 0.6)
+    assert 0.0 < math.degrees(quat.angle_between(quat.identity(), mid)) < math.degrees(1.0)
+    assert np.allclose(ch.start_value(1), mid)  # the second starts where the first was cut
+    assert np.allclose(ch.curve(1, 1.2), b) and np.allclose(ch.curve(0, 5.0), a)
+    assert np.allclose(ch.value_at(0.9), ch.curve(1, 0.9))
+
+
+def _channels():
+    """Two elbow-like channels turning together (eased), one of them with a linear run of its own keys
+    between, then both still for a while, then both turning back; and the clip's length."""
+    from step2vrml.timeline import ROTATION, Channel, Segment
+
+    a, b = Channel(ROTATION, quat.identity(), "r_elbow"), Channel(ROTATION, quat.identity(), "l_elbow")
+    up, side = quat.from_axis_angle((1, 0, 0), 1.2), quat.from_axis_angle((0, 1, 0), 0.7)
+    order = iter(range(100))
+    for ch in (a, b):
+        ch.insert(Segment(0.0, 0.6, up, None, "up", next(order)))
+    for t0, t1, angle in ((1.0, 1.4, 0.5), (1.4, 2.0, 0.9)):  # linear: played as the player interpolates
+        a.insert(Segment(t0, t1, quat.from_axis_angle((1, 0, 0), angle), None, "run", next(order), linear=True))
+    for ch in (a, b):
+        ch.insert(Segment(3.2, 3.9, side, None, "side", next(order)))
+    return [a, b], 4.5
+
+
+def test_a_clock_counts_a_move_as_one_unit_runs_through_own_keys_and_stands_still_in_holds():
+    from step2vrml.clocking import share
+    from step2vrml.timeline import Reducer
+
+    channels, duration = _channels()
+    reducer = Reducer(Reduction(), {"r_elbow": 0.6, "l_elbow": 0.6})
+    reducer.prepare(channels)
+    shared = share(channels, reducer, duration)
+    (name, (times, tau, count)), = shared.clocks.items()
+    clock = Clock(name, times, tau, count)
+    assert count == 2
+    # the first move is tau 0..1; the run 1.0..2.0 s is inside a gap at the clip's pace (0.6..3.2 s: 2.6 units);
+    # the hold after the second move stands still
+    assert clock.warp([0.0, 0.6, 3.2, 3.9, 4.5]) == pytest.approx([0.0, 1.0, 3.6, 4.6, 4.6])
+    t_b, _, _ = shared.tracks["l_elbow"]
+    assert list(t_b) == pytest.approx([0.0, 1.0, 3.6, 4.6])  # whole units at its moves' ends, one key a hold
+    dense = Reducer(Reduction("angle", 1e-6))  # the reference: every 30 Hz sample, as the rule holds keys to
+    dense.prepare(channels)
+    at = np.linspace(0.0, duration, 1801)
+    for ch in channels:
+        t, v, _ = shared.tracks[ch.target]
+        got = sample_rotations(t, v, clock.warp(at))
+        want = sample_rotations(*ch.keys(duration, dense)[:2], at)
+        assert chain_mm({ch.target: 0.6}, ch.target, got, want) <= TOL_MM, ch.target
