@@ -17,6 +17,7 @@ from step2vrml import resident
 from step2vrml.author.worker import Budget
 from step2vrml.serve import running
 
+from forkkit import in_child
 from test_spares import state, until
 
 WAVE = "seq([turn(h, r_shoulder, up, fast), turn(h, r_elbow, left_up, fast)]).\n"
@@ -128,17 +129,12 @@ def test_held_avatars_go_once_to_each_forked_child_only(srv):
 
     held = loader._HELD[loader.resolve_avatar("default")][1]
     assert loader.load_avatar("default")[0] is not held  # the warm process itself reads as usual
-    read, write = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the child: its first load is the held scene, a second one (another cast member) is not
+
+    def child() -> bytes:  # its first load is the held scene, a second one (another cast member) is not
         first, second = loader.load_avatar("default")[0], loader.load_avatar("default")[0]
-        os.write(write, bytes([first is held, second is held]))
-        os._exit(0)
-    os.close(write)
-    answer = os.read(read, 2)
-    os.waitpid(pid, 0)
-    os.close(read)
-    assert answer == b"\x01\x00"
+        return bytes([first is held, second is held])
+
+    assert in_child(child, 2) == b"\x01\x00"
 
 
 def test_a_text_that_looks_like_an_option_is_only_text(tmp_path):

@@ -18,6 +18,7 @@ from step2vrml.author import spares as spares_module, worker
 from step2vrml.author.spares import PAGE, Spares, copied_pages, learn, write_pages
 from step2vrml.author.worker import Budget
 from step2vrml.diagnostics import StepError, fail
+from forkkit import in_child
 
 SEEN: list[int] = []  # what a call leaves behind in its child; the next call must not see it
 
@@ -206,18 +207,13 @@ def test_learn_finds_the_pages_a_trial_writes_and_a_spare_prefaults_them():
     if not learnt:
         pytest.skip("this kernel's pagemap has no exclusive-mapping flag")
     assert wanted <= learnt
-    read, write = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the child copies the pages (or says the kernel cannot), and no byte changes
+
+    def child() -> bytes:  # it copies the pages (or says the kernel cannot), and no byte changes
         before = bytes(buffer)
         done = write_pages(runs)
-        os.write(write, bytes([not done or wanted <= copied_pages(), bytes(buffer) == before]))
-        os._exit(0)
-    os.close(write)
-    answer = os.read(read, 2)
-    os.waitpid(pid, 0)
-    os.close(read)
-    assert answer == b"\x01\x01"
+        return bytes([not done or wanted <= copied_pages(), bytes(buffer) == before])
+
+    assert in_child(child, 2) == b"\x01\x01"
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc/self/pagemap")
