@@ -37,7 +37,7 @@ from .step.engine import Bindings
 from .step.library import humanoid_atoms
 from .step.syntax import Atom, Number, Struct, Term, Var, format_term
 from .step.vocabulary import ARM_ARITIES, ARM_QUERIES, WORLD_BUILTINS
-from .timeline import OBJECT_PREFIX, POSITION, Channel
+from .channels import OBJECT_PREFIX, POSITION, Channel
 
 HAND_SIDES = {"l": "l", "left": "l", "r": "r", "right": "r"}
 

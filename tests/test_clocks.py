@@ -216,7 +216,7 @@ def test_compile_and_notation_take_clocks_too(tmp_path, capsys):
 
 
 def test_a_channel_tells_where_each_segment_stops_and_what_it_plays():
-    from step2vrml.timeline import ROTATION, Channel, Segment
+    from step2vrml.channels import ROTATION, Channel, Segment
 
     ch = Channel(ROTATION, quat.identity(), "r_elbow")
     a, b = quat.from_axis_angle((1, 0, 0), 1.0), quat.from_axis_angle((0, 1, 0), 0.5)
@@ -234,7 +234,7 @@ def test_a_channel_tells_where_each_segment_stops_and_what_it_plays():
 def _channels():
     """Two elbow-like channels turning together (eased), one of them with a linear run of its own keys
     between, then both still for a while, then both turning back; and the clip's length."""
-    from step2vrml.timeline import ROTATION, Channel, Segment
+    from step2vrml.channels import ROTATION, Channel, Segment
 
     a, b = Channel(ROTATION, quat.identity(), "r_elbow"), Channel(ROTATION, quat.identity(), "l_elbow")
     up, side = quat.from_axis_angle((1, 0, 0), 1.2), quat.from_axis_angle((0, 1, 0), 0.7)
