@@ -296,16 +296,16 @@ def test_an_edited_compiler_changes_the_build_key(tmp_path, monkeypatch):
     """The code stamp: any edit of step2vrml's Python source rebuilds every entry."""
     import shutil
 
-    from step2vrml.gallery import build
+    from step2vrml.gallery import rebuild
 
     package = tmp_path / "step2vrml"
-    shutil.copytree(build.PACKAGE_DIR, package, ignore=shutil.ignore_patterns("__pycache__", "_data"))
-    monkeypatch.setattr(build, "PACKAGE_DIR", package)
-    before = build._build_key("x3dom/x3dom.js", False)
-    assert build._build_key("x3dom/x3dom.js", False) == before
+    shutil.copytree(rebuild.PACKAGE_DIR, package, ignore=shutil.ignore_patterns("__pycache__", "_data"))
+    monkeypatch.setattr(rebuild, "PACKAGE_DIR", package)
+    before = rebuild.build_key("x3dom/x3dom.js", False)
+    assert rebuild.build_key("x3dom/x3dom.js", False) == before
     reduce = package / "motion" / "reduce.py"
     reduce.write_text(reduce.read_text("utf-8") + "\n# edited\n", "utf-8")
-    assert build._build_key("x3dom/x3dom.js", False) != before
+    assert rebuild.build_key("x3dom/x3dom.js", False) != before
 
 
 def test_state_file_records_each_entry(built):

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import json
+import time
+from urllib.parse import urljoin
+
 import pytest
 from lxml import html
-
-import json
-from urllib.parse import urljoin
 
 from browserkit import LOAD_TIMEOUT_MS, chromium, missing_requirements, serve
 from test_gallery import GOOD, write_gallery
@@ -145,15 +146,13 @@ def test_playing_page_shows_the_avatar(browser):
     page.click("button[data-viewpoint$='Front_view']")
     frames = page.evaluate("window.step2vrmlPlayer.frames")
     page.wait_for_function(f"window.step2vrmlPlayer.frames > {frames + 5}", timeout=LOAD_TIMEOUT_MS)
-    from playwright.sync_api import TimeoutError as PlaywrightTimeout
-
     # The click starts a viewpoint transition: on a loaded machine the first frames may still show the
-    # camera on its way (the floor filling the picture), so wait for the framed view, then measure it.
-    try:
-        page.wait_for_function(f"({_JS_COVERAGE})().then(s => s > 0.03 && s < 0.7)", timeout=LOAD_TIMEOUT_MS)
-    except PlaywrightTimeout:
-        pass  # the assertion below reports what the canvas shows
-    share = page.evaluate(_JS_COVERAGE)
+    # camera on its way (the floor filling the picture), so measure frame after frame until the framed
+    # view shows (a wait_for_function on the coverage's Promise returned at once: a Promise is truthy).
+    deadline = time.monotonic() + LOAD_TIMEOUT_MS / 1000
+    while not 0.03 < (share := page.evaluate(_JS_COVERAGE)) < 0.7 and time.monotonic() < deadline:
+        frames = page.evaluate("window.step2vrmlPlayer.frames")
+        page.wait_for_function(f"window.step2vrmlPlayer.frames > {frames + 2}", timeout=LOAD_TIMEOUT_MS)
     assert 0.03 < share < 0.7, f"the avatar covers {share:.1%} of the canvas"
     page.close()
 

@@ -6,7 +6,7 @@
 Modules: manifest.py (the TOML schema, checked entries), compiler.py (an
 entry onto an avatar: downloads + X3DOM fragment), pages.py (jinja2 pages,
 highlighted source), plots.py (SVG figures), thumbnails.py (stills in a
-headless Chromium), build.py (the incremental build).
+headless Chromium), build.py (the incremental build), rebuild.py (what says an entry must be rebuilt).
 """
 
 from __future__ import annotations

@@ -30,11 +30,12 @@ from typing import TYPE_CHECKING
 
 from ..diagnostics import StepError, fail, format_diagnostic
 from ..output import write_output
-from ..resources import PACKAGE_DIR, X3DOM_FILES, data_dir, default_x3dom_dir, package_version
-from . import parallel, thumbnails
+from ..resources import X3DOM_FILES, data_dir, default_x3dom_dir
+from . import parallel, rebuild, thumbnails
 from .gzip_size import GzipSizes
 from .i18n import catalogue, page_language, search_key
 from .manifest import CATEGORIES, Entry, load_manifests, manifest_files
+from .rebuild import STATE_FILE, STATE_VERSION
 
 if TYPE_CHECKING:
     from .compiler import Compiled, Workshop
@@ -68,8 +69,6 @@ def avatar_label(avatar: str) -> str:
     return _compiler.avatar_label(avatar)
 
 
-STATE_FILE = ".build-state.json"
-STATE_VERSION = 2
 STATIC_FILES = ("gallery.css", "gallery.js", "index.js", "hamnosys.css", "fonts/HamNoSysUnicode.ttf",
                 "fonts/LICENSE-HamNoSysUnicode.txt", "fonts/README.md")
 
@@ -137,11 +136,11 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     site = Path(site)
     site.mkdir(parents=True, exist_ok=True)
     report = BuildReport()
-    state = _load_state(site)
+    state = rebuild.load_state(site)
     old = state.get("entries", {})
     writer = _Writer(site, report, state.get("made", {}))
     x3dom_js, x3dom_css = _install_x3dom(x3dom, writer)
-    build_key = _build_key(x3dom_js, thumbnails_on, lang)
+    build_key = rebuild.build_key(x3dom_js, thumbnails_on, lang)
     _install_static(writer, build_key)
     metas, todo = {}, []
     # the last build's avatar name -> file, still right when nothing the lookup reads changed
@@ -150,7 +149,7 @@ def build_site(src: Path, site: Path, *, x3dom: str | None = None, avatars: list
     for entry in entries:
         if avatars and entry.scene is None:  # a cast's avatars are its scene file's
             entry.avatars = list(avatars)
-        key = _entry_key(entry, build_key, digests)
+        key = rebuild.entry_key(entry, build_key, digests)
         previous = old.get(entry.id)
         if not force and previous and previous["key"] == key and all((site / p).is_file() for p in previous["outputs"]):
             metas[entry.id] = previous
@@ -426,93 +425,6 @@ def _remove_stale(site: Path, old: dict, metas: dict) -> None:
         folder = site / "entries" / entry_id
         if entry_id not in metas and folder.is_dir() and not any(folder.iterdir()):
             shutil.rmtree(folder, ignore_errors=True)
-
-
-def _load_state(site: Path) -> dict:
-    """The last build's record: build_key; entries (id -> meta); made (site file -> [inputs key, sha256]);
-    avatars (avatar argument -> its file). Empty when missing, unreadable or of another version."""
-    try:
-        data = json.loads((site / STATE_FILE).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return {}
-    return data if isinstance(data, dict) and data.get("version") == STATE_VERSION else {}
-
-
-def _build_key(x3dom_js: str, thumbnails_on: bool, lang: str | None = None) -> str:
-    """Hash of what every entry depends on: step2vrml's version and code stamp (its Python source:
-    an edited compiler rebuilds every entry, about 15 ms to hash), its STEP library, the templates,
-    the shipped avatars' names, pygments' version (the highlighting) and the X3DOM mode."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        pygments = version("pygments")
-    except PackageNotFoundError:
-        pygments = "?"
-    h = hashlib.sha256(f"{package_version()}\0{pygments}\0{x3dom_js}\0{thumbnails_on}\0{lang}".encode())
-    try:
-        h.update(repr(sorted(p.name for p in data_dir("hanim_models").iterdir())).encode())
-    except FileNotFoundError:
-        pass
-    for folder, patterns in ((PACKAGE_DIR, ("*.py",)), (PACKAGE_DIR / "stdlib", ("*.step",)),
-                             (data_dir("templates"), ("*",))):
-        for path in sorted(p for pat in patterns for p in folder.rglob(pat) if p.is_file()):
-            if "__pycache__" not in path.parts:
-                h.update(str(path.relative_to(folder)).encode() + b"\0" + path.read_bytes())
-    return h.hexdigest()
-
-
-def _entry_key(entry: Entry, build_key: str, digests: dict | None = None) -> str:
-    """Hash of one entry's inputs: its manifest table (and its file's `clocks`), script, libraries and avatar files.
-
-    `digests` (path -> sha256 of its bytes, shared by one build's entries) reads each avatar
-    or library file once per build, not once per entry; the key is the same either way."""
-    digests = {} if digests is None else digests
-    h = hashlib.sha256(build_key.encode())
-    h.update(json.dumps(entry.raw, sort_keys=True, default=str).encode())
-    h.update(json.dumps([entry.id, entry.avatars, entry.problem is None, entry.clocks]).encode())  # clocks: also a file's
-    files = [entry.script] if entry.script else []
-    if entry.scene is not None:  # a cast: its scene file (the avatars it names are read by their name)
-        files.append(entry.scene)
-    for inc in entry.include:
-        files += _library_files(inc, digests)
-    files += [_avatar_file(a, digests) for a in entry.avatars]
-    for path in files:
-        if path is not None:
-            if path not in digests:
-                digests[path] = hashlib.sha256(path.read_bytes()).digest() if path.is_file() else None
-            if digests[path] is not None:
-                h.update(str(path).encode() + b"\0" + digests[path])
-    return h.hexdigest()
-
-
-def _library_files(include: Path, digests: dict) -> list[Path]:
-    if ("dir", include) not in digests:
-        digests[("dir", include)] = sorted(include.rglob("*.step")) if include.is_dir() else [include]
-    return digests[("dir", include)]
-
-
-def _avatar_file(avatar: str, digests: dict) -> Path | None:
-    """The file `avatar` names (loader.resolve_avatar), or None. A shipped name the last build resolved
-    under the same build key (which covers the shipped avatars' names) is taken from its state, so an
-    unchanged rebuild does not import the avatar loader (and numpy)."""
-    if ("avatar", avatar) not in digests:
-        path, known = Path(avatar), digests.get(("known", avatar))
-        try:
-            is_file, exists = path.is_file(), path.exists()
-        except OSError:
-            is_file = exists = True  # resolve_avatar words the refusal
-        if is_file and exists:  # an avatar file: resolve_avatar's own first answer
-            digests[("avatar", avatar)] = path
-        elif known is not None and not exists and known.is_file():
-            digests[("avatar", avatar)] = known
-        else:
-            from ..avatar.loader import resolve_avatar
-
-            try:
-                digests[("avatar", avatar)] = resolve_avatar(avatar)
-            except StepError:
-                digests[("avatar", avatar)] = None
-    return digests[("avatar", avatar)]
 
 
 __all__ = ["BuildReport", "build_site", "avatar_label", "default_x3dom_dir"]
