@@ -230,7 +230,7 @@ def test_compile_downloads(server, fmt, head):
 
 
 def test_compiles_go_to_spares_that_hold_the_avatar_and_a_killed_one_is_skipped(server):
-    from test_spares import state, until
+    from test_spares import wait_dead
 
     pool = server.avatars.spares
     script = "turn(h, r_shoulder, right_up, slow)."
@@ -239,7 +239,8 @@ def test_compiles_go_to_spares_that_hold_the_avatar_and_a_killed_one_is_skipped(
     killed = pool.pids()
     for pid in killed:
         os.kill(pid, signal.SIGKILL)
-    until(lambda: all(state(pid) in ("Z", "") for pid in killed), "the killed spares to die")
+    for pid in killed:
+        wait_dead(pid)
     again = [compile_(server, script, fmt="wrl") for _ in range(pool.count + 1)]
     assert all(out["file"] == first["file"] for out in again) and pool.calls == calls + pool.count + 1
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 from urllib.parse import urljoin
 
 import pytest
@@ -55,6 +54,8 @@ _JS_PNG_COVERAGE = """async (src) => {
 # The share of the player's canvas that differs from its top-left pixel (the background).
 _JS_COVERAGE = f"""async () => (await ({_JS_PNG_COVERAGE})(
   document.getElementById("step2vrml-player").runtime.getScreenshot()))[2]"""
+
+TRANSITION_FRAMES = 600  # frames after a viewpoint click by which the framed view must show
 
 
 @pytest.fixture(scope="module")
@@ -149,8 +150,11 @@ def test_playing_page_shows_the_avatar(browser):
     # The click starts a viewpoint transition: on a loaded machine the first frames may still show the
     # camera on its way (the floor filling the picture), so measure frame after frame until the framed
     # view shows (a wait_for_function on the coverage's Promise returned at once: a Promise is truthy).
-    deadline = time.monotonic() + LOAD_TIMEOUT_MS / 1000
-    while not 0.03 < (share := page.evaluate(_JS_COVERAGE)) < 0.7 and time.monotonic() < deadline:
+    # Bounded by frames drawn, not by seconds: the transition lasts X3DOM's one second, which even at
+    # 60 frames a second is far fewer than TRANSITION_FRAMES.
+    for _ in range(TRANSITION_FRAMES // 2):
+        if 0.03 < (share := page.evaluate(_JS_COVERAGE)) < 0.7:
+            break
         frames = page.evaluate("window.step2vrmlPlayer.frames")
         page.wait_for_function(f"window.step2vrmlPlayer.frames > {frames + 2}", timeout=LOAD_TIMEOUT_MS)
     assert 0.03 < share < 0.7, f"the avatar covers {share:.1%} of the canvas"

@@ -18,7 +18,7 @@ from step2vrml.author.worker import Budget
 from step2vrml.serve import running
 
 from forkkit import in_child
-from test_spares import state, until
+from test_spares import wait_dead
 
 WAVE = "seq([turn(h, r_shoulder, up, fast), turn(h, r_elbow, left_up, fast)]).\n"
 RUNAWAY = "script(spin(H), A) :- between(1, inf, _), fail.\nspin(h).\n"  # backtracks forever, never nests
@@ -153,7 +153,8 @@ def test_requests_go_to_the_spares_and_a_killed_spare_is_skipped(srv):
     killed = srv.spares.pids()
     for pid in killed:
         os.kill(pid, signal.SIGKILL)
-    until(lambda: all(state(pid) in ("Z", "") for pid in killed), "the killed spares to die")
+    for pid in killed:
+        wait_dead(pid)
     for _ in range(3):  # the dead ones skipped, then their replacements
         status, _, body = post(srv, "/sign", {"text": "Καλημέρα"})
         assert status == 200 and body == expected

@@ -9,7 +9,6 @@ import resource
 import signal
 import sys
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -38,8 +37,7 @@ def hog() -> int:
 
 
 def idle() -> None:
-    while True:  # no CPU: only the wall-clock deadline stops it
-        time.sleep(60)
+    threading.Event().wait()  # forever, using no CPU: only the wall-clock deadline stops it
 
 
 def refuse() -> None:
@@ -47,25 +45,35 @@ def refuse() -> None:
 
 
 def wait_for(path: str) -> int:
-    while not Path(path).exists():
-        time.sleep(0.01)
+    """In a child: block until the test opens the Gate at `path` (a FIFO: no polling), then its pid."""
+    with open(path, "rb", buffering=0) as fifo:  # the open blocks until the gate has a writer
+        fifo.read(1)
     return os.getpid()
 
 
-def until(condition, what: str) -> None:
-    """Wait (without a fixed sleep in the test's logic) until `condition()` holds; fail after a minute."""
-    deadline = time.monotonic() + 60
-    while not condition():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.005)
+class Gate:
+    """A FIFO that calls running `wait_for` block on until the test lets `n` of them through."""
+
+    def __init__(self, path: Path) -> None:
+        os.mkfifo(path)
+        self.path, self._fd = str(path), None
+
+    def open(self, n: int) -> None:
+        if self._fd is None:  # held open until close: bytes wait in the FIFO for readers still to come
+            self._fd = os.open(self.path, os.O_RDWR)
+        os.write(self._fd, b"+" * n)
+
+    def close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
 
 
-def state(pid: int) -> str:
-    """The process's state letter from /proc (Z for a zombie), '' once it is gone."""
+def wait_dead(pid: int) -> None:
+    """Block until the child `pid` of this process has exited (left for its parent's reaper to collect)."""
     try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return ""
+        os.waitid(os.P_PID, pid, os.WEXITED | os.WNOWAIT)
+    except ChildProcessError:  # already collected: it is gone
+        pass
 
 
 @pytest.fixture
@@ -77,7 +85,7 @@ def pool():
 
 def full(pool: Spares) -> Spares:
     """The pool once its filler has replaced every spare taken."""
-    until(lambda: len(pool.pids()) == pool.count, "the spares to be replaced")
+    pool.wait_full()
     return pool
 
 
@@ -137,7 +145,7 @@ def test_killed_spares_are_skipped_and_the_call_still_answered(pool, wait):
     for pid in pool.pids():
         os.kill(pid, signal.SIGKILL)
         if wait:  # dead for sure before the call (else the call may race its death: the receipt decides)
-            until(lambda: state(pid) in ("Z", ""), f"spare {pid} to die")
+            wait_dead(pid)
     assert pool.run(leave_a_mark, 5) == [5]
     if wait:
         assert pool.forked_on_demand == 1  # both spares dead: the call forked its own child
@@ -146,11 +154,11 @@ def test_killed_spares_are_skipped_and_the_call_still_answered(pool, wait):
 
 def test_concurrent_calls_each_get_their_own_child(tmp_path):
     pool = Spares(1)
-    go, results, errors = tmp_path / "go", [], []
+    go, results, errors = Gate(tmp_path / "go"), [], []
 
     def call() -> None:
         try:
-            results.append(pool.run(wait_for, str(go)))
+            results.append(pool.run(wait_for, go.path))
         except Exception as exc:  # noqa: BLE001 - reported below
             errors.append(exc)
 
@@ -158,15 +166,16 @@ def test_concurrent_calls_each_get_their_own_child(tmp_path):
     try:
         for thread in threads:
             thread.start()
-        until(lambda: pool.calls == 3, "the three calls to be handed out")
-        go.touch()
+        pool.wait_calls(3)
+        go.open(3)
         for thread in threads:
-            thread.join(timeout=60)
+            thread.join()  # each call ends by its own budget at the latest
         assert not errors and len(set(results)) == 3 and os.getpid() not in results
         assert pool.run(leave_a_mark, 8) == [8]
     finally:
-        go.touch()
+        go.open(3)  # whatever failed, no call stays blocked
         pool.close()
+        go.close()
 
 
 class Unpicklable:
@@ -225,7 +234,7 @@ def test_a_spare_forked_while_a_call_computes_does_not_prefault(tmp_path):
         pytest.skip("this kernel's pagemap has no exclusive-mapping flag")
     gc.disable()  # a collection in a spare of this big test process would copy pages of its own
     pool = Spares(1, runs)
-    go = tmp_path / "go"
+    go = Gate(tmp_path / "go")
 
     def next_call() -> tuple[bool, int]:
         """Whether the next call's child had pre-faulted, and the page faults its preparation took."""
@@ -234,19 +243,20 @@ def test_a_spare_forked_while_a_call_computes_does_not_prefault(tmp_path):
         return pool.prefaulted_calls - before[1] == 1, pool.prepared_faults - before[0]
 
     try:
-        waiting = threading.Thread(target=pool.run, args=(wait_for, str(go)))
+        waiting = threading.Thread(target=pool.run, args=(wait_for, go.path))
         waiting.start()  # takes the pre-faulted spare and keeps computing
-        until(lambda: pool.calls == 1, "the waiting call to be handed out")
+        pool.wait_calls(1)
         assert pool.run(leave_a_mark, 1) == [1]  # no spare left: forked for it; then a replacement, mid-call
         while_computing, _ = next_call()
-        go.touch()
-        waiting.join(timeout=60)
+        go.open(1)
+        waiting.join()
         next_call()  # takes the spare forked while the waiting call computed
         when_idle, faults = next_call()
         # The decision is read from the pool; the faults say the pre-fault really wrote the pages (a
         # child's other faults, from the fork's aftermath in a big test process, vary with the process).
         assert not while_computing and when_idle and faults >= pages - 1, (while_computing, when_idle, faults)
     finally:
-        go.touch()
+        go.open(1)
         pool.close()
+        go.close()
         gc.enable()

@@ -83,6 +83,7 @@ class Spares:
         self.pages = pages  # (start address, page count) runs each spare writes while it waits
         self._in_flight = 0  # calls computing now: a spare forked meanwhile does not pre-fault
         self._lock = threading.Lock()
+        self._changed = threading.Condition(self._lock)  # a call handed out, a spare added, the pool closed
         self._spares: list[_Spare] = []  # oldest first
         self._shared: weakref.WeakValueDictionary = weakref.WeakValueDictionary()  # id -> object
         self._generation = 0
@@ -139,6 +140,7 @@ class Spares:
         with self._lock:
             self._in_flight += 1
             self.calls += 1
+            self._changed.notify_all()
             self.prefaulted_calls += prefaulted
             self.prepared_cpu_s += cpu_s
             self.prepared_faults += faults
@@ -148,6 +150,7 @@ class Spares:
         with self._lock:
             while not self._closed and len(self._spares) < self.count:
                 self._spares.append(self._fork(prefault=self._in_flight == 0))
+            self._changed.notify_all()
 
     def _filler(self) -> None:
         while not self._closed:
@@ -168,11 +171,22 @@ class Spares:
         """Stop every waiting spare and reap every child."""
         with self._lock:
             self._closed = True
+            self._changed.notify_all()
             old, self._spares = self._spares, []
         self._wanted.set()  # the filler sees the pool closed and ends
         for spare in old:
             self._retire(spare)
         self.reap(wait=True)
+
+    def wait_calls(self, n: int) -> None:
+        """Block until `n` calls have been handed to a child (or the pool is closed)."""
+        with self._changed:
+            self._changed.wait_for(lambda: self._closed or self.calls >= n)
+
+    def wait_full(self) -> None:
+        """Block until the filler has forked a spare for every one taken (or the pool is closed)."""
+        with self._changed:
+            self._changed.wait_for(lambda: self._closed or len(self._spares) >= self.count)
 
     def pids(self) -> list[int]:
         """The waiting spares' process ids, oldest first."""
