@@ -95,7 +95,7 @@ def check(request: Request) -> None:
     """A StepError unless every field has its type and an allowed value."""
     from .avatar.loader import shipped_avatars
     from .diagnostics import did_you_mean
-    from .motion.clockmodes import CLOCK_MODES
+    from .motion.clockmodes import check_clocks
 
     shipped = shipped_avatars()
     if request.kind not in KINDS:
@@ -112,9 +112,8 @@ def check(request: Request) -> None:
         raise fail("'entry' is an action name (a string) of a compile request")
     if isinstance(request.speed, bool) or not isinstance(request.speed, (int, float)) or not request.speed > 0:
         raise fail("'speed' must be a positive number")
-    if request.clocks is not None and request.clocks not in CLOCK_MODES:
-        raise fail(f"unknown clocks '{request.clocks}'{did_you_mean(str(request.clocks), CLOCK_MODES)}",
-                   hint=f"one of {', '.join(CLOCK_MODES)}, or leave it out for the command's default")
+    if request.clocks is not None:
+        check_clocks(request.clocks)
 
 
 def argv_of(request: Request, max_steps: int | None = None) -> list[str]:

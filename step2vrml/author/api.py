@@ -23,7 +23,7 @@ import numpy as np
 
 from ..diagnostics import SOURCES, Diagnostic, StepError, did_you_mean, fail, format_diagnostic
 from ..motion import quat
-from ..motion.clockmodes import CLOCK_MODES, DEFAULT_CLOCKS
+from ..motion.clockmodes import DEFAULT_CLOCKS, check_clocks
 from ..motion.directions import BASE_DIRECTIONS, DIRECTION_NAMES, canonical_direction, direction
 from ..resources import data_dir
 from ..step.engine import Limits
@@ -138,9 +138,10 @@ def compile_request(cache: AvatarCache, payload: dict) -> dict:
     if not isinstance(script, str) or not isinstance(key, str) or fmt not in FORMATS:
         return failure(fail("the request needs 'script' (text), 'avatar' (a name or path) and 'format' "
                             f"(one of {', '.join(FORMATS)})"))
-    if clocks not in CLOCK_MODES:
-        return failure(fail(f"unknown clocks '{clocks}'{did_you_mean(str(clocks), CLOCK_MODES)}",
-                            hint=f"one of {', '.join(CLOCK_MODES)}, or leave it out for the default"))
+    try:
+        check_clocks(clocks)
+    except StepError as err:
+        return failure(err)
     if len(script) > MAX_SCRIPT_CHARS:
         return failure(fail(f"the script is {len(script)} characters; the page takes at most {MAX_SCRIPT_CHARS}"))
     started = time.perf_counter()
